@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.20)
+project(levelmorph VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # the Python module links the static layers
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# "Release" here means optimised with assertions kept: the tests rely on them.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+
+option(LM_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(LM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(LM_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra)
+if(LM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenMP REQUIRED)
+find_package(OpenVDB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+# One static library per layer; each globs its own folder so layers can grow independently.
+function(lm_layer name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(${name} PUBLIC OpenMP::OpenMP_CXX ${ARGN})
+endfunction()
+
+lm_layer(lm_grid src/grid)
+lm_layer(lm_geometry src/geometry lm_grid)
+lm_layer(lm_surface src/surface lm_grid)
+lm_layer(lm_levelset src/levelset lm_geometry lm_grid)
+lm_layer(lm_io src/io lm_grid)
+# OpenVDB is heavy to compile against: keep it to one small library.
+lm_layer(lm_vdb src/io/vdb lm_grid OpenVDB::openvdb)
+
+add_library(levelmorph_core INTERFACE)
+target_link_libraries(levelmorph_core INTERFACE lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
+
+add_subdirectory(apps/levelmorph)
+
+enable_testing()
+add_subdirectory(tests)
+if(LM_BENCH)
+  add_subdirectory(bench)
+endif()
+if(LM_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,16 @@
+// Surface extraction: marching cubes (Lorensen & Cline 1987) on the SdfGrid.
+// Output is watertight, manifold and outward-oriented (CCW seen from outside, where phi > iso):
+// ambiguous faces are resolved by the asymptotic decider (Nielson & Hamann 1991), which depends only on
+// the face's four samples, so neighbouring cells always agree and no cracks appear. Vertices on shared
+// cell edges are shared (one vertex per crossed lattice edge).
+#pragma once
+#include "levelmorph/sdf_grid.h"
+#include "levelmorph/trimesh.h"
+
+namespace lm {
+
+// Extracts the iso-surface phi = iso (world units, |iso| < background). A sample counts as inside when
+// phi < iso. Deterministic: the same grid gives the same mesh, whatever the thread count.
+TriMesh extractSurface(const SdfGrid& grid, float iso = 0.0f);
+
+}  // namespace lm

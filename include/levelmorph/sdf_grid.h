@@ -1,0 +1,118 @@
+// SdfGrid: a sparse, blocked, narrow-band signed distance field on a uniform voxel lattice.
+//
+// Sign convention (used everywhere in levelmorph, as in OpenVDB and ParaView):
+//   phi < 0 inside the solid, phi > 0 outside, phi = 0 on the surface; values in world units.
+// (The seed paper uses the opposite sign; converters flip it at the boundary, never inside the core.)
+//
+// Layout. Samples sit at world positions origin + h * (i, j, k) for 0 <= i < voxelDims().i, etc.
+// The index domain is split into 8^3-sample blocks. A dense top-level table (4 bytes per block, i.e. 1/128
+// of a dense float grid) maps every block to either
+//   - an allocated leaf of 512 floats (the block meets the narrow band), or
+//   - a tile: the whole block is Outside (phi = +background) or Inside (phi = -background).
+// Leaf values are clamped to [-background, +background], background = bandwidth * h. Memory therefore
+// scales with the surface area; every point of the domain still has an inside/outside answer.
+//
+// Determinism: leaves are stored in the order of their block's linear index, so iterating slots is
+// deterministic and independent of the thread count used to fill them.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "levelmorph/vec.h"
+
+namespace lm {
+
+inline constexpr int kBlockLog2 = 3;
+inline constexpr int kBlockDim = 1 << kBlockLog2;  // 8 samples per block edge
+inline constexpr int kBlockVoxels = kBlockDim * kBlockDim * kBlockDim;
+inline constexpr float kDefaultBandwidth = 3.0f;  // narrow-band half-width in voxels
+inline constexpr int kDefaultResolution = 100;    // voxels across the bounding box (the seed's 1/100)
+
+// Voxel index inside a block, x fastest.
+inline constexpr int localIndex(int x, int y, int z) { return (z * kBlockDim + y) * kBlockDim + x; }
+
+// The paper's spatial occupancy of a cell (the cube between 8 samples).
+enum class Occupancy : uint8_t { Vacant, Occupied, Cut };
+
+struct Block {
+  float v[kBlockVoxels];
+};
+
+class SdfGrid {
+ public:
+  static constexpr int32_t kOutsideTile = -1;
+  static constexpr int32_t kInsideTile = -2;
+
+  SdfGrid() = default;
+  // origin: world position of sample (0,0,0); h: voxel size (> 0); blocks: domain size in blocks;
+  // bandwidth: narrow-band half-width in voxels (>= 1). Starts with every block an Outside tile.
+  SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwidth = kDefaultBandwidth);
+
+  // A grid whose domain covers `box` padded by (bandwidth + 1) voxels on every side.
+  static SdfGrid covering(const BBox& box, double h, float bandwidth = kDefaultBandwidth);
+  // The voxel size that puts `n` voxels across the largest extent of `box` (the seed's default n = 100).
+  static double voxelSizeFor(const BBox& box, int n);
+
+  // --- geometry of the lattice ---
+  double voxelSize() const { return h_; }
+  const Vec3& origin() const { return origin_; }
+  float bandwidth() const { return bandwidth_; }
+  float background() const { return background_; }
+  const Coord& blockDims() const { return blocks_; }
+  Coord voxelDims() const { return {blocks_.i * kBlockDim, blocks_.j * kBlockDim, blocks_.k * kBlockDim}; }
+  Vec3 worldOf(const Coord& ijk) const { return origin_ + Vec3{double(ijk.i), double(ijk.j), double(ijk.k)} * h_; }
+  Vec3 worldOf(const Vec3& indexPos) const { return origin_ + indexPos * h_; }
+  Vec3 indexOf(const Vec3& world) const { return (world - origin_) / h_; }
+  BBox worldBounds() const;  // the box spanned by all samples
+  bool inDomain(const Coord& ijk) const {
+    Coord d = voxelDims();
+    return ijk.i >= 0 && ijk.j >= 0 && ijk.k >= 0 && ijk.i < d.i && ijk.j < d.j && ijk.k < d.k;
+  }
+
+  // --- blocks ---
+  size_t blockCount() const { return top_.size(); }
+  int64_t blockLinear(const Coord& b) const { return (int64_t(b.k) * blocks_.j + b.j) * blocks_.i + b.i; }
+  Coord blockCoord(int64_t linear) const;
+  // Slot of a block: >= 0 for a leaf, kOutsideTile or kInsideTile for a tile.
+  int32_t slot(const Coord& b) const { return top_[size_t(blockLinear(b))]; }
+  int32_t slotLinear(int64_t linear) const { return top_[size_t(linear)]; }
+  size_t leafCount() const { return leaves_.size(); }
+  Block& leaf(int32_t s) { return leaves_[size_t(s)]; }
+  const Block& leaf(int32_t s) const { return leaves_[size_t(s)]; }
+  Coord leafBlock(int32_t s) const { return blockCoord(leafLinear_[size_t(s)]); }
+  int64_t leafLinear(int32_t s) const { return leafLinear_[size_t(s)]; }
+
+  // Sets a block to a tile (drops its leaf, if any, on the next compact()).
+  void setTile(const Coord& b, bool inside);
+  // Replaces all leaves at once: `linear` must be sorted ascending; each new leaf is filled with the
+  // value of the tile it replaces (or keeps its old values if it was a leaf). Tiles elsewhere are kept.
+  // Single-threaded; the caller then fills the leaves in parallel.
+  void setLeaves(const std::vector<int64_t>& linear);
+  // Turns leaves whose samples all lie beyond the band on one side into tiles. Keeps slot order sorted.
+  void compact();
+
+  // --- sample access (any ijk; outside the domain reads as +background) ---
+  float value(const Coord& ijk) const;
+  bool inside(const Coord& ijk) const { return value(ijk) < 0.0f; }
+  // Trilinear interpolation at a world position (clamped to the domain).
+  float sample(const Vec3& world) const;
+  // Occupancy of the cell whose lowest corner is sample ijk.
+  Occupancy cellOccupancy(const Coord& ijk) const;
+
+  // --- statistics ---
+  size_t memoryBytes() const;
+  size_t insideTileCount() const;
+
+ private:
+  Vec3 origin_{};
+  double h_ = 1.0;
+  float bandwidth_ = kDefaultBandwidth;
+  float background_ = kDefaultBandwidth;
+  Coord blocks_{0, 0, 0};
+  std::vector<int32_t> top_;        // [blockCount] slot or tile code
+  std::vector<Block> leaves_;       // [leafCount]
+  std::vector<int64_t> leafLinear_; // [leafCount] block linear index of each leaf, ascending
+};
+
+}  // namespace lm

@@ -1,0 +1,16 @@
+// VTK XML output for ParaView: surfaces as PolyData (.vtp), fields as ImageData (.vti).
+#pragma once
+#include <string>
+
+#include "levelmorph/sdf_grid.h"
+#include "levelmorph/trimesh.h"
+
+namespace lm {
+
+// Triangle surface as .vtp (binary-appended, raw, little endian).
+void writeVtp(const std::string& path, const TriMesh& mesh);
+// The field as .vti over the grid's whole index domain: point data "sdf" (float, world units,
+// negative inside) and cell data "occupancy" (0 vacant, 1 occupied, 2 cut).
+void writeVti(const std::string& path, const SdfGrid& grid);
+
+}  // namespace lm

@@ -1,0 +1,146 @@
+#include "levelmorph/sdf_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "levelmorph/error.h"
+
+namespace lm {
+
+namespace {
+// 4 GiB of block table is ~ 1e9 blocks, i.e. > 8000^3 voxels: far past what the narrow band could hold.
+constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
+}  // namespace
+
+SdfGrid::SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwidth)
+    : origin_(origin), h_(h), bandwidth_(bandwidth), background_(float(bandwidth * h)), blocks_(blocks) {
+  if (!(h > 0) || !std::isfinite(h)) throw Error("voxel size", "must be a positive finite number");
+  if (!(bandwidth >= 1.0f)) throw Error("bandwidth", "must be at least 1 voxel");
+  if (blocks.i <= 0 || blocks.j <= 0 || blocks.k <= 0) throw Error("grid", "domain has no blocks");
+  // The top-level table is the only part that scales with volume; refuse sizes that cannot fit.
+  const double topBytes = double(blocks.i) * double(blocks.j) * double(blocks.k) * sizeof(int32_t);
+  if (topBytes > kMaxTopBytes)
+    throw Error("resolution", "a grid of " + std::to_string(blocks.i * kBlockDim) + "x" +
+                                  std::to_string(blocks.j * kBlockDim) + "x" + std::to_string(blocks.k * kBlockDim) +
+                                  " voxels exceeds the memory limit; use a coarser --res or --voxel");
+  top_.assign(size_t(blocks.i) * size_t(blocks.j) * size_t(blocks.k), kOutsideTile);
+}
+
+double SdfGrid::voxelSizeFor(const BBox& box, int n) {
+  if (n < 2) throw Error("--res", "resolution must be at least 2 voxels across the bounding box");
+  if (box.empty() || !(box.maxExtent() > 0) || !std::isfinite(box.maxExtent()))
+    throw Error("geometry", "bounding box is empty or degenerate; nothing to rasterise");
+  return box.maxExtent() / n;
+}
+
+SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth) {
+  if (box.empty()) throw Error("geometry", "bounding box is empty; nothing to rasterise");
+  if (!(h > 0) || !std::isfinite(h)) throw Error("--voxel", "voxel size must be a positive finite number");
+  const double pad = (bandwidth + 1.0) * h;
+  BBox b = box.padded(pad);
+  Coord nb;
+  for (int a = 0; a < 3; ++a) {
+    double samples = std::ceil((b.hi[a] - b.lo[a]) / h) + 1;
+    double blocks = std::ceil(samples / kBlockDim);
+    if (blocks > double(1 << 20)) throw Error("resolution", "grid would exceed 8 million voxels along one axis; use a coarser --res or --voxel");
+    nb[a] = int32_t(blocks);
+  }
+  // Centre the sample lattice on the box so padding is symmetric.
+  Vec3 span{(nb.i * kBlockDim - 1) * h, (nb.j * kBlockDim - 1) * h, (nb.k * kBlockDim - 1) * h};
+  Vec3 origin = b.center() - span * 0.5;
+  return SdfGrid(origin, h, nb, bandwidth);
+}
+
+BBox SdfGrid::worldBounds() const {
+  Coord d = voxelDims();
+  return {origin_, worldOf(Coord{d.i - 1, d.j - 1, d.k - 1})};
+}
+
+Coord SdfGrid::blockCoord(int64_t linear) const {
+  int64_t i = linear % blocks_.i;
+  int64_t rest = linear / blocks_.i;
+  return {int32_t(i), int32_t(rest % blocks_.j), int32_t(rest / blocks_.j)};
+}
+
+void SdfGrid::setTile(const Coord& b, bool inside) { top_[size_t(blockLinear(b))] = inside ? kInsideTile : kOutsideTile; }
+
+void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
+  std::vector<Block> leaves(linear.size());
+  for (size_t n = 0; n < linear.size(); ++n) {
+    if (n > 0 && linear[n] <= linear[n - 1]) throw Error("SdfGrid::setLeaves", "block list must be sorted and unique");
+    int32_t old = top_[size_t(linear[n])];
+    if (old >= 0) {
+      leaves[n] = leaves_[size_t(old)];
+    } else {
+      std::fill(std::begin(leaves[n].v), std::end(leaves[n].v), old == kInsideTile ? -background_ : background_);
+    }
+  }
+  // Leaves that are dropped become tiles of their dominant sign (the sign of their first sample).
+  for (size_t s = 0; s < leafLinear_.size(); ++s) {
+    if (top_[size_t(leafLinear_[s])] == int32_t(s))
+      top_[size_t(leafLinear_[s])] = leaves_[s].v[0] < 0 ? kInsideTile : kOutsideTile;
+  }
+  leaves_ = std::move(leaves);
+  leafLinear_ = linear;
+  for (size_t n = 0; n < linear.size(); ++n) top_[size_t(linear[n])] = int32_t(n);
+}
+
+void SdfGrid::compact() {
+  std::vector<int64_t> keep;
+  keep.reserve(leafLinear_.size());
+  for (size_t s = 0; s < leaves_.size(); ++s) {
+    const float* v = leaves_[s].v;
+    bool allOut = true, allIn = true;
+    for (int n = 0; n < kBlockVoxels; ++n) {
+      allOut &= v[n] >= background_;
+      allIn &= v[n] <= -background_;
+    }
+    if (allOut || allIn) {
+      top_[size_t(leafLinear_[s])] = allIn ? kInsideTile : kOutsideTile;
+    } else {
+      keep.push_back(leafLinear_[s]);
+    }
+  }
+  if (keep.size() != leafLinear_.size()) setLeaves(keep);
+}
+
+float SdfGrid::value(const Coord& ijk) const {
+  if (!inDomain(ijk)) return background_;
+  Coord b{ijk.i >> kBlockLog2, ijk.j >> kBlockLog2, ijk.k >> kBlockLog2};
+  int32_t s = slot(b);
+  if (s == kOutsideTile) return background_;
+  if (s == kInsideTile) return -background_;
+  constexpr int m = kBlockDim - 1;
+  return leaves_[size_t(s)].v[localIndex(ijk.i & m, ijk.j & m, ijk.k & m)];
+}
+
+float SdfGrid::sample(const Vec3& world) const {
+  Vec3 p = indexOf(world);
+  Coord d = voxelDims();
+  for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], 0.0, double(d[a] - 1));
+  Coord c{int32_t(std::floor(p.x)), int32_t(std::floor(p.y)), int32_t(std::floor(p.z))};
+  for (int a = 0; a < 3; ++a) c[a] = std::min(c[a], d[a] - 2 < 0 ? 0 : d[a] - 2);
+  double fx = p.x - c.i, fy = p.y - c.j, fz = p.z - c.k;
+  double r = 0;
+  for (int n = 0; n < 8; ++n) {
+    int dx = n & 1, dy = (n >> 1) & 1, dz = (n >> 2) & 1;
+    double w = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy) * (dz ? fz : 1 - fz);
+    r += w * value(c + Coord{dx, dy, dz});
+  }
+  return float(r);
+}
+
+Occupancy SdfGrid::cellOccupancy(const Coord& ijk) const {
+  int in = 0;
+  for (int n = 0; n < 8; ++n) in += inside(ijk + Coord{n & 1, (n >> 1) & 1, (n >> 2) & 1});
+  return in == 0 ? Occupancy::Vacant : (in == 8 ? Occupancy::Occupied : Occupancy::Cut);
+}
+
+size_t SdfGrid::memoryBytes() const {
+  return top_.capacity() * sizeof(int32_t) + leaves_.capacity() * sizeof(Block) + leafLinear_.capacity() * sizeof(int64_t);
+}
+
+size_t SdfGrid::insideTileCount() const { return size_t(std::count(top_.begin(), top_.end(), kInsideTile)); }
+
+}  // namespace lm

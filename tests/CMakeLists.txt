@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test program per layer folder. Files named *_test.cpp are quick and run by default;
+# files named *_slowtest.cpp get the ctest label "slow" (scripts/test --all runs them).
+function(lm_test_dir dir)
+  file(GLOB fast CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
+  file(GLOB slow CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_slowtest.cpp)
+  foreach(kind fast slow)
+    if(${kind})
+      set(exe lm_test_${dir}_${kind})
+      add_executable(${exe} ${${kind}} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+      target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+      target_link_libraries(${exe} PRIVATE levelmorph_core GTest::gtest_main)
+      target_compile_definitions(${exe} PRIVATE LM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                 LM_CLI="$<TARGET_FILE:levelmorph>")
+      add_dependencies(${exe} levelmorph)
+      if(kind STREQUAL slow)
+        gtest_discover_tests(${exe} PROPERTIES LABELS "slow;${dir}" DISCOVERY_TIMEOUT 60)
+      else()
+        gtest_discover_tests(${exe} PROPERTIES LABELS "${dir}" DISCOVERY_TIMEOUT 60)
+      endif()
+    endif()
+  endforeach()
+endfunction()
+
+foreach(d geometry grid levelset surface io cli)
+  lm_test_dir(${d})
+endforeach()

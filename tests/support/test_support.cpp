@@ -1,0 +1,72 @@
+#include "test_support.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <numbers>
+#include <random>
+
+namespace lm::test {
+
+namespace fs = std::filesystem;
+
+std::string tempDir(const std::string& tag) {
+  static std::random_device rd;
+  fs::path p = fs::temp_directory_path() / ("lm_" + tag + "_" + std::to_string(rd()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+TriMesh uvSphere(double r, const Vec3& c, int triangles) {
+  // 2 * nu * (nv - 1) triangles for nu longitudes and nv latitude bands; pick nv = nu / 2.
+  int nu = std::max(4, int(std::ceil(std::sqrt(triangles))));
+  int nv = std::max(2, nu / 2);
+  TriMesh m;
+  m.vertices.push_back(c + Vec3{0, 0, r});
+  for (int v = 1; v < nv; ++v) {
+    double th = std::numbers::pi * v / nv;
+    for (int u = 0; u < nu; ++u) {
+      double ph = 2 * std::numbers::pi * u / nu;
+      m.vertices.push_back(c + Vec3{r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)});
+    }
+  }
+  m.vertices.push_back(c + Vec3{0, 0, -r});
+  auto ring = [&](int v, int u) { return 1 + (v - 1) * nu + (u % nu); };
+  int south = int(m.vertices.size()) - 1;
+  for (int u = 0; u < nu; ++u) m.triangles.push_back({0, ring(1, u), ring(1, u + 1)});
+  for (int v = 1; v < nv - 1; ++v)
+    for (int u = 0; u < nu; ++u) {
+      m.triangles.push_back({ring(v, u), ring(v + 1, u), ring(v + 1, u + 1)});
+      m.triangles.push_back({ring(v, u), ring(v + 1, u + 1), ring(v, u + 1)});
+    }
+  for (int u = 0; u < nu; ++u) m.triangles.push_back({south, ring(nv - 1, u + 1), ring(nv - 1, u)});
+  return m;
+}
+
+TriMesh boxMesh(const Vec3& lo, const Vec3& hi) {
+  TriMesh m;
+  for (int n = 0; n < 8; ++n) m.vertices.push_back({n & 1 ? hi.x : lo.x, n & 2 ? hi.y : lo.y, n & 4 ? hi.z : lo.z});
+  // Faces as quads (CCW from outside), split into two triangles.
+  const int q[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+  for (auto& f : q) {
+    m.triangles.push_back({f[0], f[1], f[2]});
+    m.triangles.push_back({f[0], f[2], f[3]});
+  }
+  return m;
+}
+
+int runCli(const std::string& args, std::string* output) {
+  std::string cmd = std::string(LM_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  int status = pclose(p);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+}  // namespace lm::test

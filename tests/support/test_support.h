@@ -1,0 +1,18 @@
+// Shared helpers for the tests: temporary folders, reference meshes, running the CLI.
+#pragma once
+#include <string>
+
+#include "levelmorph/trimesh.h"
+
+namespace lm::test {
+
+// A fresh empty folder under the system temp dir, removed at process exit.
+std::string tempDir(const std::string& tag);
+// A UV sphere of radius r centred at c with roughly `triangles` triangles (closed, outward).
+TriMesh uvSphere(double r, const Vec3& c, int triangles);
+// The 12-triangle axis-aligned box [lo, hi] (closed, outward).
+TriMesh boxMesh(const Vec3& lo, const Vec3& hi);
+// Runs the levelmorph CLI with `args`; returns the exit status, stdout+stderr in `output`.
+int runCli(const std::string& args, std::string* output = nullptr);
+
+}  // namespace lm::test
