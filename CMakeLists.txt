@@ -32,6 +32,12 @@ find_package(nlohmann_json REQUIRED)
 # One static library per layer; each globs its own folder so layers can grow independently.
 function(lm_layer name dir)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(NOT srcs)  # a layer still being written: header-only for now
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(${name} INTERFACE OpenMP::OpenMP_CXX ${ARGN})
+    return()
+  endif()
   add_library(${name} STATIC ${srcs})
   target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(${name} PUBLIC OpenMP::OpenMP_CXX ${ARGN})
