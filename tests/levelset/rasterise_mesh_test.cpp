@@ -9,6 +9,7 @@
 #include "levelmorph/rasterise.h"
 #include "test_support.h"
 #include "../../src/levelset/triangle_distance.h"
+#include "../../src/levelset/winding.h"
 
 namespace lm {
 namespace {
@@ -161,6 +162,48 @@ TEST(RasteriseMesh, SameResultWithOneOrTwoThreads) {
     ASSERT_EQ(0, std::memcmp(a.leaf(int32_t(s)).v, b.leaf(int32_t(s)).v, sizeof(Block)));
   }
   EXPECT_EQ(a.insideTileCount(), b.insideTileCount());
+}
+
+}  // namespace
+}  // namespace lm
+
+namespace lm {
+namespace {
+
+// An open tube (no caps): lines along its axis see no crossings, so only the winding number decides.
+TriMesh openTube(double r, double len, int n) {
+  TriMesh m;
+  for (int s = 0; s < n; ++s) {
+    double a = 2 * M_PI * s / n;
+    m.vertices.push_back({r * std::cos(a), r * std::sin(a), -len / 2});
+    m.vertices.push_back({r * std::cos(a), r * std::sin(a), len / 2});
+  }
+  for (int s = 0; s < n; ++s) {
+    int a0 = 2 * s, a1 = 2 * s + 1, b0 = 2 * ((s + 1) % n), b1 = b0 + 1;
+    m.triangles.push_back({a0, b0, b1});
+    m.triangles.push_back({a0, b1, a1});
+  }
+  return m;
+}
+
+TEST(RasteriseMesh, OpenSurfaceFollowsTheGeneralisedWindingNumber) {
+  const TriMesh m = openTube(0.3, 1.0, 48);
+  SdfGrid g = rasterise(m, LatticeOptions{.voxel = 0, .resolution = 40});
+  const Coord mid{g.voxelDims().i / 2, g.voxelDims().j / 2, g.voxelDims().k / 2};
+  EXPECT_LT(g.value(mid), 0) << "the middle of a long open tube has winding number near 1";
+  size_t checked = 0, wrong = 0;
+  for (size_t s = 0; s < g.leafCount(); ++s) {
+    const Coord b = g.leafBlock(int32_t(s));
+    for (int n = 0; n < kBlockVoxels; n += 5) {
+      const Coord c{b.i * 8 + (n & 7), b.j * 8 + ((n >> 3) & 7), b.k * 8 + (n >> 6)};
+      const double w = detail::generalisedWinding(m, g.worldOf(c));
+      if (std::fabs(std::fabs(w) - 0.5) < 0.05 || std::fabs(g.value(c)) < 1e-7) continue;  // ambiguous by definition
+      ++checked;
+      if ((g.value(c) < 0) != (std::fabs(w) >= 0.5)) ++wrong;
+    }
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_EQ(wrong, 0u);
 }
 
 }  // namespace
