@@ -3,6 +3,14 @@ include(GoogleTest)
 
 # One test program per layer folder. Files named *_test.cpp are quick and run by default;
 # files named *_slowtest.cpp get the ctest label "slow" (scripts/test --all runs them).
+# Each test folder links only the layers it exercises, so a layer under construction cannot block others.
+set(lm_links_geometry lm_geometry lm_levelset lm_surface)
+set(lm_links_grid lm_grid)
+set(lm_links_levelset lm_levelset lm_geometry)
+set(lm_links_surface lm_surface lm_levelset lm_geometry)
+set(lm_links_io lm_io lm_vdb)
+set(lm_links_cli levelmorph_core)
+
 function(lm_test_dir dir)
   file(GLOB fast CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
   file(GLOB slow CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_slowtest.cpp)
@@ -11,7 +19,7 @@ function(lm_test_dir dir)
       set(exe lm_test_${dir}_${kind})
       add_executable(${exe} ${${kind}} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
       target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-      target_link_libraries(${exe} PRIVATE levelmorph_core GTest::gtest_main)
+      target_link_libraries(${exe} PRIVATE ${lm_links_${dir}} GTest::gtest_main)
       target_compile_definitions(${exe} PRIVATE LM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                  LM_CLI="$<TARGET_FILE:levelmorph>")
       if(dir STREQUAL cli)

@@ -70,3 +70,34 @@ int runCli(const std::string& args, std::string* output) {
 }
 
 }  // namespace lm::test
+
+namespace lm::test {
+
+SdfGrid analyticGrid(const std::function<double(const Vec3&)>& f, const BBox& box, double h, float bandwidth,
+                     double lipschitz) {
+  SdfGrid g = SdfGrid::covering(box, h, bandwidth);
+  const double reach = (bandwidth + 0.5 * (kBlockDim - 1) * std::sqrt(3.0)) * h * lipschitz;
+  std::vector<int64_t> leaves;
+  for (int64_t l = 0; l < int64_t(g.blockCount()); ++l) {
+    const Coord b = g.blockCoord(l);
+    const double d = f(g.worldOf(Vec3{b.i * 8 + 3.5, b.j * 8 + 3.5, b.k * 8 + 3.5}));
+    if (std::fabs(d) <= reach) {
+      leaves.push_back(l);
+    } else {
+      g.setTile(b, d < 0);
+    }
+  }
+  g.setLeaves(leaves);
+  for (size_t s = 0; s < g.leafCount(); ++s) {
+    const Coord b = g.leafBlock(int32_t(s));
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+          const double d = f(g.worldOf(Coord{b.i * 8 + x, b.j * 8 + y, b.k * 8 + z}));
+          g.leaf(int32_t(s)).v[localIndex(x, y, z)] = float(std::clamp(d, -double(g.background()), double(g.background())));
+        }
+  }
+  return g;
+}
+
+}  // namespace lm::test

@@ -16,3 +16,16 @@ TriMesh boxMesh(const Vec3& lo, const Vec3& hi);
 int runCli(const std::string& args, std::string* output = nullptr);
 
 }  // namespace lm::test
+
+#include <functional>
+
+#include "levelmorph/sdf_grid.h"
+
+namespace lm::test {
+
+// A narrow-band grid filled from a function that is 1-Lipschitz (|f(p) - f(q)| <= |p - q|) or a
+// positive multiple `lipschitz` of one: leaves where the band may reach, tiles by the sign elsewhere.
+SdfGrid analyticGrid(const std::function<double(const Vec3&)>& f, const BBox& box, double h,
+                     float bandwidth = kDefaultBandwidth, double lipschitz = 1.0);
+
+}  // namespace lm::test
