@@ -17,6 +17,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "levelmorph/vec.h"
@@ -38,6 +39,11 @@ enum class Occupancy : uint8_t { Vacant, Occupied, Cut };
 struct Block {
   float v[kBlockVoxels];
 };
+
+// Installed physical memory, in bytes (0 when unknown).
+size_t physicalMemoryBytes();
+// Throws lm::Error(source, ...) when `bytes` would not fit in 80% of physical memory.
+void requireMemory(double bytes, const std::string& source, const std::string& what);
 
 class SdfGrid {
  public:

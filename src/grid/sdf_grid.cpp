@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <unistd.h>
 #include <string>
 
 #include "levelmorph/error.h"
@@ -12,6 +14,21 @@ namespace {
 // 4 GiB of block table is ~ 1e9 blocks, i.e. > 8000^3 voxels: far past what the narrow band could hold.
 constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
 }  // namespace
+
+size_t physicalMemoryBytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
+}
+
+void requireMemory(double bytes, const std::string& source, const std::string& what) {
+  const double have = double(physicalMemoryBytes());
+  if (have > 0 && bytes > 0.8 * have) {
+    char msg[256];
+    std::snprintf(msg, sizeof msg, "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser --res or --voxel",
+                  what.c_str(), bytes / (1 << 30), have / (1 << 30));
+    throw Error(source, msg);
+  }
+}
 
 SdfGrid::SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwidth)
     : origin_(origin), h_(h), bandwidth_(bandwidth), background_(float(bandwidth * h)), blocks_(blocks) {

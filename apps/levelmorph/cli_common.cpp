@@ -1,0 +1,80 @@
+#include "cli_common.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "levelmorph/error.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/vdb_io.h"
+#include "levelmorph/vtk_io.h"
+
+namespace lm::cli {
+
+std::string lowerExtension(const std::string& path) {
+  std::string e = std::filesystem::path(path).extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
+}
+
+Solid loadSolid(const std::string& input) {
+  if (isSolidSpec(input)) return parseSolidSpec(input);
+  return Solid::mesh(readMesh(input), input);
+}
+
+SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress) {
+  if (!isSolidSpec(input) && lowerExtension(input) == ".vdb") return readVdb(input);
+  const Solid s = loadSolid(input);
+  try {
+    return rasterise(s, lattice, progress);
+  } catch (const Error& e) {
+    // Name the input the user gave, not the library's generic "mesh".
+    if (e.source() == "mesh") throw Error(input, e.problem());
+    throw;
+  }
+}
+
+void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt) {
+  auto* res = cmd.add_option("--res", opt.resolution, "voxels across the bounding box (default 100, the paper's 1/100)")
+                  ->check(CLI::Range(2, 1 << 20));
+  cmd.add_option("--voxel", opt.voxel, "voxel size in world units (overrides --res)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(res);
+  cmd.add_option("--band", opt.bandwidth, "narrow-band half-width in voxels (default 3)")->check(CLI::Range(1.0, 64.0));
+}
+
+ProgressFn progressPrinter(bool quiet) {
+  if (quiet) return {};
+  const bool tty = isatty(STDERR_FILENO);
+  auto last = std::make_shared<int>(-1);
+  return [tty, last](std::string_view stage, double f) {
+    const int pct = int(f * 100 + 0.5);
+    if (tty) {
+      std::fprintf(stderr, "\r%-10.*s %3d%%", int(stage.size()), stage.data(), pct);
+      if (pct >= 100) std::fputc('\n', stderr);
+      std::fflush(stderr);
+    } else if (pct / 25 != *last / 25 || pct >= 100) {
+      std::fprintf(stderr, "%.*s: %d%%\n", int(stage.size()), stage.data(), pct);
+    }
+    *last = pct >= 100 ? -1 : pct;
+  };
+}
+
+void writeGrid(const std::string& path, const SdfGrid& grid) {
+  const std::string e = lowerExtension(path);
+  if (e == ".vdb") return writeVdb(path, grid);
+  if (e == ".vti") return writeVti(path, grid);
+  throw Error(path, "unknown grid format '" + e + "'; use .vdb or .vti");
+}
+
+void writeSurface(const std::string& path, const TriMesh& mesh) {
+  const std::string e = lowerExtension(path);
+  if (e == ".vtp") return writeVtp(path, mesh);
+  if (e == ".stl" || e == ".obj") return writeMesh(path, mesh);
+  throw Error(path, "unknown surface format '" + e + "'; use .stl, .obj or .vtp");
+}
+
+}  // namespace lm::cli
