@@ -1,0 +1,80 @@
+// Level-set morphing of a source solid A into a target B (Breen & Whitaker, IEEE TVCG 2001; the seed's
+// section 2.2-2.3, eqs. 2-5). The front moves along its normal with speed F = -f_B (our sign: f_B < 0
+// inside B), i.e.  d phi / dt = f_B |grad phi|  -- eq. (4) on the front, where f_T = 0. It expands inside
+// B, contracts outside B and stops on S_B, approaching it exponentially.
+//
+// Two engines compute the same frames:
+//   - Arrival (default): the speed field is static and of one sign on each side of S_B, so every point
+//     changes sides at most once; its arrival time T solves |grad T| |f_B| = 1 from S_A, inward through
+//     A\B and outward through B\A. One fast-marching solve gives every frame:
+//       frame(t) = (A n B) u {x in B\A : T(x) <= t} u {x in A\B : T(x) > t}.
+//   - Pde: narrow-band upwind Hamilton-Jacobi time stepping (HJ-WENO5 or first order in space, TVD-RK3,
+//     RK2 or Euler in time, CFL-limited adaptive step) with periodic re-initialisation (eq. 5).
+#pragma once
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "levelmorph/progress.h"
+#include "levelmorph/rasterise.h"
+#include "levelmorph/sdf_grid.h"
+#include "levelmorph/solid.h"
+
+namespace lm {
+
+enum class MorphEngine { Arrival, Pde };
+enum class FrameSpacing { Time, Volume };  // equal pseudo-time steps, or equal steps of |T xor B| volume
+enum class SpatialScheme { Weno5, FirstOrder };
+enum class TimeScheme { Rk3, Rk2, Euler };
+
+struct PdeOptions {
+  SpatialScheme space = SpatialScheme::Weno5;
+  TimeScheme time = TimeScheme::Rk3;
+  double cfl = 0.5;       // dt = cfl * h / max |F| over the band
+  int reinitEvery = 4;    // steps between re-initialisations (eq. 5)
+};
+
+struct MorphOptions {
+  LatticeOptions lattice;   // resolution over the bounding box of both (placed) shapes
+  int frames = 25;          // K >= 2 saved shapes: frame 0 is A, frame K-1 the converged B
+  MorphEngine engine = MorphEngine::Arrival;
+  FrameSpacing spacing = FrameSpacing::Time;
+  double tolerance = 0.5;   // converged when the front is within this many voxels of S_B
+  double maxTime = 1e9;     // pseudo-time limit
+  int maxSteps = 100000;    // PDE step limit
+  PdeOptions pde;
+  std::optional<Solid> region;  // morph only inside this solid; A is kept outside it
+};
+
+// Per-frame record (the JSON/CSV summary).
+struct FrameRecord {
+  int index = 0;
+  double time = 0;             // pseudo-time
+  double volume = 0, area = 0; // of the extracted surface
+  int64_t genus = 0;
+  bool watertight = false;
+  double similarity = 0;       // M of eq. (3), see docs/ALGORITHMS.md for the sign convention
+  double symmetricDifference = 0;  // volume of (T xor B), voxel count * h^3
+  double maxDistanceVoxels = 0;    // max |f_B| over the frame's extracted vertices, in voxels
+};
+
+struct MorphResult {
+  std::vector<FrameRecord> frames;
+  bool converged = false;
+  double finalTime = 0;
+  int steps = 0;               // PDE steps (0 for the arrival engine)
+  double voxelSize = 0;
+  std::string note;            // why it did not converge, if it did not
+};
+
+// Called once per frame, in order, with the frame's grid (re-initialised narrow band) and its record
+// filled except for the surface statistics, which the sink may compute from the grid it extracts.
+using FrameSink = std::function<void(const SdfGrid& frame, FrameRecord& record)>;
+
+// Morphs A into B. Throws lm::Error when the shapes do not overlap (the method needs a common volume),
+// naming how to place them.
+MorphResult morph(const Solid& a, const Solid& b, const MorphOptions& opt, const FrameSink& sink,
+                  const ProgressFn& progress = {});
+
+}  // namespace lm
