@@ -27,6 +27,18 @@ void rasteriseMesh(const TriMesh& mesh, SdfGrid& lattice, const ProgressFn& prog
 // Any solid; Mesh leaves are rasterised with rasteriseMesh and combined on the grid.
 void rasteriseSolid(const Solid& solid, SdfGrid& lattice, const ProgressFn& progress = {});
 
+// --- CSG on grids (csgUnion / csgIntersect / csgSubtract) ---
+// Combines two grids on the same lattice (origin, voxel size, block dims and bandwidth must match, else
+// lm::Error) sample-wise into `a`: union a = min(a, b), intersection max(a, b), difference max(a, -b).
+// Tiles take part with their value +-background, so the leaves of the result are the union of both leaf
+// sets; the result is compacted. Clamping to the band and float rounding commute with min and max, so
+// combining two rasterised operands gives exactly the raster of their analytic combination.
+enum class GridCsg { Union, Intersect, Subtract };
+void combine(SdfGrid& a, const SdfGrid& b, GridCsg op);
+inline void csgUnion(SdfGrid& a, const SdfGrid& b) { combine(a, b, GridCsg::Union); }
+inline void csgIntersect(SdfGrid& a, const SdfGrid& b) { combine(a, b, GridCsg::Intersect); }
+inline void csgSubtract(SdfGrid& a, const SdfGrid& b) { combine(a, b, GridCsg::Subtract); }
+
 // Convenience: lattice from the solid's bounds, then rasterise.
 SdfGrid rasterise(const TriMesh& mesh, const LatticeOptions& opt = {}, const ProgressFn& progress = {});
 SdfGrid rasterise(const Solid& solid, const LatticeOptions& opt = {}, const ProgressFn& progress = {});
