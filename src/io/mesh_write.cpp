@@ -1,0 +1,113 @@
+// Mesh writers (binary STL, OBJ) and the extension dispatchers.
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <ostream>
+
+#include "io_detail.h"
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/mesh_io.h"
+
+namespace lm {
+
+namespace {
+
+void putLe32(char* p, uint32_t v) {
+  for (int b = 0; b < 4; ++b) p[b] = char((v >> (8 * b)) & 0xff);
+}
+void putFloat(char*& p, double v) {
+  putLe32(p, std::bit_cast<uint32_t>(float(v)));
+  p += 4;
+}
+
+void checkFloatRange(const std::string& path, const TriMesh& mesh) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  for (const Vec3& v : mesh.vertices)
+    if (std::fabs(v.x) > kMax || std::fabs(v.y) > kMax || std::fabs(v.z) > kMax)
+      throw Error(path, "cannot write: a vertex coordinate exceeds the float32 range of binary STL");
+}
+
+// Appends the shortest text that reads back as exactly the same double.
+void appendNumber(std::string& s, double v) {
+  char buf[32];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  s.append(buf, end);
+}
+
+}  // namespace
+
+void writeStl(const std::string& path, const TriMesh& mesh) {
+  io::checkMeshForWrite(path, mesh);
+  checkFloatRange(path, mesh);
+  if (mesh.triangles.size() > std::numeric_limits<uint32_t>::max())
+    throw Error(path, "cannot write: binary STL holds at most 2^32-1 triangles");
+  writeStreamAtomically(path, [&](std::ostream& out) {
+    // Must not start with "solid", or naive readers take the file for ASCII.
+    char header[84];
+    std::memset(header, ' ', 80);
+    const char tag[] = "binary STL written by levelmorph";
+    std::memcpy(header, tag, sizeof tag - 1);
+    putLe32(header + 80, uint32_t(mesh.triangles.size()));
+    out.write(header, sizeof header);
+    char rec[50];
+    for (const auto& t : mesh.triangles) {
+      const Vec3 &a = mesh.vertices[size_t(t[0])], &b = mesh.vertices[size_t(t[1])], &c = mesh.vertices[size_t(t[2])];
+      const Vec3 n = normalize(cross(b - a, c - a));  // zero for degenerate triangles
+      char* p = rec;
+      for (const Vec3* v : {&n, &a, &b, &c})
+        for (int k = 0; k < 3; ++k) putFloat(p, (*v)[k]);
+      p[0] = p[1] = 0;  // attribute byte count
+      out.write(rec, sizeof rec);
+    }
+  });
+}
+
+void writeObj(const std::string& path, const TriMesh& mesh) {
+  io::checkMeshForWrite(path, mesh);
+  writeStreamAtomically(path, [&](std::ostream& out) {
+    std::string buf = "# written by levelmorph\n";
+    auto flushIfBig = [&] {
+      if (buf.size() < (1 << 20)) return;
+      out.write(buf.data(), std::streamsize(buf.size()));
+      buf.clear();
+    };
+    for (const Vec3& v : mesh.vertices) {
+      buf += 'v';
+      for (int k = 0; k < 3; ++k) {
+        buf += ' ';
+        appendNumber(buf, v[k]);
+      }
+      buf += '\n';
+      flushIfBig();
+    }
+    for (const auto& t : mesh.triangles) {
+      buf += 'f';
+      for (int32_t i : t) {
+        buf += ' ';
+        buf += std::to_string(int64_t(i) + 1);
+      }
+      buf += '\n';
+      flushIfBig();
+    }
+    out.write(buf.data(), std::streamsize(buf.size()));
+  });
+}
+
+TriMesh readMesh(const std::string& path) {
+  const std::string ext = io::lowerExtension(path);
+  if (ext == ".stl") return readStl(path);
+  if (ext == ".obj") return readObj(path);
+  throw Error(path, "unknown mesh format " + io::quoted(ext) + "; expected .stl or .obj");
+}
+
+void writeMesh(const std::string& path, const TriMesh& mesh) {
+  const std::string ext = io::lowerExtension(path);
+  if (ext == ".stl") return writeStl(path, mesh);
+  if (ext == ".obj") return writeObj(path, mesh);
+  throw Error(path, "unknown mesh format " + io::quoted(ext) + "; expected .stl or .obj");
+}
+
+}  // namespace lm

@@ -1,0 +1,163 @@
+// VTK XML writers (.vtp surfaces, .vti fields) with raw appended binary data.
+//
+// Appended layout, as VTK's own writers produce with header_type="UInt64": after the '_' marker each
+// array is a little-endian UInt64 byte count followed by the raw bytes; a DataArray's `offset` is the
+// position of its count relative to the byte after '_'.
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cstring>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "io_detail.h"
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/vtk_io.h"
+
+namespace lm {
+
+namespace {
+
+// Raw arrays are written straight from memory; the files declare LittleEndian.
+static_assert(std::endian::native == std::endian::little, "VTK writers assume a little-endian host");
+
+std::string num(double v) {
+  char buf[32];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);  // shortest exact form
+  return std::string(buf, end);
+}
+
+void writeBytes(std::ostream& out, const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); }
+void writeCount(std::ostream& out, uint64_t bytes) { writeBytes(out, &bytes, sizeof bytes); }
+
+constexpr const char* kFileHead = "<?xml version=\"1.0\"?>\n<VTKFile type=\"";
+constexpr const char* kFileAttrs = "\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
+constexpr const char* kAppendedHead = "  <AppendedData encoding=\"raw\">\n   _";
+constexpr const char* kAppendedTail = "\n  </AppendedData>\n</VTKFile>\n";
+
+std::string appendedArray(const std::string& indent, const std::string& type, const std::string& name, int components,
+                          uint64_t offset) {
+  std::string s = indent + "<DataArray type=\"" + type + "\" Name=\"" + name + "\"";
+  if (components > 1) s += " NumberOfComponents=\"" + std::to_string(components) + "\"";
+  return s + " format=\"appended\" offset=\"" + std::to_string(offset) + "\"/>\n";
+}
+
+// One row (fixed j, k) of samples, a block at a time rather than a table lookup per sample.
+void sampleRow(const SdfGrid& g, int j, int k, float* out) {
+  const int bj = j >> kBlockLog2, bk = k >> kBlockLog2, lj = j & (kBlockDim - 1), lk = k & (kBlockDim - 1);
+  for (int bi = 0; bi < g.blockDims().i; ++bi, out += kBlockDim) {
+    const int32_t s = g.slot({bi, bj, bk});
+    if (s < 0) {
+      std::fill(out, out + kBlockDim, s == SdfGrid::kInsideTile ? -g.background() : g.background());
+    } else {
+      for (int x = 0; x < kBlockDim; ++x) out[x] = g.leaf(s).v[localIndex(x, lj, lk)];
+    }
+  }
+}
+
+// Inside flags of one z-slab of samples, x fastest.
+void insideSlab(const SdfGrid& g, int k, std::vector<float>& row, std::vector<uint8_t>& slab) {
+  const Coord d = g.voxelDims();
+  for (int j = 0; j < d.j; ++j) {
+    sampleRow(g, j, k, row.data());
+    for (int i = 0; i < d.i; ++i) slab[size_t(j) * size_t(d.i) + size_t(i)] = row[size_t(i)] < 0.0f;
+  }
+}
+
+void writeSdf(std::ostream& out, const SdfGrid& g) {
+  const Coord d = g.voxelDims();
+  std::vector<float> row(size_t(d.i));
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j) {
+      sampleRow(g, j, k, row.data());
+      writeBytes(out, row.data(), row.size() * sizeof(float));
+    }
+}
+
+// Cell occupancy from the inside flags of its 8 corners, two slabs at a time.
+void writeOccupancy(std::ostream& out, const SdfGrid& g) {
+  const Coord d = g.voxelDims();
+  const size_t plane = size_t(d.i) * size_t(d.j);
+  std::vector<float> row(size_t(d.i));
+  std::vector<uint8_t> lo(plane), hi(plane), cells(size_t(d.i - 1));
+  insideSlab(g, 0, row, lo);
+  for (int k = 0; k + 1 < d.k; ++k) {
+    insideSlab(g, k + 1, row, hi);
+    for (int j = 0; j + 1 < d.j; ++j) {
+      for (int i = 0; i + 1 < d.i; ++i) {
+        const size_t a = size_t(j) * size_t(d.i) + size_t(i), b = a + size_t(d.i);
+        const int in = lo[a] + lo[a + 1] + lo[b] + lo[b + 1] + hi[a] + hi[a + 1] + hi[b] + hi[b + 1];
+        cells[size_t(i)] = uint8_t(in == 0 ? Occupancy::Vacant : in == 8 ? Occupancy::Occupied : Occupancy::Cut);
+      }
+      writeBytes(out, cells.data(), cells.size());
+    }
+    std::swap(lo, hi);
+  }
+}
+
+}  // namespace
+
+void writeVtp(const std::string& path, const TriMesh& mesh) {
+  io::checkMeshForWrite(path, mesh);
+  const uint64_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
+  const uint64_t pointBytes = nv * 3 * sizeof(float), idBytes = nt * 3 * sizeof(int64_t), offBytes = nt * sizeof(int64_t);
+  const uint64_t connOffset = 8 + pointBytes, offOffset = connOffset + 8 + idBytes;
+  std::string xml = std::string(kFileHead) + "PolyData" + kFileAttrs + "  <PolyData>\n" +
+                    "    <Piece NumberOfPoints=\"" + std::to_string(nv) +
+                    "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" +
+                    std::to_string(nt) + "\">\n      <Points>\n" +
+                    appendedArray("        ", "Float32", "Points", 3, 0) + "      </Points>\n      <Polys>\n" +
+                    appendedArray("        ", "Int64", "connectivity", 1, connOffset) +
+                    appendedArray("        ", "Int64", "offsets", 1, offOffset) +
+                    "      </Polys>\n    </Piece>\n  </PolyData>\n" + kAppendedHead;
+  writeStreamAtomically(path, [&](std::ostream& out) {
+    out << xml;
+    writeCount(out, pointBytes);
+    for (const Vec3& v : mesh.vertices) {
+      const float p[3] = {float(v.x), float(v.y), float(v.z)};
+      writeBytes(out, p, sizeof p);
+    }
+    writeCount(out, idBytes);
+    for (const auto& t : mesh.triangles) {
+      const int64_t ids[3] = {t[0], t[1], t[2]};
+      writeBytes(out, ids, sizeof ids);
+    }
+    writeCount(out, offBytes);
+    for (uint64_t n = 1; n <= nt; ++n) {
+      const int64_t end = int64_t(3 * n);  // offsets are the end of each cell in connectivity
+      writeBytes(out, &end, sizeof end);
+    }
+    out << kAppendedTail;
+  });
+}
+
+void writeVti(const std::string& path, const SdfGrid& grid) {
+  if (grid.blockCount() == 0) throw Error(path, "cannot write: the grid is empty");
+  const Coord d = grid.voxelDims();
+  const uint64_t points = uint64_t(d.i) * uint64_t(d.j) * uint64_t(d.k);
+  const uint64_t cells = uint64_t(d.i - 1) * uint64_t(d.j - 1) * uint64_t(d.k - 1);
+  const uint64_t sdfBytes = points * sizeof(float);
+  const std::string extent = "0 " + std::to_string(d.i - 1) + " 0 " + std::to_string(d.j - 1) + " 0 " +
+                             std::to_string(d.k - 1);
+  const Vec3& o = grid.origin();
+  const std::string h = num(grid.voxelSize());
+  std::string xml = std::string(kFileHead) + "ImageData" + kFileAttrs + "  <ImageData WholeExtent=\"" + extent +
+                    "\" Origin=\"" + num(o.x) + " " + num(o.y) + " " + num(o.z) + "\" Spacing=\"" + h + " " + h +
+                    " " + h + "\">\n    <Piece Extent=\"" + extent + "\">\n      <PointData Scalars=\"sdf\">\n" +
+                    appendedArray("        ", "Float32", "sdf", 1, 0) +
+                    "      </PointData>\n      <CellData Scalars=\"occupancy\">\n" +
+                    appendedArray("        ", "UInt8", "occupancy", 1, 8 + sdfBytes) +
+                    "      </CellData>\n    </Piece>\n  </ImageData>\n" + kAppendedHead;
+  writeStreamAtomically(path, [&](std::ostream& out) {
+    out << xml;
+    writeCount(out, sdfBytes);
+    writeSdf(out, grid);
+    writeCount(out, cells);
+    writeOccupancy(out, grid);
+    out << kAppendedTail;
+  });
+}
+
+}  // namespace lm
