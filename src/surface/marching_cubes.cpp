@@ -1,0 +1,417 @@
+// Marching cubes on the blocked SdfGrid. See marching_cubes.h for the contract and mc_table.h for how the
+// case table is derived.
+//
+// Work units. A cell can only be cut if a corner lies in a leaf (tiles hold +-background, beyond |iso|),
+// or if its corners are tiles of both signs. The latter does not happen in a proper narrow band, but it
+// does where an Inside tile touches the domain boundary (outside the domain reads +background) or an
+// Outside tile; to stay watertight on any grid such "exposed" Inside tiles are work units too. A unit is
+// thus a leaf block or an exposed Inside tile; units are ordered by block linear index.
+//
+// Cell q (lowest corner q, corners q .. q+1) belongs to the unit with the smallest block linear index
+// among the blocks holding its corners: the block of q itself when that is a unit, otherwise one of the
+// blocks on q's +1 side. Each unit therefore visits the cells with lowest corner at local coordinates
+// -1 .. 7 on every axis and keeps those it owns; every cell that can be cut is visited exactly once.
+//
+// Vertices. One vertex per crossed lattice edge. An edge is owned by the unit that owns the first of the
+// four cells around it (fixed order) that has an owner; that unit creates the vertex, and every other
+// unit using the edge refers to it by (owner, global edge id).
+//
+// Passes (each parallel over units; nothing depends on the thread count, so the output is byte-identical
+// for any number of threads):
+//  1. count each unit's owned vertices and triangles; a prefix sum in unit order gives every unit its
+//     range of vertex and triangle ids;
+//  2. run the same cell loop again, writing vertices and triangles straight into the output (owned
+//     vertices numbered in emission order); references to other units' vertices are written as negative
+//     codes and listed per unit, and each unit lists the edge ids of its owned vertices that others may
+//     refer to (sorted);
+//  3. replace the negative codes, looking each reference up by binary search in its owner's list.
+// Running the cell loop twice costs less than buffering the output and copying it (the output memory is
+// touched once, and the only intermediate data are the cross-unit references).
+#include "levelmorph/marching_cubes.h"
+
+#include <omp.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <new>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "levelmorph/error.h"
+#include "mc_table.h"
+
+namespace lm {
+
+namespace {
+
+constexpr int kN = kBlockDim + 2;  // samples per axis of a block's neighbourhood: local -1 .. 8
+constexpr int kSy = kN, kSz = kN * kN;
+constexpr int kSamples = kN * kN * kN;
+constexpr int sampleIndex(int x, int y, int z) { return ((z + 1) * kN + (y + 1)) * kN + (x + 1); }
+constexpr int kAxisStride[3] = {1, kSy, kSz};
+constexpr int cornerOffset(int c) { return (c & 1) + ((c >> 1) & 1) * kSy + ((c >> 2) & 1) * kSz; }
+
+// Cross-unit data of the units processed by one thread, appended unit after unit.
+struct Arena {
+  std::vector<std::pair<int64_t, int32_t>> keys;  // (global edge id, global vertex id), sorted per unit
+  std::vector<std::pair<int32_t, int64_t>> refs;  // (owner unit, global edge id)
+};
+
+struct UnitOut {
+  int32_t arena = -1;
+  int64_t nv = 0, nt = 0;  // owned vertices and triangles (pass 1)
+  size_t k0 = 0, nk = 0, r0 = 0, nr = 0;  // key and reference ranges in the arena (pass 2)
+};
+
+// The output arrays are large and about to be written in full: ask for transparent huge pages where the
+// system offers them on request (Linux, THP "madvise" mode), which spares one page fault per 4 KiB.
+// Purely a performance hint; failure is ignored.
+void adviseHugePages(void* p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
+  if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+  (void)p, (void)bytes;
+#endif
+}
+
+struct Scratch {
+  float val[kSamples];
+  int32_t code[kSamples * 3];    // per local edge (sample * 3 + axis): vertex code, valid if stamp matches
+  uint32_t stamp[kSamples * 3];
+  uint32_t generation = 0;
+  Scratch() { std::memset(stamp, 0, sizeof stamp); }
+};
+
+class Extractor {
+ public:
+  Extractor(const SdfGrid& g, float iso) : g_(g), iso_(iso), table_(mc::Table::get()) {
+    dims_ = g.voxelDims();
+    bdims_ = g.blockDims();
+    ext_[0] = int64_t(dims_.i) + 2, ext_[1] = int64_t(dims_.j) + 2, ext_[2] = int64_t(dims_.k) + 2;
+    findUnits();
+  }
+
+  TriMesh run() {
+    const int32_t units = int32_t(units_.size());
+    std::vector<UnitOut> outs(static_cast<size_t>(units));
+
+    // Pass 1: count.
+#pragma omp parallel
+    {
+      Scratch* s = new Scratch;  // ~30 KB per thread
+#pragma omp for schedule(dynamic, 8)
+      for (int32_t u = 0; u < units; ++u) processUnit<false>(u, *s, outs[size_t(u)], nullptr, nullptr, nullptr, 0);
+      delete s;
+    }
+    std::vector<int64_t> vbase(size_t(units) + 1, 0), tbase(size_t(units) + 1, 0);
+    for (int32_t u = 0; u < units; ++u) {
+      vbase[size_t(u) + 1] = vbase[size_t(u)] + outs[size_t(u)].nv;
+      tbase[size_t(u) + 1] = tbase[size_t(u)] + outs[size_t(u)].nt;
+    }
+    if (vbase.back() > std::numeric_limits<int32_t>::max())
+      throw Error("surface extraction", "the mesh would have more than 2^31 vertices; use a coarser grid");
+    TriMesh mesh;
+    mesh.vertices.reserve(size_t(vbase.back()));
+    mesh.triangles.reserve(size_t(tbase.back()));
+    adviseHugePages(mesh.vertices.data(), mesh.vertices.capacity() * sizeof(Vec3));
+    adviseHugePages(mesh.triangles.data(), mesh.triangles.capacity() * sizeof(mesh.triangles[0]));
+    mesh.vertices.resize(size_t(vbase.back()));
+    mesh.triangles.resize(size_t(tbase.back()));
+
+    std::vector<Arena> arenas(static_cast<size_t>(omp_get_max_threads()));
+    std::atomic<bool> broken{false}, outOfMemory{false};
+#pragma omp parallel
+    {
+      const int tid = omp_get_thread_num();
+      Scratch* s = new Scratch;
+      Arena& arena = arenas[size_t(tid)];
+      // Pass 2: write vertices and triangles, list keys and references.
+#pragma omp for schedule(dynamic, 8)
+      for (int32_t u = 0; u < units; ++u) {
+        UnitOut& o = outs[size_t(u)];
+        const int64_t nv = o.nv, nt = o.nt;
+        o.arena = tid;
+        if (nt == 0) continue;  // no cut cell (most leaves away from the surface)
+        try {
+          processUnit<true>(u, *s, o, &arena, mesh.vertices.data() + vbase[size_t(u)],
+                            mesh.triangles.data() + tbase[size_t(u)], vbase[size_t(u)]);
+        } catch (const std::bad_alloc&) {
+          outOfMemory = true;
+        }
+        if (o.nv != nv || o.nt != nt) broken = true;
+      }
+      // Pass 3: resolve references (outs and arenas are read-only from here on).
+      std::vector<int32_t> resolved;
+#pragma omp for schedule(dynamic, 16)
+      for (int32_t u = 0; u < units; ++u) {
+        const UnitOut& o = outs[size_t(u)];
+        if (o.nr == 0 || outOfMemory) continue;
+        const Arena& a = arenas[size_t(o.arena)];
+        try {
+          resolved.resize(o.nr);
+        } catch (const std::bad_alloc&) {
+          outOfMemory = true;
+          continue;
+        }
+        for (size_t r = 0; r < o.nr; ++r) {
+          const auto [owner, edge] = a.refs[o.r0 + r];
+          const UnitOut& w = outs[size_t(owner)];
+          const auto* first = arenas[size_t(w.arena)].keys.data() + w.k0;
+          const auto* last = first + w.nk;
+          const auto* it = std::lower_bound(first, last, std::pair<int64_t, int32_t>{edge, INT32_MIN});
+          if (it == last || it->first != edge) {
+            broken = true;
+            resolved[r] = 0;
+          } else {
+            resolved[r] = it->second;
+          }
+        }
+        auto* tri = mesh.triangles.data() + tbase[size_t(u)];
+        for (int64_t t = 0; t < o.nt; ++t)
+          for (int32_t& v : tri[t])
+            if (v < 0) v = resolved[size_t(-v - 1)];
+      }
+      delete s;
+    }
+    if (outOfMemory) throw std::bad_alloc();
+    if (broken) throw Error("surface extraction", "internal error: inconsistent vertex ownership");
+    return mesh;
+  }
+
+ private:
+  bool blockInDomain(int bx, int by, int bz) const {
+    return bx >= 0 && by >= 0 && bz >= 0 && bx < bdims_.i && by < bdims_.j && bz < bdims_.k;
+  }
+  int32_t slotAt(int bx, int by, int bz) const {
+    return blockInDomain(bx, by, bz) ? g_.slot(Coord{bx, by, bz}) : SdfGrid::kOutsideTile;
+  }
+  int32_t unitAt(int bx, int by, int bz) const {
+    return blockInDomain(bx, by, bz) ? unitOf_[size_t(g_.blockLinear(Coord{bx, by, bz}))] : -1;
+  }
+
+  // Units: all leaves, plus the Inside tiles with an Outside tile or the domain's exterior among their
+  // 26 neighbours. unitOf_ maps a block's linear index to its unit (or -1).
+  void findUnits() {
+    const int64_t nb = int64_t(g_.blockCount());
+    std::vector<uint8_t> isUnit(size_t(nb), 0);
+#pragma omp parallel for schedule(static, 4096)
+    for (int64_t n = 0; n < nb; ++n) {
+      const int32_t sl = g_.slotLinear(n);
+      if (sl >= 0) {
+        isUnit[size_t(n)] = 1;
+      } else if (sl == SdfGrid::kInsideTile) {
+        const Coord b = g_.blockCoord(n);
+        bool exposed = false;
+        for (int m = 0; m < 27 && !exposed; ++m)
+          exposed = slotAt(b.i + m % 3 - 1, b.j + (m / 3) % 3 - 1, b.k + m / 9 - 1) == SdfGrid::kOutsideTile;
+        isUnit[size_t(n)] = exposed;
+      }
+    }
+    unitOf_.assign(size_t(nb), -1);
+    for (int64_t n = 0; n < nb; ++n)
+      if (isUnit[size_t(n)]) {
+        unitOf_[size_t(n)] = int32_t(units_.size());
+        units_.push_back(n);
+      }
+  }
+
+  // The unit that processes the cell with lowest corner q (global sample coordinates), or -1 if none of
+  // its corners lies in a unit.
+  int32_t cellOwner(int qx, int qy, int qz) const {
+    const int bx = qx >> kBlockLog2, by = qy >> kBlockLog2, bz = qz >> kBlockLog2;  // floor (C++20)
+    constexpr int m7 = kBlockDim - 1;
+    const int spill = ((qx & m7) == m7) | (((qy & m7) == m7) << 1) | (((qz & m7) == m7) << 2);
+    for (int m = 0; m < 8; ++m) {  // increasing block linear index
+      if (m & ~spill) continue;
+      int32_t s = unitAt(bx + (m & 1), by + ((m >> 1) & 1), bz + ((m >> 2) & 1));
+      if (s >= 0) return s;
+    }
+    return -1;
+  }
+
+  // The unit that creates the vertex of the edge from global sample p along axis a.
+  int32_t edgeOwner(int px, int py, int pz, int a) const {
+    const auto perp = mc::perpAxes(a);
+    for (int d = 0; d < 4; ++d) {
+      int q[3] = {px, py, pz};
+      q[perp[0]] -= d & 1;
+      q[perp[1]] -= d >> 1;
+      int32_t s = cellOwner(q[0], q[1], q[2]);
+      if (s >= 0) return s;
+    }
+    return -1;
+  }
+
+  int64_t edgeId(int gx, int gy, int gz, int a) const {
+    return (((int64_t(gz) + 1) * ext_[1] + (gy + 1)) * ext_[0] + (gx + 1)) * 3 + a;
+  }
+
+  void gather(const Coord& b, Scratch& s) const {
+    // Per axis: which neighbour block (-1, 0, +1) and which local index each of the 10 positions reads.
+    const float bg = g_.background();
+    const float* ptr[27];
+    float tile[27];
+    for (int n = 0; n < 27; ++n) {
+      int dx = n % 3 - 1, dy = (n / 3) % 3 - 1, dz = n / 9 - 1;
+      int32_t sl = slotAt(b.i + dx, b.j + dy, b.k + dz);
+      ptr[n] = sl >= 0 ? g_.leaf(sl).v : nullptr;
+      tile[n] = sl == SdfGrid::kInsideTile ? -bg : bg;
+    }
+    for (int z = -1; z <= kBlockDim; ++z) {
+      const int nz = z < 0 ? 0 : (z < kBlockDim ? 1 : 2), lz = z & (kBlockDim - 1);
+      for (int y = -1; y <= kBlockDim; ++y) {
+        const int ny = y < 0 ? 0 : (y < kBlockDim ? 1 : 2), ly = y & (kBlockDim - 1);
+        float* row = s.val + sampleIndex(-1, y, z);
+        const int n0 = nz * 9 + ny * 3;
+        // x = -1 from the -x neighbour, 0..7 from the centre column, 8 from the +x neighbour.
+        row[0] = ptr[n0] ? ptr[n0][localIndex(kBlockDim - 1, ly, lz)] : tile[n0];
+        if (ptr[n0 + 1]) {
+          std::memcpy(row + 1, ptr[n0 + 1] + localIndex(0, ly, lz), kBlockDim * sizeof(float));
+        } else {
+          std::fill(row + 1, row + 1 + kBlockDim, tile[n0 + 1]);
+        }
+        row[kBlockDim + 1] = ptr[n0 + 2] ? ptr[n0 + 2][localIndex(0, ly, lz)] : tile[n0 + 2];
+      }
+    }
+  }
+
+  // Emit = false: count the unit's owned vertices and triangles into uo.nv, uo.nt.
+  // Emit = true: write them to verts (ids vertexBase + n) and tris; record keys and references in arena.
+  template <bool Emit>
+  void processUnit(int32_t unit, Scratch& s, UnitOut& uo, Arena* arena, Vec3* verts, std::array<int32_t, 3>* tris,
+                   int64_t vertexBase) const {
+    const Coord b = g_.blockCoord(units_[size_t(unit)]);
+    int64_t nv = 0, nt = 0;
+    if constexpr (Emit) uo.k0 = arena->keys.size(), uo.r0 = arena->refs.size();
+    gather(b, s);
+
+    // Inside bits, one 10-bit mask per row of samples (bit x + 1 for local x = -1 .. 8).
+    uint16_t rows[kN][kN];  // [z + 1][y + 1]
+    uint16_t any = 0, all = 0x3ff;
+    for (int zy = 0; zy < kN * kN; ++zy) {
+      const float* v = s.val + zy * kN;
+      uint16_t m = 0;
+      for (int x = 0; x < kN; ++x) m |= uint16_t((v[x] < iso_) << x);
+      rows[zy / kN][zy % kN] = m;
+      any |= m;
+      all &= m;
+    }
+    if (any != 0 && all != 0x3ff) {
+      if (++s.generation == 0) {  // wrapped: clear the stamps once every 2^32 units
+        std::memset(s.stamp, 0, sizeof s.stamp);
+        s.generation = 1;
+      }
+      const uint32_t gen = s.generation;
+      const int ox = b.i * kBlockDim, oy = b.j * kBlockDim, oz = b.k * kBlockDim;
+      const double isoD = iso_;
+
+      for (int z = -1; z < kBlockDim; ++z)
+        for (int y = -1; y < kBlockDim; ++y) {
+          const unsigned m00 = rows[z + 1][y + 1], m10 = rows[z + 1][y + 2];
+          const unsigned m01 = rows[z + 2][y + 1], m11 = rows[z + 2][y + 2];
+          // Cells x = -1 .. 7 (bit x + 1) with corners on both sides.
+          const unsigned in4 = m00 & m10 & m01 & m11, out4 = ~(m00 | m10 | m01 | m11);
+          unsigned cut = ~((in4 & (in4 >> 1)) | (out4 & (out4 >> 1))) & 0x1ffu;
+          while (cut) {
+            const int bit = __builtin_ctz(cut);
+            cut &= cut - 1;
+            const int x = bit - 1;
+            const int config = int(((m00 >> bit) & 3) | (((m10 >> bit) & 3) << 2) | (((m01 >> bit) & 3) << 4) |
+                                   (((m11 >> bit) & 3) << 6));
+            if ((x | y | z) < 0 && cellOwner(ox + x, oy + y, oz + z) != unit) continue;
+            const int si = sampleIndex(x, y, z);
+
+            int faceBits = 0;
+            if (const int amb = table_.ambiguousFaces(config)) {
+              for (int f = 0; f < 6; ++f) {
+                if (!((amb >> f) & 1)) continue;
+                // Asymptotic decider on the face's own samples, read in canonical order.
+                const double a00 = double(s.val[si + cornerOffset(mc::faceCorner(f, 0))]) - isoD;
+                const double a10 = double(s.val[si + cornerOffset(mc::faceCorner(f, 1))]) - isoD;
+                const double a01 = double(s.val[si + cornerOffset(mc::faceCorner(f, 2))]) - isoD;
+                const double a11 = double(s.val[si + cornerOffset(mc::faceCorner(f, 3))]) - isoD;
+                const double num = a00 * a11 - a10 * a01;  // saddle value = num / (a00 + a11 - a10 - a01)
+                // The denominator has the sign of a00 (the diagonal 00-11 shares a sign), so the saddle is
+                // inside (< 0: the inside corners are connected) iff num has the opposite sign to a00.
+                const bool connected = a00 < 0 ? num > 0 : num < 0;
+                if (connected) faceBits |= 1 << f;
+              }
+            }
+            const mc::Case& c = table_.lookup(config, faceBits);
+            for (int k = 0; k < c.triangles * 3; ++k) {
+              const int e = c.edge[k];
+              const int a = mc::edgeAxis(e), c0 = mc::edgeCorner0(e);
+              const int s0 = si + cornerOffset(c0);
+              const int key = s0 * 3 + a;
+              if (s.stamp[key] != gen) {
+                s.stamp[key] = gen;
+                const int px = x + (c0 & 1), py = y + ((c0 >> 1) & 1), pz = z + ((c0 >> 2) & 1);
+                const bool local = unsigned(px) < unsigned(kBlockDim) && unsigned(py) < unsigned(kBlockDim) &&
+                                   unsigned(pz) < unsigned(kBlockDim);
+                const int gx = ox + px, gy = oy + py, gz = oz + pz;
+                int32_t owner = local ? unit : edgeOwner(gx, gy, gz, a);
+                if (owner < 0) owner = unit;  // cannot happen: this very cell is around the edge
+                if constexpr (!Emit) {
+                  nv += owner == unit;
+                } else if (owner == unit) {
+                  // v0 and v1 straddle iso (one < iso <= other), so v1 != v0 and t lies in [0, 1]; a NaN
+                  // sample (counted as outside) puts the vertex at the edge's midpoint.
+                  const float v0 = s.val[s0], v1 = s.val[s0 + kAxisStride[a]];
+                  double t = (isoD - double(v0)) / (double(v1) - double(v0));
+                  t = t >= 0.0 ? (t <= 1.0 ? t : 1.0) : (t < 0.0 ? 0.0 : 0.5);
+                  Vec3 idx{double(gx), double(gy), double(gz)};
+                  idx[a] += t;
+                  verts[nv] = g_.worldOf(idx);
+                  const int32_t id = int32_t(vertexBase + nv++);
+                  s.code[key] = id;
+                  // Other units can only use this edge if a cell around it is not this unit's own.
+                  const auto perp = mc::perpAxes(a);
+                  const int pl[3] = {px, py, pz};
+                  if (pl[perp[0]] == 0 || pl[perp[1]] == 0 || !local) arena->keys.push_back({edgeId(gx, gy, gz, a), id});
+                } else {
+                  arena->refs.push_back({owner, edgeId(gx, gy, gz, a)});
+                  s.code[key] = -int32_t(arena->refs.size() - uo.r0);
+                }
+              }
+              if constexpr (Emit) tris[nt + k / 3][size_t(k % 3)] = s.code[key];
+            }
+            nt += c.triangles;
+          }
+        }
+    }
+    uo.nv = nv, uo.nt = nt;
+    if constexpr (Emit) {
+      uo.nk = arena->keys.size() - uo.k0, uo.nr = arena->refs.size() - uo.r0;
+      std::sort(arena->keys.begin() + ptrdiff_t(uo.k0), arena->keys.end());
+    }
+  }
+
+  const SdfGrid& g_;
+  const float iso_;
+  const mc::Table& table_;
+  Coord dims_, bdims_;
+  int64_t ext_[3];
+  std::vector<int64_t> units_;   // block linear index of each unit, ascending
+  std::vector<int32_t> unitOf_;  // [blockCount] unit index or -1
+};
+
+}  // namespace
+
+TriMesh extractSurface(const SdfGrid& grid, float iso) {
+  if (!std::isfinite(iso) || !(std::fabs(iso) < grid.background()))
+    throw Error("iso", "iso value " + std::to_string(iso) + " must lie strictly inside the narrow band (|iso| < " +
+                           std::to_string(grid.background()) + ")");
+  if (grid.blockCount() == 0) return {};
+  return Extractor(grid, iso).run();
+}
+
+}  // namespace lm

@@ -1,0 +1,186 @@
+// Mesh checks on small hand-made meshes whose answers are known exactly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "levelmorph/error.h"
+#include "levelmorph/mesh_check.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+TriMesh tetrahedron() {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};  // CCW from outside
+  return m;
+}
+
+// A torus of nu x nv quads (each split in two), closed and outward: genus 1.
+TriMesh quadTorus(int nu, int nv, double R, double r) {
+  TriMesh m;
+  for (int u = 0; u < nu; ++u)
+    for (int v = 0; v < nv; ++v) {
+      double a = 2 * std::numbers::pi * u / nu, b = 2 * std::numbers::pi * v / nv;
+      m.vertices.push_back({(R + r * std::cos(b)) * std::cos(a), (R + r * std::cos(b)) * std::sin(a), r * std::sin(b)});
+    }
+  auto id = [&](int u, int v) { return int32_t((u % nu) * nv + (v % nv)); };
+  for (int u = 0; u < nu; ++u)
+    for (int v = 0; v < nv; ++v) {
+      m.triangles.push_back({id(u, v), id(u + 1, v), id(u + 1, v + 1)});
+      m.triangles.push_back({id(u, v), id(u + 1, v + 1), id(u, v + 1)});
+    }
+  return m;
+}
+
+TEST(MeshCheck, EmptyMesh) {
+  MeshStats s = analyse(TriMesh{});
+  EXPECT_EQ(s.triangles, 0u);
+  EXPECT_EQ(s.shells, 0u);
+  EXPECT_FALSE(s.watertight());
+}
+
+TEST(MeshCheck, SingleTriangleHasThreeBoundaryEdges) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}};
+  MeshStats s = analyse(m);
+  EXPECT_EQ(s.boundaryEdges, 3u);
+  EXPECT_EQ(s.nonManifoldEdges, 0u);
+  EXPECT_EQ(s.inconsistentEdges, 0u);
+  EXPECT_EQ(s.shells, 1u);
+  EXPECT_EQ(s.eulerCharacteristic, 1);  // 3 - 3 + 1
+  EXPECT_FALSE(s.watertight());
+  EXPECT_DOUBLE_EQ(s.area, 0.5);  // exact in binary; DOUBLE_EQ allows 4 ulps
+  EXPECT_EQ(s.degenerateTriangles, 0u);
+}
+
+TEST(MeshCheck, TetrahedronIsClosedGenusZeroWithExactVolume) {
+  MeshStats s = analyse(tetrahedron());
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.shells, 1u);
+  EXPECT_EQ(s.eulerCharacteristic, 2);
+  EXPECT_EQ(s.genus, 0);
+  // All intermediate products are multiples of 1/8: exact, so only the final /6 rounds (4-ulp compare).
+  EXPECT_DOUBLE_EQ(s.volume, 1.0 / 6.0);
+  EXPECT_NEAR(s.area, 1.5 + std::sqrt(3.0) / 2, 1e-14);  // three right triangles + one equilateral
+  EXPECT_EQ(s.bounds.lo, Vec3(0, 0, 0));
+  EXPECT_EQ(s.bounds.hi, Vec3(1, 1, 1));
+}
+
+TEST(MeshCheck, InvertedTetrahedronHasNegativeVolume) {
+  TriMesh m = tetrahedron();
+  for (auto& t : m.triangles) std::swap(t[1], t[2]);
+  MeshStats s = analyse(m);
+  EXPECT_TRUE(s.oriented());  // consistently inward is still consistent
+  EXPECT_DOUBLE_EQ(s.volume, -1.0 / 6.0);
+}
+
+TEST(MeshCheck, TwoDisjointCubesAreTwoShells) {
+  TriMesh m = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  m.append(test::boxMesh({2, 0, 0}, {3, 2, 1}));
+  MeshStats s = analyse(m);
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.shells, 2u);
+  EXPECT_EQ(s.eulerCharacteristic, 4);
+  EXPECT_EQ(s.genus, 0);
+  EXPECT_NEAR(s.volume, 3.0, 1e-12);  // 1 + 2, integer corners: exact up to the final division
+  EXPECT_NEAR(s.area, 6.0 + 10.0, 1e-12);  // 6 + 2 * (2 + 2 + 1)
+}
+
+TEST(MeshCheck, FlippedTriangleMakesInconsistentEdges) {
+  TriMesh m = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  std::swap(m.triangles[3][1], m.triangles[3][2]);
+  MeshStats s = analyse(m);
+  EXPECT_TRUE(s.watertight());  // still closed and manifold
+  EXPECT_FALSE(s.oriented());
+  EXPECT_EQ(s.inconsistentEdges, 3u);  // each edge of the flipped triangle
+}
+
+TEST(MeshCheck, ThreeTrianglesOnOneEdgeAreNonManifold) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  MeshStats s = analyse(m);
+  EXPECT_EQ(s.nonManifoldEdges, 1u);
+  EXPECT_EQ(s.boundaryEdges, 6u);
+  EXPECT_EQ(s.shells, 1u);
+  EXPECT_FALSE(s.watertight());
+}
+
+TEST(MeshCheck, TorusHasGenusOne) {
+  MeshStats s = analyse(quadTorus(24, 12, 1.0, 0.3));
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.shells, 1u);
+  EXPECT_EQ(s.eulerCharacteristic, 0);
+  EXPECT_EQ(s.genus, 1);
+  // Polyhedral torus: volume below 2 pi^2 R r^2 by a few percent at this coarse tessellation.
+  EXPECT_GT(s.volume, 0.9 * 2 * std::numbers::pi * std::numbers::pi * 0.09);
+  EXPECT_LT(s.volume, 2 * std::numbers::pi * std::numbers::pi * 0.09);
+}
+
+TEST(MeshCheck, UvSphereFromSupport) {
+  MeshStats s = analyse(test::uvSphere(1.0, {5, 5, 5}, 2000));
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.genus, 0);
+  // Inscribed polyhedron with ~2000 triangles: volume within 2% of 4/3 pi (measured ~0.6% low).
+  EXPECT_NEAR(s.volume, 4.0 / 3.0 * std::numbers::pi, 0.02 * 4.0 / 3.0 * std::numbers::pi);
+}
+
+TEST(MeshCheck, DegenerateTriangles) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 0, 3}, {0, 1, 3}};  // collinear, repeated index, fine
+  MeshStats s = analyse(m);
+  EXPECT_EQ(s.degenerateTriangles, 2u);
+}
+
+TEST(MeshCheck, OutOfRangeIndexThrows) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.triangles = {{0, 1, 3}};
+  EXPECT_THROW(analyse(m), Error);
+  EXPECT_THROW(weld(m), Error);
+}
+
+TEST(MeshCheck, WeldTriangleSoupOfCube) {
+  TriMesh box = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  TriMesh soup;
+  for (auto t : box.triangles) {
+    auto base = int32_t(soup.vertices.size());
+    for (int k = 0; k < 3; ++k) soup.vertices.push_back(box.vertices[size_t(t[size_t(k)])]);
+    soup.triangles.push_back({base, base + 1, base + 2});
+  }
+  soup.vertices.push_back({7, 7, 7});  // unreferenced: dropped
+  EXPECT_EQ(analyse(soup).boundaryEdges, 36u);
+  TriMesh w = weld(soup);
+  EXPECT_EQ(w.vertexCount(), 8u);
+  EXPECT_EQ(w.triangleCount(), 12u);
+  MeshStats s = analyse(w);
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.genus, 0);
+  EXPECT_DOUBLE_EQ(s.volume, 1.0);
+  // Welding an already welded mesh changes nothing but possibly the vertex order; twice is idempotent.
+  TriMesh w2 = weld(w);
+  EXPECT_EQ(w2.vertices, w.vertices);
+  EXPECT_EQ(w2.triangles, w.triangles);
+}
+
+TEST(MeshCheck, WeldIsExact) {
+  TriMesh m;
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1e-300, 0, 0}, {-0.0, 0, 0}};
+  m.triangles = {{0, 1, 2}, {3, 1, 2}, {4, 1, 2}};
+  TriMesh w = weld(m);
+  EXPECT_EQ(w.vertexCount(), 4u);  // 1e-300 is a different position; -0.0 == 0.0
+  EXPECT_EQ(w.triangles[2], w.triangles[0]);
+}
+
+}  // namespace
+}  // namespace lm
