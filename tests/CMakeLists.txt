@@ -6,7 +6,7 @@ include(GoogleTest)
 # Each test folder links only the layers it exercises, so a layer under construction cannot block others.
 set(lm_links_geometry lm_geometry lm_levelset lm_surface)
 set(lm_links_grid lm_grid)
-set(lm_links_levelset lm_levelset lm_geometry)
+set(lm_links_levelset lm_levelset lm_surface lm_geometry)
 set(lm_links_surface lm_surface lm_levelset lm_geometry)
 set(lm_links_io lm_io lm_vdb)
 set(lm_links_cli levelmorph_core)

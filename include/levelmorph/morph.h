@@ -68,8 +68,11 @@ struct MorphResult {
   std::string note;            // why it did not converge, if it did not
 };
 
-// Called once per frame, in order, with the frame's grid (re-initialised narrow band) and its record
-// filled except for the surface statistics, which the sink may compute from the grid it extracts.
+// Called once per frame, in order, with the frame's grid and its record filled except for the surface
+// statistics, which the sink may compute from the grid it extracts. The grid's zero level set is the
+// frame; its values are a distance to first order near the zero set (the PDE engine re-initialises
+// them; the arrival engine gives (T - t) |f_B|). Call reinitialise() on a copy where a signed distance
+// is needed across the whole band (OpenVDB output, a frame that becomes a new morph source).
 using FrameSink = std::function<void(const SdfGrid& frame, FrameRecord& record)>;
 
 // Morphs A into B. Throws lm::Error when the shapes do not overlap (the method needs a common volume),

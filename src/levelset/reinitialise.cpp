@@ -74,37 +74,56 @@ float godunov(float a, float b, float c) {
   return (s + std::sqrt(s * s - 3 * (a * a + b * b + c * c - 1))) / 3;
 }
 
-// Marks the blocks to keep: those with interface samples and their 26 neighbours.
+bool isInterface(const float* p, int c) {
+  const bool in = p[c] < 0;
+  constexpr int sy = kPadded<1>, sz = kPadded<1> * kPadded<1>;
+  return (p[c - 1] < 0) != in || (p[c + 1] < 0) != in || (p[c - sy] < 0) != in || (p[c + sy] < 0) != in ||
+         (p[c - sz] < 0) != in || (p[c + sz] < 0) != in;
+}
+
+// Blocks the new band needs: those with interface samples, and the neighbours that samples within
+// (bandwidth + 1) voxels of an interface sample reach into.
 std::vector<int64_t> bandBlocks(const SdfGrid& g) {
-  std::vector<char> hasInterface(g.leafCount(), 0);
+  const int reach = int(std::floor(g.bandwidth())) + 1;
+  std::vector<uint32_t> need(g.leafCount(), 0);  // bit (dz+1)*9 + (dy+1)*3 + (dx+1): neighbour needed
 #pragma omp parallel for schedule(static)
   for (int64_t s = 0; s < int64_t(g.leafCount()); ++s) {
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
     gatherHalo<1>(g, int32_t(s), p);
-    for (int z = 0; z < kBlockDim && !hasInterface[size_t(s)]; ++z)
+    bool lo[3] = {}, hi[3] = {}, any = false;
+    for (int z = 0; z < kBlockDim; ++z)
       for (int y = 0; y < kBlockDim; ++y)
         for (int x = 0; x < kBlockDim; ++x) {
-          const int c = padIndex<1>(x, y, z);
-          const bool in = p[c] < 0;
-          if ((p[c - 1] < 0) != in || (p[c + 1] < 0) != in || (p[c - kPadded<1>] < 0) != in ||
-              (p[c + kPadded<1>] < 0) != in || (p[c - kPadded<1> * kPadded<1>] < 0) != in ||
-              (p[c + kPadded<1> * kPadded<1>] < 0) != in) {
-            hasInterface[size_t(s)] = 1;
-            break;
+          if (!isInterface(p, padIndex<1>(x, y, z))) continue;
+          any = true;
+          const int c[3] = {x, y, z};
+          for (int a = 0; a < 3; ++a) {
+            lo[a] |= c[a] < reach;
+            hi[a] |= c[a] >= kBlockDim - reach;
           }
         }
-  }
-  std::vector<char> keep(g.blockCount(), 0);
-  const Coord nb = g.blockDims();
-  for (size_t s = 0; s < g.leafCount(); ++s) {
-    if (!hasInterface[s]) continue;
-    const Coord b = g.leafBlock(int32_t(s));
+    if (!any) continue;
+    uint32_t mask = 0;
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const Coord n{b.i + dx, b.j + dy, b.k + dz};
-          if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k) keep[size_t(g.blockLinear(n))] = 1;
+          const int d[3] = {dx, dy, dz};
+          bool ok = true;
+          for (int a = 0; a < 3; ++a) ok &= d[a] == 0 || (d[a] < 0 ? lo[a] : hi[a]);
+          if (ok) mask |= 1u << ((dz + 1) * 9 + (dy + 1) * 3 + (dx + 1));
         }
+    need[size_t(s)] = mask;
+  }
+  std::vector<uint8_t> keep(g.blockCount(), 0);
+  const Coord nb = g.blockDims();
+  for (size_t s = 0; s < g.leafCount(); ++s) {
+    if (!need[s]) continue;
+    const Coord b = g.leafBlock(int32_t(s));
+    for (int bit = 0; bit < 27; ++bit) {
+      if (!(need[s] >> bit & 1)) continue;
+      const Coord n{b.i + bit % 3 - 1, b.j + (bit / 3) % 3 - 1, b.k + bit / 9 - 1};
+      if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k) keep[size_t(g.blockLinear(n))] = 1;
+    }
   }
   std::vector<int64_t> out;
   for (size_t l = 0; l < keep.size(); ++l)
@@ -129,23 +148,34 @@ void reinitialise(SdfGrid& g) {
       for (int y = 0; y < kBlockDim; ++y)
         for (int x = 0; x < kBlockDim; ++x) {
           const int c = padIndex<1>(x, y, z), l = localIndex(x, y, z);
-          const bool in = p[c] < 0;
-          const bool iface = (p[c - 1] < 0) != in || (p[c + 1] < 0) != in || (p[c - kPadded<1>] < 0) != in ||
-                             (p[c + kPadded<1>] < 0) != in || (p[c - kPadded<1> * kPadded<1>] < 0) != in ||
-                             (p[c + kPadded<1> * kPadded<1>] < 0) != in;
+          const bool iface = isInterface(p, c);
           fixed[size_t(s)][size_t(l)] = iface;
           dist[size_t(s)].v[l] = iface ? interfaceDistance(p, c, g.background()) : kInf;
         }
   }
-  // Jacobi sweeps until nothing changes (bounded by the band's causal depth).
+  // Jacobi sweeps until nothing changes (bounded by the band's causal depth). Only blocks that changed,
+  // or touch one that did, are swept again.
   next = dist;
+  std::vector<uint8_t> active(size_t(nl), 1), changed(size_t(nl), 0);
+  std::vector<int32_t> neighbours(size_t(nl) * 6, -1);
+  for (int64_t s = 0; s < nl; ++s) {
+    const Coord b = g.leafBlock(int32_t(s));
+    for (int a = 0; a < 3; ++a)
+      for (int d = -1; d <= 1; d += 2) {
+        Coord n = b;
+        n[a] += d;
+        if (n[a] >= 0 && n[a] < g.blockDims()[a]) neighbours[size_t(s) * 6 + size_t(a * 2 + (d > 0))] = g.slot(n);
+      }
+  }
   const int maxSweeps = int(std::ceil(2 * band)) + 4;
   for (int sweep = 0; sweep < maxSweeps; ++sweep) {
-    int changed = 0;
-#pragma omp parallel for schedule(static) reduction(| : changed)
+#pragma omp parallel for schedule(dynamic, 8)
     for (int64_t s = 0; s < nl; ++s) {
+      changed[size_t(s)] = 0;
+      if (!active[size_t(s)]) continue;
       float p[kPadded<1> * kPadded<1> * kPadded<1>];
       gatherHalo<1>(g, g.leafBlock(int32_t(s)), [&](int32_t t) { return dist[size_t(t)].v; }, kInf, kInf, p);
+      bool any = false;
       for (int z = 0; z < kBlockDim; ++z)
         for (int y = 0; y < kBlockDim; ++y)
           for (int x = 0; x < kBlockDim; ++x) {
@@ -155,12 +185,26 @@ void reinitialise(SdfGrid& g) {
                                     std::min(p[c - kPadded<1> * kPadded<1>], p[c + kPadded<1> * kPadded<1>]));
             // Beyond the band the value is only clamped, so stop propagating there.
             const float nd = d > band ? (p[c] == kInf ? band + 1 : p[c]) : std::min(d, p[c]);
-            if (nd != p[c]) changed = 1;
+            // Converged to float noise: stop re-sweeping this block (values still take the smaller one).
+            any |= p[c] - nd > 1e-5f;
             next[size_t(s)].v[l] = nd;
           }
+      changed[size_t(s)] = any;
     }
     std::swap(dist, next);
-    if (!changed) break;
+    bool anyChange = false;
+    for (int64_t s = 0; s < nl; ++s) {
+      bool act = changed[size_t(s)];
+      for (int n = 0; n < 6 && !act; ++n) {
+        const int32_t t = neighbours[size_t(s) * 6 + size_t(n)];
+        act = t >= 0 && changed[size_t(t)];
+      }
+      active[size_t(s)] = act;
+      anyChange |= changed[size_t(s)];
+      // A block skipped this sweep must carry its values into the other buffer too.
+      if (!changed[size_t(s)]) next[size_t(s)] = dist[size_t(s)];
+    }
+    if (!anyChange) break;
   }
   const float h = float(g.voxelSize()), bg = g.background();
 #pragma omp parallel for schedule(static)

@@ -1,0 +1,212 @@
+// morph(): lattice, rasterisation of A and B, the overlap check, an engine, frame times, frame records.
+#include "levelmorph/morph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "levelmorph/error.h"
+#include "levelmorph/reinitialise.h"
+#include "morph_arrival.h"
+#include "morph_metrics.h"
+#include "morph_pde.h"
+
+namespace lm {
+
+namespace {
+
+void validate(const MorphOptions& opt) {
+  if (opt.frames < 2) throw Error("--frames", "need at least 2 frames (the source and the target)");
+  if (!(opt.tolerance > 0)) throw Error("--tolerance", "must be a positive number of voxels");
+  if (!(opt.maxTime > 0)) throw Error("--max-time", "must be positive");
+  if (opt.maxSteps < 1) throw Error("--max-steps", "must be at least 1");
+  if (!(opt.pde.cfl > 0 && opt.pde.cfl <= 1)) throw Error("--cfl", "must be in (0, 1]");
+  if (opt.pde.reinitEvery < 1) throw Error("--reinit-every", "must be at least 1");
+}
+
+// True if some sample lies inside both A and B.
+bool overlap(const SdfGrid& a, const SdfGrid& b) {
+  for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
+    const int32_t sa = a.slotLinear(l), sb = b.slotLinear(l);
+    if (sa == SdfGrid::kInsideTile && sb == SdfGrid::kInsideTile) return true;
+    if (sa == SdfGrid::kOutsideTile || sb == SdfGrid::kOutsideTile) continue;
+    const Coord c = a.blockCoord(l);
+    for (int n = 0; n < kBlockVoxels; ++n) {
+      const Coord s{c.i * kBlockDim + (n & 7), c.j * kBlockDim + ((n >> 3) & 7), c.k * kBlockDim + (n >> 6)};
+      if (a.value(s) < 0 && b.value(s) < 0) return true;
+    }
+  }
+  return false;
+}
+
+[[noreturn]] void noOverlap(const Solid& a, const Solid& b) {
+  const Vec3 d = a.bounds().center() - b.bounds().center();
+  char msg[320];
+  std::snprintf(msg, sizeof msg,
+                "source and target do not overlap, and Breen-Whitaker morphing needs a common volume; place them "
+                "so they intersect, e.g. --place-target %.4g,%.4g,%.4g moves the target's centre onto the source's",
+                d.x, d.y, d.z);
+  throw Error("morph", msg);
+}
+
+// Frame times: equal pseudo-time steps, or equal steps of the remaining symmetric-difference volume
+// given the sorted arrival times of all changing samples (inf for never).
+std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const std::vector<float>& sortedTimes) {
+  const int k = opt.frames;
+  std::vector<double> t(static_cast<size_t>(k));
+  for (int n = 0; n < k; ++n) t[size_t(n)] = tEnd * n / (k - 1);
+  if (opt.spacing == FrameSpacing::Time || sortedTimes.empty()) return t;
+  // remaining(t) = #{T > t}; the n-th frame removes n/(k-1) of what changes by tEnd.
+  const auto changed = size_t(std::upper_bound(sortedTimes.begin(), sortedTimes.end(), float(tEnd)) - sortedTimes.begin());
+  for (int n = 1; n < k - 1; ++n) {
+    const size_t idx = std::min(changed, size_t(std::ceil(double(changed) * n / (k - 1))));
+    t[size_t(n)] = idx == 0 ? 0.0 : std::min(tEnd, double(sortedTimes[idx - 1]));
+  }
+  return t;
+}
+
+MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
+                       const FrameSink& sink, const ProgressFn& report) {
+  MorphResult res;
+  const detail::ArrivalSolution sol = detail::solveArrival(ga, target, region);
+  if (report) report("morph", 0.3);
+  const double h = ga.voxelSize(), tol = opt.tolerance * h;
+  // Converged once the front is within the tolerance of S_B everywhere. Beyond a sample x the front
+  // approaches S_B exponentially (speed = distance, d delta/dt = -delta), so it reaches distance tol
+  // at T(x) + ln(|f_B(x)| / tol); the latest such time over the samples is the end of the morph.
+  double tEnd = 0;
+  size_t stuck = 0;
+  std::vector<float> times;
+  for (size_t n = 0; n < sol.blocks.size(); ++n) {
+    const float* fb = target.block(sol.blocks[n]);
+    for (int s = 0; s < kBlockVoxels; ++s) {
+      if (sol.cls[n][size_t(s)] != detail::kGrows && sol.cls[n][size_t(s)] != detail::kShrinks) continue;
+      const float T = sol.time[n].v[s];
+      times.push_back(T);
+      const double dist = std::fabs(double(fb[s]));
+      if (dist < tol) continue;
+      if (T == std::numeric_limits<float>::infinity())
+        ++stuck;
+      else
+        tEnd = std::max(tEnd, double(T) + std::log(dist / tol));
+    }
+  }
+  std::sort(times.begin(), times.end());
+  res.converged = stuck == 0 && tEnd <= opt.maxTime;
+  if (stuck > 0) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg,
+                  "%zu samples (%.4g volume) of the target cannot be reached from the source through the target",
+                  stuck, double(stuck) * h * h * h);
+    res.note = msg;
+  } else if (tEnd > opt.maxTime) {
+    res.note = "stopped at the time limit before reaching the target";
+  }
+  // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
+  // the frame itself and go on by the same exponential law until its surface is within the tolerance.
+  for (int tries = 0; tries < 8 && res.converged; ++tries) {
+    FrameRecord probe;
+    detail::measureFrame(detail::arrivalFrame(ga, target, sol, tEnd), target, probe);
+    if (probe.maxDistanceVoxels <= opt.tolerance) break;
+    tEnd += std::log(probe.maxDistanceVoxels / opt.tolerance) + 1e-3;
+    if (tries == 7 || tEnd > opt.maxTime) {
+      res.converged = false;
+      res.note = "the front did not get within the tolerance of the target";
+    }
+  }
+  tEnd = std::min(tEnd, opt.maxTime);
+  res.finalTime = tEnd;
+  const std::vector<double> ts = frameTimes(opt, tEnd, times);
+  for (size_t n = 0; n < ts.size(); ++n) {
+    // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;
+    // sinks that need a distance field away from it (OpenVDB output, new parents) re-initialise.
+    SdfGrid frame = n == 0 ? ga : detail::arrivalFrame(ga, target, sol, ts[n]);
+    FrameRecord rec;
+    rec.index = int(n);
+    rec.time = ts[n];
+    detail::measureFrame(frame, target, rec);
+    if (sink) sink(frame, rec);
+    res.frames.push_back(rec);
+    if (report) report("morph", 0.3 + 0.7 * double(n + 1) / double(ts.size()));
+  }
+  return res;
+}
+
+MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
+                   const FrameSink& sink, const ProgressFn& report) {
+  MorphResult res;
+  // Pass 1: run to convergence, one step at a time, recording the remaining difference volume.
+  detail::PdeMorpher probe(ga, target, opt.pde, region);
+  std::vector<std::pair<double, double>> history;  // (time, symmetric difference)
+  auto remaining = [&](const SdfGrid& phi) {
+    FrameRecord r;
+    detail::measureFrame(phi, target, r);
+    return r.symmetricDifference;
+  };
+  history.push_back({0.0, remaining(ga)});
+  while (probe.frontDistanceVoxels() > opt.tolerance && probe.steps() < opt.maxSteps && probe.time() < opt.maxTime) {
+    probe.advance(opt.maxTime, opt.tolerance, probe.steps() + 1);
+    if (opt.spacing == FrameSpacing::Volume) history.push_back({probe.time(), remaining(probe.phi())});
+    if (report) report("morph", 0.5 * std::min(1.0, double(probe.steps()) / 400.0));
+  }
+  res.converged = probe.frontDistanceVoxels() <= opt.tolerance;
+  if (!res.converged) res.note = "stopped at the step or time limit before reaching the target";
+  res.finalTime = probe.time();
+  std::vector<double> ts(static_cast<size_t>(opt.frames));
+  for (int n = 0; n < opt.frames; ++n) ts[size_t(n)] = res.finalTime * n / (opt.frames - 1);
+  if (opt.spacing == FrameSpacing::Volume && history.size() > 1) {
+    const double v0 = history.front().second, v1 = history.back().second;
+    for (int n = 1; n < opt.frames - 1; ++n) {
+      const double want = v0 - (v0 - v1) * n / (opt.frames - 1);
+      auto it = std::find_if(history.begin(), history.end(), [&](auto& p) { return p.second <= want; });
+      if (it == history.begin() || it == history.end()) continue;
+      const auto& [t0, w0] = *(it - 1);
+      const auto& [t1, w1] = *it;
+      ts[size_t(n)] = w0 == w1 ? t1 : t0 + (t1 - t0) * (w0 - want) / (w0 - w1);
+    }
+  }
+  // Pass 2: run again from A, stopping exactly at each frame time.
+  detail::PdeMorpher run(ga, target, opt.pde, region);
+  for (size_t n = 0; n < ts.size(); ++n) {
+    if (n > 0) run.advance(ts[n], 0.0, opt.maxSteps);
+    SdfGrid frame = run.phi();
+    if (n > 0) reinitialise(frame);
+    FrameRecord rec;
+    rec.index = int(n);
+    rec.time = run.time();
+    detail::measureFrame(frame, target, rec);
+    if (sink) sink(frame, rec);
+    res.frames.push_back(rec);
+    if (report) report("morph", 0.5 + 0.5 * double(n + 1) / double(ts.size()));
+  }
+  res.steps = run.steps();
+  return res;
+}
+
+}  // namespace
+
+MorphResult morph(const Solid& a, const Solid& b, const MorphOptions& opt, const FrameSink& sink,
+                  const ProgressFn& progress) {
+  validate(opt);
+  BBox box = a.bounds();
+  box.add(b.bounds());
+  const SdfGrid lattice = makeLattice(box, opt.lattice);
+  SdfGrid ga = lattice;
+  rasteriseSolid(a, ga);
+  TargetField target(b, lattice);
+  std::optional<SdfGrid> region;
+  if (opt.region) {
+    region = lattice;
+    rasteriseSolid(*opt.region, *region);
+  }
+  if (progress) progress("morph", 0.05);
+  if (!overlap(ga, target.grid())) noOverlap(a, b);
+  MorphResult res = opt.engine == MorphEngine::Arrival
+                        ? runArrival(ga, target, region ? &*region : nullptr, opt, sink, progress)
+                        : runPde(ga, target, region ? &*region : nullptr, opt, sink, progress);
+  res.voxelSize = ga.voxelSize();
+  return res;
+}
+
+}  // namespace lm

@@ -1,0 +1,205 @@
+// Arrival-time morphing. With F = -f_B static, the front expands inside B and contracts outside it and
+// never crosses S_B (F = 0 there), so each sample of A xor B changes side exactly once, at the time T the
+// front reaches it: T = 0 on S_A and |grad T| = 1 / |f_B| (the level-set equation with a one-signed
+// static speed is equivalent to this Eikonal equation; Osher & Sethian 1988, Sethian 1996). Samples where
+// A and B agree never change. Parts of B\A not connected to A through B are never reached (T = inf),
+// exactly as the time-stepping front never reaches them.
+#include "morph_arrival.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+namespace lm::detail {
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Blocks where the signs of A and B can differ, and a one-block margin (the frames' narrow band).
+std::vector<int64_t> changingBlocks(const SdfGrid& a, const SdfGrid& b) {
+  // bit 1: A and B may differ in this block; bit 2: keep it (it or a neighbour has bit 1).
+  std::vector<uint8_t> mark(a.blockCount(), 0);
+  for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
+    const int32_t sa = a.slotLinear(l), sb = b.slotLinear(l);
+    if (sa >= 0 || sb >= 0 || sa != sb) mark[size_t(l)] = 1;
+  }
+  const Coord nb = a.blockDims();
+  for (int64_t l = 0; l < int64_t(mark.size()); ++l) {
+    if (!(mark[size_t(l)] & 1)) continue;
+    const Coord c = a.blockCoord(l);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Coord n{c.i + dx, c.j + dy, c.k + dz};
+          if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k) mark[size_t(a.blockLinear(n))] |= 2;
+        }
+  }
+  std::vector<int64_t> out;
+  for (size_t l = 0; l < mark.size(); ++l)
+    if (mark[l] & 2) out.push_back(int64_t(l));
+  return out;
+}
+
+// Upwind update in the variable U = e^{-T}. Near S_B the speed |f_B| goes to zero and T ~ -ln(distance)
+// is singular, so a first-order update of T is badly wrong there; U is linear in the distance to a
+// planar S_B and |grad U| = U / F (F = |f_B| in voxels) discretises exactly in that case. Given the
+// upwind neighbours' U (largest first), solves sum_k (U_k - U)^2 = U^2 / F^2 with as many axes as are
+// upwind of the result (Godunov), via the cancellation-free root U = Q / (S + sqrt(S^2 - A Q)).
+double solveU(double u[3], double speed) {
+  std::sort(u, u + 3, std::greater<double>());
+  if (u[0] <= 0) return 0;
+  const double inv2 = 1 / (speed * speed);
+  double best = u[0] / (1 + 1 / speed);  // one axis
+  double sum = u[0], sq = u[0] * u[0];
+  for (int k = 2; k <= 3; ++k) {
+    if (!(u[k - 1] > best)) break;  // the next axis is not upwind of the current solution
+    sum += u[k - 1];
+    sq += u[k - 1] * u[k - 1];
+    const double a = k - inv2, disc = sum * sum - a * sq;
+    if (disc < 0) break;
+    best = sq / (sum + std::sqrt(disc));
+  }
+  return best;
+}
+
+struct Lattice {
+  const SdfGrid& g;
+  const ArrivalSolution& sol;
+  Coord dims;
+  // Sample id (position in sol.blocks * 512 + local) of ijk, or -1 outside the solved blocks.
+  int64_t id(const Coord& c) const {
+    if (c.i < 0 || c.j < 0 || c.k < 0 || c.i >= dims.i || c.j >= dims.j || c.k >= dims.k) return -1;
+    const int32_t n = sol.index[size_t(g.blockLinear({c.i >> kBlockLog2, c.j >> kBlockLog2, c.k >> kBlockLog2}))];
+    if (n < 0) return -1;
+    constexpr int m = kBlockDim - 1;
+    return int64_t(n) * kBlockVoxels + localIndex(c.i & m, c.j & m, c.k & m);
+  }
+  Coord coord(int64_t id) const {
+    const Coord b = g.blockCoord(sol.blocks[size_t(id / kBlockVoxels)]);
+    const int l = int(id % kBlockVoxels);
+    return {b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
+  }
+};
+
+const Coord kAxis[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+
+}  // namespace
+
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
+  ArrivalSolution sol;
+  sol.blocks = changingBlocks(a, target.grid());
+  target.ensure(sol.blocks);
+  sol.index.assign(a.blockCount(), -1);
+  for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
+  const size_t nb = sol.blocks.size();
+  sol.time.resize(nb);
+  sol.cls.resize(nb);
+  const Lattice lat{a, sol, a.voxelDims()};
+  const double h = a.voxelSize();
+
+  // Classify samples, and seed those next to S_A with T = (distance to S_A) / (speed).
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < int64_t(nb); ++n) {
+    const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
+    for (int l = 0; l < kBlockVoxels; ++l) {
+      const Coord c{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
+      const float fa = a.value(c), fb = target.at(c);
+      const bool inA = fa < 0, inB = fb < 0;
+      const bool free = inA != inB && (!region || region->value(c) < 0) && fb != 0;
+      sol.cls[size_t(n)][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
+      sol.time[size_t(n)].v[l] = kInf;
+      if (!free) continue;
+      bool nextToSA = false;
+      for (int ax = 0; ax < 3 && !nextToSA; ++ax)
+        nextToSA = (a.value(c + kAxis[ax]) < 0) != inA || (a.value(c - kAxis[ax]) < 0) != inA;
+      // Front at S_A, a distance |fa| away, moving at a speed that grows linearly with the distance to
+      // S_B: it needs ln(1 + |fa| / |fb|) to get here (|fa| / |fb| to first order).
+      if (nextToSA) sol.time[size_t(n)].v[l] = float(std::log1p(std::fabs(fa) / std::fabs(fb)));
+    }
+  }
+
+  // Fast marching in order of arrival; ties broken by sample id, so the order is deterministic.
+  using Entry = std::pair<float, int64_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
+  std::vector<uint8_t> done(nb * kBlockVoxels, 0);
+  auto T = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
+  auto cls = [&](int64_t id) { return sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)]; };
+  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id) {
+    if (cls(id) == kGrows || cls(id) == kShrinks) ++sol.changing;
+    if (T(id) < kInf) heap.push({T(id), id});
+  }
+  while (!heap.empty()) {
+    const auto [t, id] = heap.top();
+    heap.pop();
+    if (done[size_t(id)] || t > T(id)) continue;
+    done[size_t(id)] = 1;
+    const Coord c = lat.coord(id);
+    const uint8_t k = cls(id);
+    for (int ax = 0; ax < 3; ++ax)
+      for (int s = -1; s <= 1; s += 2) {
+        const Coord nc = s < 0 ? c - kAxis[ax] : c + kAxis[ax];
+        const int64_t nid = lat.id(nc);
+        if (nid < 0 || done[size_t(nid)] || cls(nid) != k) continue;
+        // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
+        double u[3];
+        for (int bx = 0; bx < 3; ++bx) {
+          float m = kInf;
+          for (int sb = -1; sb <= 1; sb += 2) {
+            const int64_t q = lat.id(sb < 0 ? nc - kAxis[bx] : nc + kAxis[bx]);
+            if (q >= 0 && done[size_t(q)] && cls(q) == k) m = std::min(m, T(q));
+          }
+          u[bx] = m == kInf ? 0.0 : std::exp(-double(m));
+        }
+        const double speed = std::fabs(double(target.at(nc))) / h;  // voxels per unit time
+        const double un = solveU(u, speed);
+        const float cand = un > 0 ? float(-std::log(un)) : kInf;
+        if (cand < T(nid)) {
+          T(nid) = cand;
+          heap.push({cand, nid});
+        }
+      }
+  }
+  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id)
+    if ((cls(id) == kGrows || cls(id) == kShrinks) && T(id) == kInf) ++sol.unreachable;
+  return sol;
+}
+
+SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t) {
+  SdfGrid f = a;
+  std::vector<int64_t> leaves = sol.blocks;
+  for (size_t s = 0; s < a.leafCount(); ++s) leaves.push_back(a.leafLinear(int32_t(s)));
+  std::sort(leaves.begin(), leaves.end());
+  leaves.erase(std::unique(leaves.begin(), leaves.end()), leaves.end());
+  f.setLeaves(leaves);
+  const float bg = f.background();
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < int64_t(sol.blocks.size()); ++n) {
+    const int64_t l = sol.blocks[size_t(n)];
+    float* v = f.leaf(f.slotLinear(l)).v;
+    const float* fb = target.block(l);
+    for (int s = 0; s < kBlockVoxels; ++s) {
+      const uint8_t k = sol.cls[size_t(n)][size_t(s)];
+      const float T = sol.time[size_t(n)].v[s];
+      if (k == kFixed) {
+        // A n B <= frame <= A u B, so where A and B agree the frame's distance is bounded by theirs:
+        // take the union's distance outside and the intersection's inside. Next to S_B this is what
+        // lets the frame's surface close onto the target instead of staying pinned to S_A's values.
+        v[s] = v[s] < 0 ? std::max(v[s], fb[s]) : std::min(v[s], fb[s]);
+        v[s] = std::clamp(v[s], -bg, bg);
+        continue;
+      }
+      if (k == kFrozen || T == kInf) continue;  // keeps A's value
+      // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
+      // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
+      // from the front at time t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
+      const double togo = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb[s]));
+      const double d = k == kGrows ? togo : -togo;
+      v[s] = float(std::clamp(d, -double(bg), double(bg)));
+    }
+  }
+  return f;
+}
+
+}  // namespace lm::detail

@@ -1,0 +1,30 @@
+// The arrival-time engine of the morph (see morph.h). Internal to lm_levelset.
+#pragma once
+#include <array>
+#include <vector>
+
+#include "levelmorph/sdf_grid.h"
+#include "levelmorph/target_field.h"
+
+namespace lm::detail {
+
+// Which side a sample starts on and which way it changes. Fixed: A and B agree there. Frozen: they
+// disagree, but the sample lies outside the morph region (or exactly on S_B), so it keeps A's side.
+enum SampleClass : uint8_t { kFixed = 0, kGrows = 1, kShrinks = 2, kFrozen = 3 };
+
+struct ArrivalSolution {
+  std::vector<int64_t> blocks;                       // blocks where A and B may differ (+ 1-block margin), sorted
+  std::vector<int32_t> index;                        // [grid blockCount] position in `blocks`, or -1
+  std::vector<Block> time;                           // arrival time per sample; +inf: never (or fixed)
+  std::vector<std::array<uint8_t, kBlockVoxels>> cls;  // SampleClass per sample
+  size_t changing = 0, unreachable = 0;              // samples of B xor A, and those the front never reaches
+};
+
+// Solves |grad T| |f_B| = 1 from S_A by fast marching (first-order upwind), through the samples where
+// A and B disagree. `region` (optional, same lattice): only samples with region < 0 may change.
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region);
+
+// The frame at pseudo-time t as a (not yet re-initialised) field on A's lattice.
+SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t);
+
+}  // namespace lm::detail

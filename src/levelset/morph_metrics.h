@@ -1,0 +1,16 @@
+// Per-frame measures of how far a morph frame is from the target (internal to lm_levelset).
+#pragma once
+#include "levelmorph/morph.h"
+#include "levelmorph/target_field.h"
+
+namespace lm::detail {
+
+// Fills record.symmetricDifference (|T xor B| by sample count * h^3), record.similarity
+// (M = integral over T xor B of |f_B|, see docs/ALGORITHMS.md) and record.maxDistanceVoxels (max |f_B|
+// over the zero crossings of the frame on lattice edges, which are the marching-cubes vertices).
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record);
+
+// Blocks where frame and target may differ (leaves of either, or tiles of different sign).
+std::vector<int64_t> differingBlocks(const SdfGrid& frame, const SdfGrid& target);
+
+}  // namespace lm::detail
