@@ -51,8 +51,11 @@ lm_layer(lm_io src/io lm_grid)
 # OpenVDB is heavy to compile against: keep it to one small library.
 lm_layer(lm_vdb src/io/vdb lm_grid OpenVDB::openvdb)
 
+# Workflows over the kernel (morph to a folder, ...): what the CLI and the scripting layers call.
+lm_layer(lm_workflow src/workflow lm_levelset lm_surface lm_io lm_vdb nlohmann_json::nlohmann_json)
+
 add_library(levelmorph_core INTERFACE)
-target_link_libraries(levelmorph_core INTERFACE lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
+target_link_libraries(levelmorph_core INTERFACE lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
 
 add_subdirectory(apps/levelmorph)
 

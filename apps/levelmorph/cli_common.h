@@ -31,5 +31,6 @@ std::string lowerExtension(const std::string& path);
 void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);
 void addInfo(CLI::App& app);
+void addMorph(CLI::App& app);
 
 }  // namespace lm::cli

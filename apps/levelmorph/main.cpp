@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   lm::cli::addVoxelize(app);
   lm::cli::addExtract(app);
   lm::cli::addInfo(app);
+  lm::cli::addMorph(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <algorithm>
 #include <ostream>
+#include <vector>
 
 #include "io_detail.h"
 #include "levelmorph/atomic_file.h"
@@ -52,15 +54,22 @@ void writeStl(const std::string& path, const TriMesh& mesh) {
     std::memcpy(header, tag, sizeof tag - 1);
     putLe32(header + 80, uint32_t(mesh.triangles.size()));
     out.write(header, sizeof header);
-    char rec[50];
-    for (const auto& t : mesh.triangles) {
-      const Vec3 &a = mesh.vertices[size_t(t[0])], &b = mesh.vertices[size_t(t[1])], &c = mesh.vertices[size_t(t[2])];
-      const Vec3 n = normalize(cross(b - a, c - a));  // zero for degenerate triangles
-      char* p = rec;
-      for (const Vec3* v : {&n, &a, &b, &c})
-        for (int k = 0; k < 3; ++k) putFloat(p, (*v)[k]);
-      p[0] = p[1] = 0;  // attribute byte count
-      out.write(rec, sizeof rec);
+    // Records are assembled in chunks: one stream call per 50-byte record costs more than the encoding.
+    constexpr size_t kChunk = 4096;
+    std::vector<char> buf(kChunk * 50);
+    for (size_t first = 0; first < mesh.triangles.size(); first += kChunk) {
+      const size_t count = std::min(kChunk, mesh.triangles.size() - first);
+      char* p = buf.data();
+      for (size_t n = first; n < first + count; ++n) {
+        const auto& t = mesh.triangles[n];
+        const Vec3 &a = mesh.vertices[size_t(t[0])], &b = mesh.vertices[size_t(t[1])], &c = mesh.vertices[size_t(t[2])];
+        const Vec3 nrm = normalize(cross(b - a, c - a));  // zero for degenerate triangles
+        for (const Vec3* v : {&nrm, &a, &b, &c})
+          for (int k = 0; k < 3; ++k) putFloat(p, (*v)[k]);
+        p[0] = p[1] = 0;  // attribute byte count
+        p += 2;
+      }
+      out.write(buf.data(), std::streamsize(count * 50));
     }
   });
 }

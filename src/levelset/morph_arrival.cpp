@@ -11,6 +11,8 @@
 #include <limits>
 #include <queue>
 
+#include "levelmorph/block_halo.h"
+
 namespace lm::detail {
 
 namespace {
@@ -99,25 +101,31 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   const Lattice lat{a, sol, a.voxelDims()};
   const double h = a.voxelSize();
 
-  // Classify samples, and seed those next to S_A with T = (distance to S_A) / (speed).
+  // Classify samples, and seed those next to S_A with the time the front needs to get there.
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
-    for (int l = 0; l < kBlockVoxels; ++l) {
-      const Coord c{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
-      const float fa = a.value(c), fb = target.at(c);
-      const bool inA = fa < 0, inB = fb < 0;
-      const bool free = inA != inB && (!region || region->value(c) < 0) && fb != 0;
-      sol.cls[size_t(n)][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
-      sol.time[size_t(n)].v[l] = kInf;
-      if (!free) continue;
-      bool nextToSA = false;
-      for (int ax = 0; ax < 3 && !nextToSA; ++ax)
-        nextToSA = (a.value(c + kAxis[ax]) < 0) != inA || (a.value(c - kAxis[ax]) < 0) != inA;
-      // Front at S_A, a distance |fa| away, moving at a speed that grows linearly with the distance to
-      // S_B: it needs ln(1 + |fa| / |fb|) to get here (|fa| / |fb| to first order).
-      if (nextToSA) sol.time[size_t(n)].v[l] = float(std::log1p(std::fabs(fa) / std::fabs(fb)));
-    }
+    float p[kPadded<1> * kPadded<1> * kPadded<1>];
+    gatherHalo<1>(a, b, [&](int32_t t) { return a.leaf(t).v; }, a.background(), -a.background(), p, Edge::Clamp);
+    const float* fbBlock = target.block(sol.blocks[size_t(n)]);
+    for (int z = 0; z < kBlockDim; ++z)
+      for (int y = 0; y < kBlockDim; ++y)
+        for (int x = 0; x < kBlockDim; ++x) {
+          const int c = padIndex<1>(x, y, z), l = localIndex(x, y, z);
+          const float fa = p[c], fb = fbBlock[l];
+          const bool inA = fa < 0, inB = fb < 0;
+          const Coord g{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
+          const bool free = inA != inB && (!region || region->value(g) < 0) && fb != 0;
+          sol.cls[size_t(n)][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
+          sol.time[size_t(n)].v[l] = kInf;
+          if (!free) continue;
+          constexpr int sy = kPadded<1>, sz = kPadded<1> * kPadded<1>;
+          const bool nextToSA = (p[c - 1] < 0) != inA || (p[c + 1] < 0) != inA || (p[c - sy] < 0) != inA ||
+                                (p[c + sy] < 0) != inA || (p[c - sz] < 0) != inA || (p[c + sz] < 0) != inA;
+          // Front at S_A, a distance |fa| away, moving at a speed that grows linearly with the distance
+          // to S_B: it needs ln(1 + |fa| / |fb|) to get here (|fa| / |fb| to first order).
+          if (nextToSA) sol.time[size_t(n)].v[l] = float(std::log1p(std::fabs(fa) / std::fabs(fb)));
+        }
   }
 
   // Fast marching in order of arrival; ties broken by sample id, so the order is deterministic.
@@ -199,6 +207,7 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
       v[s] = float(std::clamp(d, -double(bg), double(bg)));
     }
   }
+  f.compact();  // most of the changing region lies beyond the band of this frame
   return f;
 }
 

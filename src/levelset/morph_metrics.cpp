@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "levelmorph/block_halo.h"
+
 namespace lm::detail {
 
 std::vector<int64_t> differingBlocks(const SdfGrid& f, const SdfGrid& b) {
@@ -13,6 +15,20 @@ std::vector<int64_t> differingBlocks(const SdfGrid& f, const SdfGrid& b) {
   }
   return out;
 }
+
+namespace {
+// True when block b and its +x, +y, +z neighbours are tiles of one sign (or outside the domain).
+bool tileOnly(const SdfGrid& g, const Coord& b) {
+  const int32_t s = g.slot(b);
+  if (s >= 0) return false;
+  for (int a = 0; a < 3; ++a) {
+    Coord n = b;
+    n[a] += 1;
+    if (n[a] < g.blockDims()[a] && g.slot(n) != s) return false;
+  }
+  return true;
+}
+}  // namespace
 
 void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
   const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
@@ -35,27 +51,55 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
   // thread count.
   std::vector<int64_t> differ(blocks.size(), 0);
   std::vector<double> weighted(blocks.size(), 0.0), worst(blocks.size(), 0.0);
-  const Coord axis[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const Coord dims = frame.voxelDims();
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(blocks.size()); ++n) {
     const Coord b = frame.blockCoord(blocks[size_t(n)]);
-    for (int l = 0; l < kBlockVoxels; ++l) {
-      const Coord c{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
-      const float v = frame.value(c), fb = target.at(c);
-      if ((v < 0) != (fb < 0)) {
-        ++differ[size_t(n)];
-        weighted[size_t(n)] += std::fabs(double(fb));
+    const float* fb = target.block(blocks[size_t(n)]);
+    if (tileOnly(frame, b)) {  // no crossing can touch this block's +x/+y/+z edges: count signs only
+      const bool in = frame.slot(b) == SdfGrid::kInsideTile;
+      int64_t diff = 0;
+      double wsum = 0;
+      for (int l = 0; l < kBlockVoxels; ++l) {
+        const bool d = in != (fb[l] < 0);
+        diff += d;
+        wsum += d ? std::fabs(double(fb[l])) : 0.0;
       }
-      for (const Coord& ax : axis) {
-        const Coord d = c + ax;
-        if (!frame.inDomain(d)) continue;
-        const float w = frame.value(d);
-        if ((v < 0) == (w < 0)) continue;
-        const double theta = double(v) / (double(v) - double(w));
-        const double fx = (1 - theta) * fb + theta * target.at(d);
-        worst[size_t(n)] = std::max(worst[size_t(n)], std::fabs(fx) / h);
-      }
+      differ[size_t(n)] = diff;
+      weighted[size_t(n)] = wsum;
+      continue;
     }
+    float p[kPadded<1> * kPadded<1> * kPadded<1>];
+    gatherHalo<1>(frame, b, [&](int32_t t) { return frame.leaf(t).v; }, frame.background(), -frame.background(), p);
+    int64_t diff = 0;
+    double wsum = 0, far = 0;
+    for (int l = 0; l < kBlockVoxels; ++l) {
+      const float v = p[padIndex<1>(l & 7, (l >> 3) & 7, l >> 6)];
+      const bool d = (v < 0) != (fb[l] < 0);
+      diff += d;
+      wsum += d ? std::fabs(double(fb[l])) : 0.0;
+    }
+    // Zero crossings on the +x, +y, +z lattice edges of each sample (the marching-cubes vertices).
+    const int step[3] = {1, kPadded<1>, kPadded<1> * kPadded<1>};
+    for (int z = 0; z < kBlockDim; ++z)
+      for (int y = 0; y < kBlockDim; ++y)
+        for (int x = 0; x < kBlockDim; ++x) {
+          const int c = padIndex<1>(x, y, z);
+          const float v = p[c];
+          for (int a = 0; a < 3; ++a) {
+            const float w = p[c + step[a]];
+            if ((v < 0) == (w < 0)) continue;
+            Coord d{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
+            d[a] += 1;
+            if (d[a] >= dims[a]) continue;
+            const double theta = double(v) / (double(v) - double(w));
+            const double fx = (1 - theta) * fb[localIndex(x, y, z)] + theta * target.at(d);
+            far = std::max(far, std::fabs(fx) / h);
+          }
+        }
+    differ[size_t(n)] = diff;
+    weighted[size_t(n)] = wsum;
+    worst[size_t(n)] = far;
   }
   int64_t count = 0;
   double sum = 0, far = 0;

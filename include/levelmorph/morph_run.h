@@ -1,0 +1,27 @@
+// A morph written to a folder: what `levelmorph morph` does, and what the scripting layers call.
+//
+//   DIR/frames/frame_000.stl ...      every frame as binary STL (and .vtp, and .vdb on request)
+//   DIR/morph.pvd                     ParaView collection: open it to play the morph as an animation
+//   DIR/summary.json, summary.csv     per frame: time, volume, area, genus, M, |T xor B|, distance to B
+//
+// The folder is built under DIR.partial and renamed to DIR only when complete, so an interrupted run
+// never leaves a folder that looks finished.
+#pragma once
+#include <string>
+
+#include "levelmorph/morph.h"
+
+namespace lm {
+
+struct MorphOutput {
+  std::string dir;
+  bool stl = true;
+  bool vtp = true;   // needed by morph.pvd
+  bool vdb = false;  // re-initialised OpenVDB level set per frame
+  std::string sourceName = "A", targetName = "B";  // recorded in the summary
+};
+
+MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
+                          const ProgressFn& progress = {});
+
+}  // namespace lm

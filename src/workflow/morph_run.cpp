@@ -1,0 +1,137 @@
+#include "levelmorph/morph_run.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_check.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/reinitialise.h"
+#include "levelmorph/vdb_io.h"
+#include "levelmorph/vtk_io.h"
+
+namespace lm {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string frameName(int n, const char* ext) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%03d.%s", n, ext);
+  return buf;
+}
+
+const char* engineName(MorphEngine e) { return e == MorphEngine::Arrival ? "arrival" : "pde"; }
+
+nlohmann::json summary(const MorphResult& r, const MorphOptions& opt, const MorphOutput& out) {
+  nlohmann::json j;
+  j["source"] = out.sourceName;
+  j["target"] = out.targetName;
+  j["engine"] = engineName(opt.engine);
+  j["spacing"] = opt.spacing == FrameSpacing::Time ? "time" : "volume";
+  j["voxel_size"] = r.voxelSize;
+  j["tolerance_voxels"] = opt.tolerance;
+  j["converged"] = r.converged;
+  j["final_time"] = r.finalTime;
+  j["steps"] = r.steps;
+  if (!r.note.empty()) j["note"] = r.note;
+  j["frames"] = nlohmann::json::array();
+  for (const FrameRecord& f : r.frames)
+    j["frames"].push_back({{"index", f.index},
+                           {"time", f.time},
+                           {"volume", f.volume},
+                           {"area", f.area},
+                           {"genus", f.genus},
+                           {"watertight", f.watertight},
+                           {"similarity_M", f.similarity},
+                           {"symmetric_difference", f.symmetricDifference},
+                           {"max_distance_to_target_voxels", f.maxDistanceVoxels},
+                           {"stl", out.stl ? "frames/" + frameName(f.index, "stl") : ""}});
+  return j;
+}
+
+void writeText(const std::string& path, const std::string& text) {
+  writeStreamAtomically(path, [&](std::ostream& o) { o << text; });
+}
+
+std::string csv(const MorphResult& r) {
+  std::string s = "index,time,volume,area,genus,watertight,similarity_M,symmetric_difference,max_distance_voxels\n";
+  char line[256];
+  for (const FrameRecord& f : r.frames) {
+    std::snprintf(line, sizeof line, "%d,%.9g,%.9g,%.9g,%lld,%d,%.9g,%.9g,%.6g\n", f.index, f.time, f.volume, f.area,
+                  (long long)f.genus, int(f.watertight), f.similarity, f.symmetricDifference, f.maxDistanceVoxels);
+    s += line;
+  }
+  return s;
+}
+
+std::string pvd(const MorphResult& r) {
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+  char line[160];
+  for (const FrameRecord& f : r.frames) {
+    std::snprintf(line, sizeof line, "    <DataSet timestep=\"%d\" part=\"0\" file=\"frames/%s\"/>\n", f.index,
+                  frameName(f.index, "vtp").c_str());
+    s += line;
+  }
+  return s + "  </Collection>\n</VTKFile>\n";
+}
+
+// Moves the finished folder into place, replacing an older result only now.
+void publish(const fs::path& partial, const fs::path& dir) {
+  std::error_code ec;
+  const fs::path old = dir.string() + ".old";
+  fs::remove_all(old, ec);
+  if (fs::exists(dir)) fs::rename(dir, old, ec);
+  if (ec) throw Error(dir.string(), "cannot replace the existing output folder: " + ec.message());
+  fs::rename(partial, dir, ec);
+  if (ec) throw Error(dir.string(), "cannot move the finished output into place: " + ec.message());
+  fs::remove_all(old, ec);
+}
+
+}  // namespace
+
+MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
+                          const ProgressFn& progress) {
+  if (out.dir.empty()) throw Error("-o", "no output folder given");
+  const fs::path dir(out.dir), partial = out.dir + ".partial";
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  fs::create_directories(partial / "frames", ec);
+  if (ec) throw Error(out.dir, "cannot create the output folder: " + ec.message());
+  try {
+    MorphResult res = morph(
+        a, b, opt,
+        [&](const SdfGrid& frame, FrameRecord& rec) {
+          const TriMesh m = extractSurface(frame);
+          const MeshStats s = analyse(m);
+          rec.volume = s.volume;
+          rec.area = s.area;
+          rec.genus = s.genus;
+          rec.watertight = s.watertight();
+          const fs::path f = partial / "frames";
+          if (out.stl) writeStl((f / frameName(rec.index, "stl")).string(), m);
+          if (out.vtp) writeVtp((f / frameName(rec.index, "vtp")).string(), m);
+          if (out.vdb) {
+            SdfGrid g = frame;
+            reinitialise(g);
+            writeVdb((f / frameName(rec.index, "vdb")).string(), g);
+          }
+        },
+        progress);
+    writeText((partial / "summary.json").string(), summary(res, opt, out).dump(2) + "\n");
+    writeText((partial / "summary.csv").string(), csv(res));
+    if (out.vtp) writeText((partial / "morph.pvd").string(), pvd(res));
+    publish(partial, dir);
+    return res;
+  } catch (...) {
+    fs::remove_all(partial, ec);
+    throw;
+  }
+}
+
+}  // namespace lm
