@@ -63,6 +63,18 @@ ProgressFn progressPrinter(bool quiet) {
   };
 }
 
+void checkOutput(const std::string& path, const std::vector<std::string>& extensions) {
+  const std::string e = lowerExtension(path);
+  if (std::find(extensions.begin(), extensions.end(), e) == extensions.end()) {
+    std::string list;
+    for (const auto& x : extensions) list += (list.empty() ? "" : ", ") + x;
+    throw Error(path, "unknown output format '" + e + "'; use " + list);
+  }
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir))
+    throw Error(path, "cannot write: directory '" + dir.string() + "' does not exist");
+}
+
 void writeGrid(const std::string& path, const SdfGrid& grid) {
   const std::string e = lowerExtension(path);
   if (e == ".vdb") return writeVdb(path, grid);

@@ -2,6 +2,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <string>
+#include <vector>
 
 #include "levelmorph/progress.h"
 #include "levelmorph/rasterise.h"
@@ -21,6 +22,8 @@ void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt);
 // Progress on stderr: a rewritten line on a terminal, a few plain lines otherwise.
 ProgressFn progressPrinter(bool quiet);
 
+// Fails early, before any work, when `path` has none of `extensions` or its folder does not exist.
+void checkOutput(const std::string& path, const std::vector<std::string>& extensions);
 // Writes a grid by extension: .vdb or .vti.
 void writeGrid(const std::string& path, const SdfGrid& grid);
 // Writes a surface by extension: .stl, .obj or .vtp.

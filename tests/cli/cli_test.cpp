@@ -1,0 +1,124 @@
+// The command line as a user meets it: one-line errors naming the input, non-zero exits, no partial
+// output; and the kernel commands end to end.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "levelmorph/mesh_check.h"
+#include "levelmorph/mesh_io.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+namespace fs = std::filesystem;
+
+void writeBytes(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// Runs the CLI and checks a failure is reported the way users rely on.
+void expectOneLineError(const std::string& args, const std::string& mustName, const std::string& mustSay = "") {
+  std::string out;
+  const int rc = test::runCli(args, &out);
+  EXPECT_NE(rc, 0) << args;
+  EXPECT_LT(rc, 3) << "crash or internal error: " << out;
+  ASSERT_FALSE(out.empty());
+  EXPECT_EQ(out.find('\n'), out.size() - 1) << "not one line: " << out;
+  EXPECT_EQ(out.rfind("levelmorph: ", 0), 0u) << out;
+  EXPECT_NE(out.find(mustName), std::string::npos) << out;
+  if (!mustSay.empty()) EXPECT_NE(out.find(mustSay), std::string::npos) << out;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  std::string dir = test::tempDir("cli");
+  std::string p(const std::string& name) const { return dir + "/" + name; }
+};
+
+TEST_F(Cli, BadMeshFilesGiveOneLineErrorsAndNoOutput) {
+  writeBytes(p("empty.stl"), "");
+  writeBytes(p("garbage.stl"), std::string("\x01\x02\x03 this is not an stl at all", 30));
+  std::string truncated(84, ' ');
+  const uint32_t n = 1000;
+  std::memcpy(&truncated[80], &n, 4);
+  writeBytes(p("truncated.stl"), truncated + std::string(100, '\0'));
+  writeBytes(p("nan.stl"), "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\nvertex 0 1 0\n"
+                           "endloop\nendfacet\nendsolid x\n");
+  writeBytes(p("inf.obj"), "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n");
+  writeBytes(p("none.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  for (const char* f : {"empty.stl", "garbage.stl", "truncated.stl", "nan.stl", "inf.obj", "none.obj"}) {
+    SCOPED_TRACE(f);
+    expectOneLineError("voxelize " + p(f) + " -o " + p("out.vdb"), f);
+    EXPECT_FALSE(fs::exists(p("out.vdb")));
+    EXPECT_FALSE(fs::exists(p("out.vdb.tmp")));
+  }
+  expectOneLineError("voxelize " + p("missing.stl") + " -o " + p("out.vdb"), "missing.stl");
+  expectOneLineError("info " + p("truncated.stl"), "truncated.stl", "truncated");
+}
+
+TEST_F(Cli, ResolutionBeyondMemoryIsRefusedBeforeAllocating) {
+  expectOneLineError("voxelize sphere:r=0.5 --res 200000 -o " + p("big.vdb"), "--res", "GiB");
+  EXPECT_FALSE(fs::exists(p("big.vdb")));
+}
+
+TEST_F(Cli, BadSpecsAndOptionsNameTheProblem) {
+  expectOneLineError("voxelize sphere:radius=1 -o " + p("s.vdb"), "sphere:radius=1", "radius");
+  expectOneLineError("voxelize sphere:r=-1 -o " + p("s.vdb"), "sphere");
+  expectOneLineError("voxelize sphere:r=0.5 -o " + p("s.xyz"), "s.xyz", "format");
+  expectOneLineError("voxelize sphere:r=0.5 -o " + p("no/such/dir/s.vdb"), "s.vdb");
+  std::string out;
+  EXPECT_EQ(test::runCli("voxelize sphere:r=0.5 --res 1 -o " + p("s.vdb"), &out), 2) << out;  // parse error
+}
+
+TEST_F(Cli, VoxelizeExtractInfoRoundTrip) {
+  std::string out;
+  ASSERT_EQ(test::runCli("voxelize torus:R=0.35,r=0.12 -q -o " + p("t.vdb"), &out), 0) << out;
+  ASSERT_EQ(test::runCli("extract " + p("t.vdb") + " -o " + p("t.stl"), &out), 0) << out;
+  ASSERT_EQ(test::runCli("info " + p("t.stl"), &out), 0) << out;
+  EXPECT_NE(out.find("watertight: yes"), std::string::npos) << out;
+  EXPECT_NE(out.find("genus: 1"), std::string::npos) << out;
+  // STL -> grid -> STL: the extracted torus voxelized again and extracted keeps its volume (0.1%:
+  // both passes are at N = 100 and the surface moves by far less than a voxel).
+  ASSERT_EQ(test::runCli("extract " + p("t.stl") + " -q -o " + p("t2.stl"), &out), 0) << out;
+  const MeshStats a = analyse(readStl(p("t.stl"))), b = analyse(readStl(p("t2.stl")));
+  EXPECT_NEAR(b.volume, a.volume, 1e-3 * a.volume);
+  EXPECT_EQ(b.genus, 1);
+  // The field for ParaView.
+  ASSERT_EQ(test::runCli("voxelize box:size=0.8 -q -o " + p("b.vti"), &out), 0) << out;
+  EXPECT_GT(fs::file_size(p("b.vti")), 1000u);
+}
+
+TEST_F(Cli, MorphWritesACompleteFolder) {
+  std::string out;
+  ASSERT_EQ(test::runCli("morph sphere:r=0.5 box:size=0.8 --res 40 --frames 5 -q -o " + p("m"), &out), 0) << out;
+  for (int n = 0; n < 5; ++n) {
+    char name[64];
+    std::snprintf(name, sizeof name, "m/frames/frame_%03d.stl", n);
+    EXPECT_TRUE(fs::exists(p(name))) << name;
+  }
+  EXPECT_TRUE(fs::exists(p("m/morph.pvd")));
+  EXPECT_TRUE(fs::exists(p("m/summary.json")));
+  EXPECT_TRUE(fs::exists(p("m/summary.csv")));
+  EXPECT_FALSE(fs::exists(p("m.partial")));
+  EXPECT_NE(out.find("converged"), std::string::npos) << out;
+}
+
+TEST_F(Cli, MorphOfDisjointShapesSaysHowToPlaceThem) {
+  expectOneLineError("morph sphere:r=0.2 sphere:r=0.2,at=1,0,0 --res 30 -q -o " + p("m"), "morph", "--place-target");
+  EXPECT_FALSE(fs::exists(p("m")));
+  EXPECT_FALSE(fs::exists(p("m.partial")));
+  // With the suggested placement it runs.
+  std::string out;
+  EXPECT_EQ(test::runCli("morph sphere:r=0.2 sphere:r=0.2,at=1,0,0 --place-target -1,0,0 --res 30 --frames 3 -q -o " +
+                             p("m"),
+                         &out),
+            0)
+      << out;
+}
+
+}  // namespace
+}  // namespace lm
