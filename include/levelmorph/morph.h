@@ -45,6 +45,9 @@ struct MorphOptions {
   int maxSteps = 100000;    // PDE step limit
   PdeOptions pde;
   std::optional<Solid> region;  // morph only inside this solid; A is kept outside it
+  // Explicit frame times (pseudo-time, ascending, first 0). Overrides `frames` and `spacing`; used to
+  // compare engines frame by frame, or to resample a path where the objective changes fast.
+  std::vector<double> frameTimes;
 };
 
 // Per-frame record (the JSON/CSV summary).

@@ -23,6 +23,9 @@ void validate(const MorphOptions& opt) {
   if (opt.maxSteps < 1) throw Error("--max-steps", "must be at least 1");
   if (!(opt.pde.cfl > 0 && opt.pde.cfl <= 1)) throw Error("--cfl", "must be in (0, 1]");
   if (opt.pde.reinitEvery < 1) throw Error("--reinit-every", "must be at least 1");
+  for (size_t n = 0; n < opt.frameTimes.size(); ++n)
+    if (!(opt.frameTimes[n] >= 0) || (n > 0 && !(opt.frameTimes[n] >= opt.frameTimes[n - 1])))
+      throw Error("frame times", "must be non-negative and ascending");
 }
 
 // True if some sample lies inside both A and B.
@@ -117,7 +120,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   }
   tEnd = std::min(tEnd, opt.maxTime);
   res.finalTime = tEnd;
-  const std::vector<double> ts = frameTimes(opt, tEnd, times);
+  const std::vector<double> ts = opt.frameTimes.empty() ? frameTimes(opt, tEnd, times) : opt.frameTimes;
   for (size_t n = 0; n < ts.size(); ++n) {
     // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;
     // sinks that need a distance field away from it (OpenVDB output, new parents) re-initialise.
@@ -133,9 +136,34 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   return res;
 }
 
+// Runs the PDE from A, stopping exactly at each frame time.
+MorphResult runPdeAt(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
+                     const std::vector<double>& ts, const FrameSink& sink, const ProgressFn& report, MorphResult res) {
+  detail::PdeMorpher run(ga, target, opt.pde, region);
+  for (size_t n = 0; n < ts.size(); ++n) {
+    if (ts[n] > run.time()) run.advance(ts[n], 0.0, opt.maxSteps);
+    SdfGrid frame = run.phi();
+    if (n > 0) reinitialise(frame);
+    FrameRecord rec;
+    rec.index = int(n);
+    rec.time = run.time();
+    detail::measureFrame(frame, target, rec);
+    if (sink) sink(frame, rec);
+    res.frames.push_back(rec);
+    if (report) report("morph", 0.5 + 0.5 * double(n + 1) / double(ts.size()));
+  }
+  res.steps = run.steps();
+  if (opt.frameTimes.size() > 0) {
+    res.finalTime = run.time();
+    res.converged = run.frontDistanceVoxels() <= opt.tolerance;
+  }
+  return res;
+}
+
 MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
                    const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
+  if (!opt.frameTimes.empty()) return runPdeAt(ga, target, region, opt, opt.frameTimes, sink, report, res);
   // Pass 1: run to convergence, one step at a time, recording the remaining difference volume.
   detail::PdeMorpher probe(ga, target, opt.pde, region);
   std::vector<std::pair<double, double>> history;  // (time, symmetric difference)
@@ -166,22 +194,7 @@ MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region
       ts[size_t(n)] = w0 == w1 ? t1 : t0 + (t1 - t0) * (w0 - want) / (w0 - w1);
     }
   }
-  // Pass 2: run again from A, stopping exactly at each frame time.
-  detail::PdeMorpher run(ga, target, opt.pde, region);
-  for (size_t n = 0; n < ts.size(); ++n) {
-    if (n > 0) run.advance(ts[n], 0.0, opt.maxSteps);
-    SdfGrid frame = run.phi();
-    if (n > 0) reinitialise(frame);
-    FrameRecord rec;
-    rec.index = int(n);
-    rec.time = run.time();
-    detail::measureFrame(frame, target, rec);
-    if (sink) sink(frame, rec);
-    res.frames.push_back(rec);
-    if (report) report("morph", 0.5 + 0.5 * double(n + 1) / double(ts.size()));
-  }
-  res.steps = run.steps();
-  return res;
+  return runPdeAt(ga, target, region, opt, ts, sink, report, res);
 }
 
 }  // namespace

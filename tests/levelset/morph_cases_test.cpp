@@ -1,0 +1,87 @@
+// Morph behaviours the issue names: topology changes, region restriction, placement.
+#include <gtest/gtest.h>
+
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_check.h"
+#include "levelmorph/morph.h"
+
+namespace lm {
+namespace {
+
+std::vector<MeshStats> frames(const Solid& a, const Solid& b, MorphOptions opt, std::vector<SdfGrid>* grids = nullptr,
+                              MorphResult* result = nullptr) {
+  std::vector<MeshStats> out;
+  MorphResult r = morph(a, b, opt, [&](const SdfGrid& g, FrameRecord&) {
+    out.push_back(analyse(extractSurface(g)));
+    if (grids) grids->push_back(g);
+  });
+  if (result) *result = r;
+  return out;
+}
+
+// The ball's centre lies outside the torus, so the hole opens; every frame stays a valid closed surface.
+TEST(MorphCases, BallToTorusAndBackChangesGenus) {
+  MorphOptions opt;
+  opt.frames = 8;
+  opt.lattice.resolution = 80;
+  const Solid ball = Solid::sphere(0.3), torus = Solid::torus(0.35, 0.12);
+  for (int dir = 0; dir < 2; ++dir) {
+    SCOPED_TRACE(dir == 0 ? "ball -> torus" : "torus -> ball");
+    MorphResult r;
+    const auto f = dir == 0 ? frames(ball, torus, opt, nullptr, &r) : frames(torus, ball, opt, nullptr, &r);
+    ASSERT_TRUE(r.converged) << r.note;
+    for (size_t n = 0; n < f.size(); ++n) {
+      EXPECT_TRUE(f[n].watertight()) << "frame " << n;
+      EXPECT_TRUE(f[n].oriented()) << "frame " << n;
+    }
+    EXPECT_EQ(f.front().genus, dir == 0 ? 0 : 1);
+    EXPECT_EQ(f.back().genus, dir == 0 ? 1 : 0);
+  }
+}
+
+// Only the part of A inside the region moves: outside it the frames keep A (the seed's figure 15 case).
+TEST(MorphCases, RegionRestrictedMorphKeepsTheRestOfA) {
+  MorphOptions opt;
+  opt.frames = 4;
+  opt.lattice.resolution = 60;
+  opt.region = Solid::box({1.0, 2.0, 2.0}).translated({-0.5, 0, 0});  // x < 0
+  std::vector<SdfGrid> g;
+  MorphResult r;
+  const Solid a = Solid::sphere(0.5), b = Solid::cube(0.8);
+  frames(a, b, opt, &g, &r);
+  const SdfGrid& last = g.back();
+  const double h = last.voxelSize();
+  size_t keptWrong = 0, movedWrong = 0, checked = 0;
+  const Coord d = last.voxelDims();
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j)
+      for (int i = 0; i < d.i; ++i) {
+        const Vec3 p = last.worldOf(Coord{i, j, k});
+        const bool in = last.value({i, j, k}) < 0;
+        // Judge samples clear of every surface by 2 voxels (sign is unambiguous there).
+        if (std::fabs(a.distance(p)) < 2 * h || std::fabs(b.distance(p)) < 2 * h || std::fabs(p.x) < 2 * h) continue;
+        ++checked;
+        if (p.x > 0 && in != (a.distance(p) < 0)) ++keptWrong;
+        if (p.x < 0 && in != (b.distance(p) < 0)) ++movedWrong;
+      }
+  EXPECT_GT(checked, 10000u);
+  EXPECT_EQ(keptWrong, 0u) << "outside the region the frame must stay A";
+  EXPECT_EQ(movedWrong, 0u) << "inside the region the frame must become B";
+}
+
+// Figure 7: the relative position changes the whole path, so the placement must be honoured.
+TEST(MorphCases, TranslatedTargetGivesADifferentPath) {
+  MorphOptions opt;
+  opt.frames = 5;
+  opt.lattice.voxel = 0.02;
+  const Solid a = Solid::sphere(0.4), cone = Solid::cone(0.4, 0.8);
+  const auto centred = frames(a, cone, opt);
+  const auto moved = frames(a, cone.translated({0.25, 0, 0}), opt);
+  // Same end volume (the same cone), different middle.
+  EXPECT_NEAR(centred.back().volume, moved.back().volume, 0.01 * centred.back().volume);
+  const double mid0 = centred[2].bounds.center().x, mid1 = moved[2].bounds.center().x;
+  EXPECT_GT(mid1 - mid0, 0.05) << "the intermediate shape must follow the moved target";
+}
+
+}  // namespace
+}  // namespace lm
