@@ -28,6 +28,9 @@ find_package(OpenMP REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
 
 # One static library per layer; each globs its own folder so layers can grow independently.
 function(lm_layer name dir)
@@ -51,13 +54,23 @@ lm_layer(lm_io src/io lm_grid)
 # OpenVDB is heavy to compile against: keep it to one small library.
 lm_layer(lm_vdb src/io/vdb lm_grid OpenVDB::openvdb)
 
+# Flow evaluation (OpenFOAM back end, geometric and external-command objectives) and design (micro-GA,
+# evaluation store, reports). Each globs its folder tree.
 # Workflows over the kernel (morph to a folder, ...): what the CLI and the scripting layers call.
 lm_layer(lm_workflow src/workflow lm_levelset lm_surface lm_io lm_vdb nlohmann_json::nlohmann_json)
+lm_layer(lm_flow src/flow lm_workflow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json)
+lm_layer(lm_design src/design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json
+         SQLite::SQLite3)
+# Scripting: Lua bindings (levelmorph run script.lua); the Python module is built from python/.
+lm_layer(lm_lua src/lua lm_design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry PkgConfig::LUA)
 
 add_library(levelmorph_core INTERFACE)
-target_link_libraries(levelmorph_core INTERFACE lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
+target_link_libraries(levelmorph_core INTERFACE lm_design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
 
 add_subdirectory(apps/levelmorph)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
+endif()
 
 enable_testing()
 add_subdirectory(tests)

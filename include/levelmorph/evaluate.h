@@ -1,0 +1,40 @@
+// One evaluation interface for every objective back end (geometric, external command, OpenFOAM), shared
+// by `levelmorph evaluate`, the optimiser and the scripting layers.
+//
+// An evaluation takes one shape (a watertight STL written by levelmorph) and a fresh working folder, and
+// returns named objective values or a failure with its reason. Failures are data: a mesh that did not
+// generate, a diverged solver, a timeout all come back as Status::Failed with the reason and the folder
+// kept for inspection. An evaluator never throws for a bad shape; it throws lm::Error only for a bad
+// configuration (e.g. a missing solver binary), which the caller reports once.
+#pragma once
+#include <map>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace lm {
+
+struct Evaluation {
+  enum class Status { Done, Failed };
+  Status status = Status::Failed;
+  std::map<std::string, double> objectives;  // e.g. {"cd": 0.45} or {"eta": 0.31, "mdot": 1.2e-3}
+  std::string reason;                        // why it failed (empty when done)
+  double seconds = 0;                        // wall time
+  std::string workDir;                       // the folder it ran in (case files, logs)
+  bool ok() const { return status == Status::Done; }
+};
+
+class Evaluator {
+ public:
+  virtual ~Evaluator() = default;
+  // A short identifier recorded with results, e.g. "openfoam:drag:re=1e4" or "geometric:volume".
+  virtual std::string name() const = 0;
+  // The objective names this evaluator returns, in a fixed order.
+  virtual std::vector<std::string> objectiveNames() const = 0;
+  // Evaluates the shape in `stlPath`, working inside `workDir` (created by the caller, empty).
+  // `seed` is derived per evaluation (for solvers with randomness), so results do not depend on order.
+  virtual Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) = 0;
+};
+
+}  // namespace lm
