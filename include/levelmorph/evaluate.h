@@ -20,6 +20,8 @@ struct Evaluation {
   Status status = Status::Failed;
   std::map<std::string, double> objectives;  // e.g. {"cd": 0.45} or {"eta": 0.31, "mdot": 1.2e-3}
   std::string reason;                        // why it failed (empty when done)
+  std::map<std::string, double> diagnostics; // side numbers that are not objectives (cells, iterations, ...)
+  std::string note;                          // a warning on a done evaluation (e.g. "Cd not converged")
   double seconds = 0;                        // wall time
   std::string workDir;                       // the folder it ran in (case files, logs)
   bool ok() const { return status == Status::Done; }
