@@ -1,0 +1,256 @@
+// The PDE morph engine (narrow-band HJ-WENO5 / TVD-RK3) against analytic solutions.
+#include "../../src/levelset/morph_pde.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "levelmorph/rasterise.h"
+
+namespace lm {
+namespace {
+
+const BBox kUnit{{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}};
+
+// A and B rasterised on the lattice of `box` with n voxels across it.
+struct Case {
+  SdfGrid lattice, phi;
+  std::unique_ptr<TargetField> target;
+  Case(const Solid& a, const Solid& b, int n, const BBox& box = kUnit) {
+    LatticeOptions lo;
+    lo.resolution = n;
+    lattice = makeLattice(box, lo);
+    phi = lattice;
+    rasteriseSolid(a, phi);
+    target = std::make_unique<TargetField>(b, lattice);
+  }
+};
+
+// Zero crossings of phi on the lattice edges (world positions, linear interpolation). Tiles hold
+// +-background, so every crossing starts at a sample of a leaf.
+std::vector<Vec3> crossings(const SdfGrid& g) {
+  std::vector<Vec3> out;
+  const Coord d = g.voxelDims();
+  for (size_t s = 0; s < g.leafCount(); ++s) {
+    const Coord b = g.leafBlock(int32_t(s));
+    for (int n = 0; n < kBlockVoxels; ++n) {
+      const Coord c{b.i * kBlockDim + (n & 7), b.j * kBlockDim + ((n >> 3) & 7), b.k * kBlockDim + (n >> 6)};
+      const float a = g.leaf(int32_t(s)).v[n];
+      for (int ax = 0; ax < 3; ++ax) {
+        Coord m = c;
+        m[ax] += 1;
+        if (m[ax] >= d[ax]) continue;
+        const float v = g.value(m);
+        if ((a < 0) == (v < 0)) continue;
+        Vec3 p = g.worldOf(c);
+        p[ax] += double(a) / (double(a) - double(v)) * g.voxelSize();
+        out.push_back(p);
+      }
+    }
+  }
+  return out;
+}
+
+struct RadiusStats {
+  double mean = 0, minR = 1e9, maxR = 0;
+};
+RadiusStats radius(const SdfGrid& g) {
+  RadiusStats s;
+  const auto pts = crossings(g);
+  for (const Vec3& p : pts) {
+    const double r = length(p);
+    s.mean += r;
+    s.minR = std::min(s.minR, r);
+    s.maxR = std::max(s.maxR, r);
+  }
+  s.mean /= double(pts.size());
+  return s;
+}
+
+// Runs a concentric-sphere morph and returns the worst |mean radius - analytic| in voxels over the
+// checkpoints, printing each.
+double sphereError(double r0, double R, int n, const PdeOptions& opt, const char* label, double* worstSpread = nullptr) {
+  Case c(Solid::sphere(r0), Solid::sphere(R), n);
+  detail::PdeMorpher m(c.phi, *c.target, opt);
+  const double h = c.lattice.voxelSize();
+  double worst = 0, spread = 0;
+  for (double t : {0.25, 0.5, 1.0, 2.0}) {
+    EXPECT_DOUBLE_EQ(m.advance(t, 0.0, 100000), t);
+    const RadiusStats s = radius(m.phi());
+    const double expect = R - (R - r0) * std::exp(-t);
+    const double err = (s.mean - expect) / h;
+    std::printf("[%s] t=%.2f steps=%d r=%.5f expect=%.5f err=%+.3f vox  spread=%.3f vox\n", label, t, m.steps(), s.mean,
+                expect, err, (s.maxR - s.minR) / h);
+    worst = std::max(worst, std::fabs(err));
+    spread = std::max(spread, (s.maxR - s.minR) / h);
+  }
+  if (worstSpread) *worstSpread = spread;
+  return worst;
+}
+
+TEST(MorphPde, GrowingSphereWeno5Rk3) {
+  // F = -f_B = R - r: dr/dt = R - r, r(t) = R - (R - r0) e^{-t}.
+  double spread = 0;
+  const double err = sphereError(0.25, 0.45, 100, PdeOptions{}, "weno5/rk3 grow", &spread);
+  EXPECT_LT(err, 0.1);
+  EXPECT_LT(spread, 0.5);
+}
+
+TEST(MorphPde, ShrinkingSphereWeno5Rk3) {
+  double spread = 0;
+  const double err = sphereError(0.45, 0.25, 100, PdeOptions{}, "weno5/rk3 shrink", &spread);
+  EXPECT_LT(err, 0.1);
+  EXPECT_LT(spread, 0.5);
+}
+
+TEST(MorphPde, GrowingSphereFirstOrderEuler) {
+  PdeOptions opt;
+  opt.space = SpatialScheme::FirstOrder;
+  opt.time = TimeScheme::Euler;
+  const double err = sphereError(0.25, 0.45, 100, opt, "first/euler grow");
+  EXPECT_LT(err, 1.0);
+}
+
+TEST(MorphPde, ShrinkingSphereRk2) {
+  PdeOptions opt;
+  opt.time = TimeScheme::Rk2;
+  const double err = sphereError(0.45, 0.25, 100, opt, "weno5/rk2 shrink");
+  EXPECT_LT(err, 0.1);
+}
+
+// Largest move (voxels) of the zero crossings along the lattice edges between two grids on the same
+// lattice; 1e9 if a crossing appeared or vanished.
+double maxShift(const SdfGrid& a, const SdfGrid& b, size_t* compared) {
+  double worst = 0;
+  size_t n = 0;
+  const Coord d = a.voxelDims();
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j)
+      for (int i = 0; i < d.i; ++i) {
+        const Coord c{i, j, k};
+        for (int ax = 0; ax < 3; ++ax) {
+          Coord m = c;
+          m[ax] += 1;
+          if (m[ax] >= d[ax]) continue;
+          const float a0 = a.value(c), a1 = a.value(m), b0 = b.value(c), b1 = b.value(m);
+          const bool ca = (a0 < 0) != (a1 < 0), cb = (b0 < 0) != (b1 < 0);
+          if (ca != cb) return 1e9;
+          if (!ca) continue;
+          const double ta = double(a0) / (double(a0) - double(a1)), tb = double(b0) / (double(b0) - double(b1));
+          worst = std::max(worst, std::fabs(ta - tb));
+          ++n;
+        }
+      }
+  *compared = n;
+  return worst;
+}
+
+TEST(MorphPde, MorphingAShapeIntoItselfLeavesItUnchanged) {
+  // F = -f_B = -phi: phi_t = phi |grad phi| keeps the zero set where it is (values only steepen, and
+  // re-initialisation flattens them again).
+  const Solid torus = Solid::torus(0.3, 0.12).rotatedDeg({30, 10, 0});
+  Case c(torus, torus, 60);
+  detail::PdeMorpher m(c.phi, *c.target, PdeOptions{});
+  const double d0 = m.frontDistanceVoxels();
+  m.advance(3.0, 0.0, 1000);
+  size_t n = 0;
+  const double shift = maxShift(c.phi, m.phi(), &n);
+  std::printf("[self torus] steps=%d front distance %.4f -> %.4f vox, max crossing shift %.4f vox over %zu\n",
+              m.steps(), d0, m.frontDistanceVoxels(), shift, n);
+  EXPECT_GT(n, 1000u);
+  // Tolerance: measured 0.03 voxel (along lattice edges) after 12 re-initialisations, which account for
+  // all of it; bound 0.1 voxel.
+  EXPECT_LT(shift, 0.1);
+  EXPECT_LT(m.frontDistanceVoxels(), 0.1);
+}
+
+TEST(MorphPde, MorphingACubeIntoItselfStaysWithinTheTolerance) {
+  // Sharp edges: each re-initialisation rounds them a little (12 re-initialisations alone move the edge
+  // crossings by ~0.7 voxel); the morph speed pulls the front back to S_B, so it stays well within the
+  // convergence tolerance (measured 0.21 voxel).
+  const Solid cube = Solid::cube(0.6).rotatedDeg({20, 30, 0});
+  Case c(cube, cube, 60);
+  detail::PdeMorpher m(c.phi, *c.target, PdeOptions{});
+  EXPECT_LT(m.frontDistanceVoxels(), 1e-3);
+  EXPECT_EQ(m.advance(3.0, 0.5, 1000), 0.0) << "already converged: no step";
+  m.advance(3.0, 0.0, 1000);
+  std::printf("[self cube] steps=%d front distance %.4f vox\n", m.steps(), m.frontDistanceVoxels());
+  EXPECT_LT(m.frontDistanceVoxels(), 0.35);
+}
+
+TEST(MorphPde, SphereToCubeConvergesAtN60) {
+  Case c(Solid::sphere(0.5), Solid::cube(0.8), 60);
+  detail::PdeMorpher m(c.phi, *c.target, PdeOptions{});
+  const double t = m.advance(1e9, 0.5, 2000);
+  std::printf("[sphere->cube N=60] steps=%d t=%.3f front distance %.3f vox\n", m.steps(), t, m.frontDistanceVoxels());
+  EXPECT_LE(m.frontDistanceVoxels(), 0.5);
+  EXPECT_LT(m.steps(), 2000);
+  // The slowest point, the cube's corner ~ (0.4 sqrt 3 - 0.5) away, approaches at rate 1:
+  // t ~ ln(distance / 0.5 h) plus the rounding of the corner; a finite time.
+  EXPECT_LT(t, std::log((0.4 * std::sqrt(3.0) - 0.5) / (0.5 / 60)) + 3);
+}
+
+TEST(MorphPde, SameBytesWithOneOrTwoThreads) {
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    Case c(Solid::sphere(0.45), Solid::cube(0.7).rotatedDeg({10, 20, 30}), 48);
+    detail::PdeMorpher m(c.phi, *c.target, PdeOptions{});
+    m.advance(1.5, 0.0, 1000);
+    return m.phi();
+  };
+  const int saved = omp_get_max_threads();
+  const SdfGrid a = run(1), b = run(2);
+  omp_set_num_threads(saved);
+  ASSERT_EQ(a.leafCount(), b.leafCount());
+  for (size_t s = 0; s < a.leafCount(); ++s) {
+    ASSERT_EQ(a.leafLinear(int32_t(s)), b.leafLinear(int32_t(s)));
+    ASSERT_EQ(std::memcmp(a.leaf(int32_t(s)).v, b.leaf(int32_t(s)).v, sizeof(Block)), 0) << "leaf " << s;
+  }
+  for (size_t l = 0; l < a.blockCount(); ++l) ASSERT_EQ(a.slotLinear(int64_t(l)), b.slotLinear(int64_t(l)));
+}
+
+TEST(MorphPde, RegionRestrictsTheMotion) {
+  // Region: the half x > 0. The sphere grows there and stays put elsewhere.
+  const double r0 = 0.25, R = 0.42;
+  Case c(Solid::sphere(r0), Solid::sphere(R), 60);
+  SdfGrid region = c.lattice;
+  rasteriseSolid(Solid::box({1.0, 2.0, 2.0}).translated({0.5, 0, 0}), region);
+  detail::PdeMorpher m(c.phi, *c.target, PdeOptions{}, &region);
+  const double t = 1.0;
+  m.advance(t, 0.0, 1000);
+  const double h = c.lattice.voxelSize();
+  // How far the front moved from S_A (voxels), beyond 3 voxels from the region's wall.
+  double moved = 0;
+  size_t n = 0;
+  for (const Vec3& p : crossings(m.phi()))
+    if (p.x < -3 * h) {
+      moved = std::max(moved, std::fabs(length(p) - r0) / h);
+      ++n;
+    }
+  double grown = 0;
+  size_t k = 0;
+  for (const Vec3& p : crossings(m.phi()))
+    if (p.x > 0 && std::fabs(p.y) < 0.5 * p.x && std::fabs(p.z) < 0.5 * p.x) {  // a cone around +x
+      grown += length(p);
+      ++k;
+    }
+  grown /= double(k);
+  const double expect = R - (R - r0) * std::exp(-t);
+  std::printf("[region] steps=%d front outside moved %.4f vox (%zu crossings); radius inside %.4f expect %.4f\n",
+              m.steps(), moved, n, grown, expect);
+  EXPECT_GT(n, 500u);
+  // Outside the region F = 0 exactly: only the 14 re-initialisations touch the front there (each moves
+  // a smooth front by < 0.05 voxel, here by less than 0.01 on average); bound 0.1 voxel.
+  EXPECT_LT(moved, 0.1);
+  // Inside, away from the region's wall, the front follows the unrestricted solution.
+  EXPECT_NEAR(grown, expect, 0.25 * h);
+  // The front distance counts only where the front may move, so a restricted morph can converge.
+  EXPECT_LT(m.frontDistanceVoxels(), (R - r0) / h);
+}
+
+}  // namespace
+}  // namespace lm
