@@ -1,6 +1,8 @@
 // Morph behaviours the issue names: topology changes, region restriction, placement.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/morph.h"
@@ -81,6 +83,33 @@ TEST(MorphCases, TranslatedTargetGivesADifferentPath) {
   EXPECT_NEAR(centred.back().volume, moved.back().volume, 0.01 * centred.back().volume);
   const double mid0 = centred[2].bounds.center().x, mid1 = moved[2].bounds.center().x;
   EXPECT_GT(mid1 - mid0, 0.05) << "the intermediate shape must follow the moved target";
+}
+
+}  // namespace
+}  // namespace lm
+
+namespace lm {
+namespace {
+
+// A part of B that A cannot reach through B (here a second, separate ball) is never reached by the
+// front -- in either engine -- so the morph reports it instead of claiming convergence.
+TEST(MorphCases, UnreachablePartOfTheTargetIsReported) {
+  MorphOptions opt;
+  opt.frames = 4;
+  opt.lattice.resolution = 50;
+  const Solid a = Solid::sphere(0.3);
+  const Solid b = Solid::sphere(0.35) | Solid::sphere(0.15).translated({0.7, 0, 0});
+  MorphResult r;
+  const auto f = frames(a, b, opt, nullptr, &r);
+  EXPECT_FALSE(r.converged);
+  EXPECT_NE(r.note.find("cannot be reached"), std::string::npos) << r.note;
+  // The reachable part converged: the last frame is the big ball, its surface within the 0.5-voxel
+  // tolerance (a sphere approaches uniformly, so its radius is between R - 0.5 h and R; 0.5% for the
+  // extraction).
+  EXPECT_EQ(f.back().shells, 1u);
+  const double h = r.voxelSize, R = 0.35;
+  EXPECT_GT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R - 0.5 * h, 3) * 0.995);
+  EXPECT_LT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R, 3) * 1.005);
 }
 
 }  // namespace
