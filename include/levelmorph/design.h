@@ -1,0 +1,161 @@
+// Design exploration: the micro-genetic algorithm of the seed (GT2018-76862, "Multiple shapes morphing",
+// figures 9, 10, 13, 14, 18) over level-set morphs, with a resumable evaluation store and executors.
+//
+// One generation takes a ring of parents P0..Pn-1 (three in the paper: A, B, C), morphs P0->P1, P1->P2,
+// ..., Pn-1->P0 (K frames each, equal pseudo-time), evaluates every frame and picks the best frame of each
+// path as the next ring (D, E, F). A best frame that is a parent (frame 0 or the last) is replaced by the
+// best interior frame, to avoid premature convergence. Generations repeat until the coefficient of
+// variation of objective 1 over a generation's evaluated frames, std / |mean| (population std), falls
+// under the threshold (2%). Then exploration: the best shape so far is put in a ring with the two shapes
+// of earlier rings farthest from it in objective 1, and the micro-GA runs again to the threshold; up to 5
+// times. With two objectives the non-dominated set is kept, and the first exploration morphs the best shape
+// for objective 1 with the best for objective 2 (the paper's extension).
+//
+// See docs/DESIGN_EXPLORATION.md for the run folder, the store, resuming and the report.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "levelmorph/evaluate.h"
+#include "levelmorph/morph.h"
+#include "levelmorph/solid.h"
+#include "levelmorph/store.h"
+
+namespace lm {
+
+// --- executors ------------------------------------------------------------------------------------
+
+struct EvalJob {
+  int64_t shapeId = 0;
+  std::string stl;      // the shape
+  std::string workDir;  // fresh, created by the executor
+  uint64_t seed = 0;
+};
+
+// Runs evaluations. submit() returns at once; the future is ready when the evaluation finished. An
+// evaluator's lm::Error (a configuration problem) is delivered through the future.
+class Executor {
+ public:
+  virtual ~Executor() = default;
+  virtual std::string name() const = 0;
+  // Called (from any thread) when a job starts running, with an executor job id ("" for local threads).
+  using StartFn = std::function<void(const EvalJob&, const std::string& jobId)>;
+  // Called (from any thread) with the result, before the future becomes ready; not called when the
+  // evaluator threw lm::Error (the future then holds the exception).
+  using FinishFn = std::function<void(const EvalJob&, const Evaluation&)>;
+  virtual std::shared_future<Evaluation> submit(const EvalJob& job, const StartFn& started,
+                                                const FinishFn& finished) = 0;
+};
+
+// N evaluations at once on std::thread workers, calling the evaluator in-process.
+std::unique_ptr<Executor> makeLocalExecutor(std::shared_ptr<Evaluator> evaluator, int workers);
+
+// Slurm: one sbatch per evaluation, polled with squeue / sacct.
+struct SlurmOptions {
+  std::string command;              // evaluates one shape: run as `COMMAND STL WORKDIR SEED`, writes
+                                    // WORKDIR/result.json (lm::Evaluation as JSON, see evaluationToJson)
+  std::string partition, account, time = "01:00:00", extra;  // sbatch options ("extra": verbatim lines)
+  int cpus = 1;
+  std::string memory;               // e.g. "4G"
+  double pollSeconds = 2;
+  std::string sbatch = "sbatch", squeue = "squeue", sacct = "sacct";
+  int maxQueued = 64;               // jobs in the queue at once
+};
+
+// Runs a shell command, returning its exit status and stdout (injectable for tests).
+using CommandRunner = std::function<int(const std::string& command, std::string* out)>;
+CommandRunner systemCommandRunner();
+
+std::unique_ptr<Executor> makeSlurmExecutor(const SlurmOptions& opt, CommandRunner run = systemCommandRunner());
+
+namespace slurm {
+// The batch script for one evaluation.
+std::string jobScript(const SlurmOptions& opt, const EvalJob& job);
+// "Submitted batch job 1234" (or --parsable "1234;cluster") -> "1234"; empty when not found.
+std::string parseSubmit(const std::string& sbatchOutput);
+enum class JobState { Queued, Running, Completed, Failed, Unknown };
+// One state per job from `squeue -h -o "%i %T" -j ...` output; jobs absent from squeue are Unknown.
+std::map<std::string, JobState> parseSqueue(const std::string& out);
+// `sacct -n -P -X -o JobID,State,ExitCode -j ...` output.
+std::map<std::string, JobState> parseSacct(const std::string& out);
+JobState parseState(const std::string& slurmState);
+}  // namespace slurm
+
+// Evaluation <-> JSON (the result file of a remote evaluation).
+std::string evaluationToJson(const Evaluation& e);
+Evaluation evaluationFromJson(const std::string& text, const std::string& source);
+
+// --- the optimiser ---------------------------------------------------------------------------------
+
+struct ParentSpec {
+  std::string source;  // spec ("cylinder:r=0.5,h=1") or mesh file, as given; recorded in the store
+  Solid solid;         // the solid it stands for, placement applied
+};
+
+struct ObjectiveSpec {
+  std::string name;      // one of the evaluator's objectiveNames()
+  bool maximize = false;
+};
+
+// Figure 10: moving a parent changes the overlap and so the morph. Off unless rate > 0.
+struct MutationOptions {
+  double rate = 0;          // probability that a path's target is moved before morphing
+  double translate = 0.1;   // up to this fraction of the target's largest extent, per axis
+  double rotateDeg = 15;    // up to this many degrees about each axis
+};
+
+struct OptimizeOptions {
+  std::string runDir;                    // created when missing; holds store.sqlite, paths/, evals/
+  std::vector<ParentSpec> parents;       // the first ring (A, B, C); at least 2
+  std::vector<ObjectiveSpec> objectives; // 1 or 2; objective 1 drives selection and convergence
+  MorphOptions morph;                    // lattice, K frames (default 25), engine
+  double cvThreshold = 0.02;             // converged when std/|mean| of objective 1 < this
+  int maxGenerations = 10;               // per phase (main run and each exploration)
+  int exploreRounds = 5;                 // exploration rings after convergence (the paper: up to 5)
+  uint64_t seed = 1;                     // run seed: mutations and per-evaluation seeds derive from it
+  MutationOptions mutation;
+  double refineDelta = 0;                // > 0: insert frames between neighbours differing by more
+  int refineRounds = 1;                  // how many times a path may be refined
+  bool retryFailed = false;              // on resume, evaluate failed shapes again
+};
+
+struct OptimizeProgress {
+  int generation = 0;
+  std::string phase;
+  int64_t done = 0, pending = 0, failed = 0, cacheHits = 0;  // over the whole run
+  std::optional<double> best;
+  std::string bestLabel;  // "#17 (g2 D->E frame 3)"
+  std::string stage;      // "morph D->E", "evaluate", ...
+};
+using OptimizeProgressFn = std::function<void(const OptimizeProgress&)>;
+
+struct OptimizeResult {
+  std::vector<GenerationRecord> generations;
+  int64_t bestId = 0;
+  double best = 0;
+  std::vector<int64_t> pareto;     // non-dominated shape ids (two objectives), sorted
+  int64_t evaluations = 0;         // evaluations run by this call
+  int64_t cacheHits = 0;           // frame occurrences served from the store in this call
+  int64_t reused = 0;              // finished evaluations found from an earlier (interrupted) call
+  int resetRunning = 0;            // rows left running by a dead process, re-run
+  std::string stopReason;
+};
+
+// Runs (or resumes) the optimisation in opt.runDir. The evaluator's objective names must include the
+// objectives. Throws lm::Error for a bad configuration, or when runDir holds a run with other settings.
+OptimizeResult optimize(const OptimizeOptions& opt, Evaluator& evaluator, Executor& executor,
+                        const OptimizeProgressFn& progress = {});
+
+// The non-dominated shapes among `shapes` (done ones with both objectives), by id.
+std::vector<int64_t> paretoFront(const std::vector<ShapeRecord>& shapes, const std::vector<ObjectiveSpec>& obj);
+
+// Node labels: 0 -> "A", 25 -> "Z", 26 -> "AA".
+std::string nodeLabel(int index);
+
+}  // namespace lm

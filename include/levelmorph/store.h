@@ -1,0 +1,160 @@
+// The evaluation store of a design run: one SQLite database (RUN/store.sqlite) that makes an optimisation
+// resumable and never evaluates the same shape twice.
+//
+//   shapes       one row per distinct shape (canonical hash of its quantised surface): status
+//                (pending, running, done, failed + reason), objectives (JSON), timings, files, and the
+//                lineage of the frame that first produced it (generation, path "A->B", frame, parents,
+//                mutation).
+//   occurrences  one row per frame of a morph path that produced a shape (a shape met again is a
+//                cache hit: served from `shapes`, never evaluated again).
+//   paths        one row per morph path (source, target, mutation, frame times, folder).
+//   generations  one row per finished generation (ring, statistics, selected shapes).
+//   meta         key/value: configuration of the run, parent specs.
+//
+// The database uses WAL journaling and one transaction per change, so a process killed at any point
+// leaves a consistent store; rows left "running" by a dead process are reset to "pending" on resume.
+// All methods are thread-safe (one connection behind a mutex).
+#pragma once
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "levelmorph/evaluate.h"
+#include "levelmorph/trimesh.h"
+
+struct sqlite3;
+
+namespace lm {
+
+enum class ShapeStatus { Pending, Running, Done, Failed };
+const char* shapeStatusName(ShapeStatus s);
+ShapeStatus parseShapeStatus(const std::string& s);
+
+// Canonical 64-bit hash of a surface: vertex positions quantised to 2^-20 world units, each triangle
+// rotated to start at its smallest vertex (orientation kept), triangles sorted, FNV-1a over the result.
+// Identical surfaces give identical hashes whatever the triangle or vertex order. 16 hex digits.
+std::string shapeHash(const TriMesh& mesh);
+// 64-bit FNV-1a, and a seed mixer (splitmix64) for deriving per-evaluation seeds.
+uint64_t fnv1a64(const void* data, size_t size, uint64_t h = 0xcbf29ce484222325ull);
+uint64_t mixSeed(uint64_t a, uint64_t b);
+
+// Where a frame came from.
+struct Lineage {
+  int generation = 0;
+  std::string phase;      // "ga", "explore-1", ...
+  std::string path;       // "A->B"
+  int pathIndex = 0;      // position of the path in its generation
+  int frame = 0;          // index on the (possibly refined) path
+  double time = 0;        // pseudo-time of the frame
+  std::string parentA, parentB;  // the path's source and target node labels ("A", "D"; see NodeRecord)
+  std::string mutation;   // placement applied before the morph, empty when none
+  std::string stl;        // the frame's STL
+};
+
+struct ShapeRecord {
+  int64_t id = 0;
+  std::string hash;
+  ShapeStatus status = ShapeStatus::Pending;
+  std::string reason;
+  std::map<std::string, double> objectives;
+  std::map<std::string, double> diagnostics;
+  std::string note;
+  double seconds = 0;            // evaluation wall time
+  std::string workDir;
+  std::string jobId;             // executor job (Slurm job id)
+  int attempts = 0;
+  double created = 0, started = 0, finished = 0;  // unix seconds
+  Lineage lineage;               // of the first occurrence
+  bool ok() const { return status == ShapeStatus::Done; }
+};
+
+struct Occurrence {
+  int64_t shapeId = 0;
+  Lineage lineage;
+  bool cached = false;  // the shape was already in the store when this frame met it
+};
+
+struct PathRecord {
+  int generation = 0;
+  std::string phase, label, source, target, mutation, dir;
+  std::string note;  // why the path gave no frames (a failed morph), or what was rejected
+  int pathIndex = 0;
+  int refinements = 0;
+  std::vector<double> times;
+};
+
+// A shape that took part in a ring: a root parent (shapeId 0, source = its spec or file) or a selected
+// frame (source = its STL). Labels run A, B, C, D, ... Z, AA, AB, ...
+struct NodeRecord {
+  std::string label;
+  int64_t shapeId = 0;
+  std::string source;
+  int generation = 0;  // 0 for the roots, else the generation whose path produced it
+};
+
+struct GenerationRecord {
+  int generation = 0;
+  std::string phase;
+  std::vector<std::string> ring;      // member node labels
+  int frames = 0;                     // frame occurrences in the generation
+  int evaluated = 0;                  // with a value
+  int newShapes = 0;                  // shapes first met in this generation
+  int cacheHits = 0;                  // occurrences served from the store
+  int failed = 0;
+  double best = 0, mean = 0, variance = 0, cv = 0;  // of objective 1 over the evaluated frames
+  int64_t bestId = 0;
+  std::vector<std::string> selected;  // node labels chosen from this generation's paths
+  bool converged = false;             // cv under the threshold
+};
+
+class EvalStore {
+ public:
+  // Opens (creating when missing) the database at `path`.
+  explicit EvalStore(const std::string& path);
+  ~EvalStore();
+  EvalStore(const EvalStore&) = delete;
+  EvalStore& operator=(const EvalStore&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  // Finds the shape with `hash`, or inserts it as pending with `lineage`. `inserted` tells which.
+  ShapeRecord findOrInsert(const std::string& hash, const Lineage& lineage, bool* inserted);
+  std::optional<ShapeRecord> find(const std::string& hash) const;
+  std::optional<ShapeRecord> get(int64_t id) const;
+  std::vector<ShapeRecord> shapes() const;
+
+  void markRunning(int64_t id, const std::string& workDir, const std::string& jobId = "");
+  // Records a finished evaluation (done or failed with its reason).
+  void markFinished(int64_t id, const Evaluation& e);
+  // Rows left "running" (by a dead process) become pending again; returns how many.
+  int resetRunning();
+
+  // Records a frame occurrence; a second call for the same (generation, path index, frame, time) is ignored.
+  void addOccurrence(const Occurrence& o);
+  std::vector<Occurrence> occurrences() const;
+
+  void putPath(const PathRecord& p);
+  std::vector<PathRecord> paths() const;
+  void putNode(const NodeRecord& n);
+  std::vector<NodeRecord> nodes() const;
+  void putGeneration(const GenerationRecord& g);
+  std::vector<GenerationRecord> generations() const;
+
+  void setMeta(const std::string& key, const std::string& value);
+  std::optional<std::string> meta(const std::string& key) const;
+
+  // One line per shape: id, hash, status, reason, each objective, seconds, lineage, files.
+  void exportCsv(const std::string& csvPath) const;
+
+ private:
+  void exec(const char* sql) const;
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  mutable std::mutex mu_;
+};
+
+}  // namespace lm

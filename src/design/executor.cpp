@@ -1,0 +1,440 @@
+// Executors: local std::thread workers, and Slurm (one sbatch per evaluation, polled with squeue/sacct).
+#include <sys/wait.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "levelmorph/design.h"
+#include "levelmorph/error.h"
+
+namespace lm {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Task {
+  EvalJob job;
+  Executor::StartFn started;
+  Executor::FinishFn finished;
+  std::promise<Evaluation> promise;
+};
+
+void prepareDir(const std::string& dir) {
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir, "cannot create the evaluation folder: " + ec.message());
+}
+
+class LocalExecutor final : public Executor {
+ public:
+  LocalExecutor(std::shared_ptr<Evaluator> ev, int workers) : ev_(std::move(ev)) {
+    if (!ev_) throw Error("executor", "no evaluator");
+    for (int i = 0; i < std::max(1, workers); ++i) threads_.emplace_back([this] { work(); });
+  }
+  ~LocalExecutor() override {
+    {
+      std::lock_guard lock(mu_);
+      stop_ = true;
+      queue_.clear();
+    }
+    cv_.notify_all();
+    for (auto& t : threads_) t.join();
+  }
+  std::string name() const override { return "local:" + std::to_string(threads_.size()); }
+
+  std::shared_future<Evaluation> submit(const EvalJob& job, const StartFn& started, const FinishFn& finished) override {
+    auto t = std::make_shared<Task>();
+    t->job = job;
+    t->started = started;
+    t->finished = finished;
+    std::shared_future<Evaluation> f = t->promise.get_future().share();
+    {
+      std::lock_guard lock(mu_);
+      queue_.push_back(t);
+    }
+    cv_.notify_one();
+    return f;
+  }
+
+ private:
+  void work() {
+    for (;;) {
+      std::shared_ptr<Task> t;
+      {
+        std::unique_lock lock(mu_);
+        cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+        if (stop_) return;
+        t = queue_.front();
+        queue_.pop_front();
+      }
+      try {
+        prepareDir(t->job.workDir);
+        if (t->started) t->started(t->job, "");
+        const auto t0 = std::chrono::steady_clock::now();
+        Evaluation e;
+        try {
+          e = ev_->evaluate(t->job.stl, t->job.workDir, t->job.seed);
+        } catch (const Error&) {
+          throw;
+        } catch (const std::exception& x) {
+          e = Evaluation{};
+          e.status = Evaluation::Status::Failed;
+          e.reason = std::string("evaluator error: ") + x.what();
+        }
+        if (e.seconds <= 0) e.seconds = since(t0);
+        if (e.workDir.empty()) e.workDir = t->job.workDir;
+        if (t->finished) t->finished(t->job, e);
+        t->promise.set_value(std::move(e));
+      } catch (...) {
+        t->promise.set_exception(std::current_exception());
+      }
+    }
+  }
+
+  std::shared_ptr<Evaluator> ev_;
+  std::vector<std::thread> threads_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Task>> queue_;
+  bool stop_ = false;
+};
+
+std::string shellQuote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return o + "'";
+}
+
+std::string trim(const std::string& s) {
+  size_t a = s.find_first_not_of(" \t\r\n"), b = s.find_last_not_of(" \t\r\n");
+  return a == std::string::npos ? "" : s.substr(a, b - a + 1);
+}
+
+std::string tailOf(const std::string& path, size_t n) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "";
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string s = ss.str();
+  if (s.size() > n) s = s.substr(s.size() - n);
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return trim(s);
+}
+
+class SlurmExecutor final : public Executor {
+ public:
+  SlurmExecutor(SlurmOptions opt, CommandRunner run) : opt_(std::move(opt)), run_(std::move(run)) {
+    if (opt_.command.empty()) throw Error("--slurm", "no evaluation command for the Slurm jobs");
+    poller_ = std::thread([this] { poll(); });
+  }
+  ~SlurmExecutor() override {
+    {
+      std::lock_guard lock(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    poller_.join();
+  }
+  std::string name() const override { return "slurm"; }
+
+  std::shared_future<Evaluation> submit(const EvalJob& job, const StartFn& started, const FinishFn& finished) override {
+    auto t = std::make_shared<Task>();
+    t->job = job;
+    t->started = started;
+    t->finished = finished;
+    std::shared_future<Evaluation> f = t->promise.get_future().share();
+    {
+      std::lock_guard lock(mu_);
+      waiting_.push_back(t);
+    }
+    cv_.notify_all();
+    return f;
+  }
+
+ private:
+  struct Live {
+    std::shared_ptr<Task> task;
+    std::string id;
+    std::chrono::steady_clock::time_point t0;
+    int unknownPolls = 0;
+  };
+
+  void fail(const std::shared_ptr<Task>& t, const std::string& reason, double seconds) {
+    Evaluation e;
+    e.status = Evaluation::Status::Failed;
+    e.reason = reason;
+    e.seconds = seconds;
+    e.workDir = t->job.workDir;
+    if (t->finished) t->finished(t->job, e);
+    t->promise.set_value(e);
+  }
+
+  void launch(const std::shared_ptr<Task>& t) {
+    try {
+      prepareDir(t->job.workDir);
+      const std::string script = (fs::path(t->job.workDir) / "job.sh").string();
+      {
+        std::ofstream o(script);
+        o << slurm::jobScript(opt_, t->job);
+        if (!o) throw Error(script, "cannot write the job script");
+      }
+      std::string out;
+      const int rc = run_(opt_.sbatch + " --parsable " + shellQuote(script), &out);
+      const std::string id = slurm::parseSubmit(out);
+      if (rc != 0 || id.empty()) {
+        fail(t, "sbatch failed (exit " + std::to_string(rc) + "): " + trim(out), 0);
+        return;
+      }
+      if (t->started) t->started(t->job, id);
+      live_.push_back({t, id, std::chrono::steady_clock::now(), 0});
+    } catch (...) {
+      t->promise.set_exception(std::current_exception());
+    }
+  }
+
+  void finish(Live& l, slurm::JobState st) {
+    const std::string result = (fs::path(l.task->job.workDir) / "result.json").string();
+    std::ifstream in(result);
+    if (in) {
+      std::stringstream ss;
+      ss << in.rdbuf();
+      try {
+        Evaluation e = evaluationFromJson(ss.str(), result);
+        if (e.workDir.empty()) e.workDir = l.task->job.workDir;
+        if (e.seconds <= 0) e.seconds = since(l.t0);
+        if (l.task->finished) l.task->finished(l.task->job, e);
+        l.task->promise.set_value(e);
+        return;
+      } catch (const Error& x) {
+        fail(l.task, "slurm job " + l.id + ": " + x.problem(), since(l.t0));
+        return;
+      }
+    }
+    const std::string log = tailOf((fs::path(l.task->job.workDir) / "slurm.log").string(), 300);
+    fail(l.task,
+         "slurm job " + l.id + " ended " + (st == slurm::JobState::Completed ? "COMPLETED" : "FAILED") +
+             " without a result" + (log.empty() ? "" : ": " + log),
+         since(l.t0));
+  }
+
+  void poll() {
+    std::unique_lock lock(mu_);
+    for (;;) {
+      while (!waiting_.empty() && int(live_.size()) < opt_.maxQueued) {
+        auto t = waiting_.front();
+        waiting_.pop_front();
+        lock.unlock();
+        launch(t);
+        lock.lock();
+      }
+      if (stop_) return;
+      if (live_.empty()) {
+        cv_.wait(lock, [&] { return stop_ || !waiting_.empty(); });
+        continue;
+      }
+      cv_.wait_for(lock, std::chrono::duration<double>(opt_.pollSeconds), [&] { return stop_; });
+      if (stop_) return;
+      std::string ids;
+      for (const auto& l : live_) ids += (ids.empty() ? "" : ",") + l.id;
+      lock.unlock();
+      std::string out;
+      std::map<std::string, slurm::JobState> states;
+      if (run_(opt_.squeue + " -h -o '%i %T' -j " + ids, &out) == 0) states = slurm::parseSqueue(out);
+      std::string gone;
+      for (const auto& l : live_)
+        if (!states.count(l.id)) gone += (gone.empty() ? "" : ",") + l.id;
+      std::map<std::string, slurm::JobState> finals;
+      if (!gone.empty() && run_(opt_.sacct + " -n -P -X -o JobID,State,ExitCode -j " + gone, &out) == 0)
+        finals = slurm::parseSacct(out);
+      lock.lock();
+      for (auto it = live_.begin(); it != live_.end();) {
+        slurm::JobState st = slurm::JobState::Unknown;
+        if (auto s = states.find(it->id); s != states.end()) st = s->second;
+        if (auto s = finals.find(it->id); s != finals.end()) st = s->second;
+        bool done = st == slurm::JobState::Completed || st == slurm::JobState::Failed;
+        // Out of squeue and unknown to sacct (no accounting storage) for a few polls: finished.
+        if (st == slurm::JobState::Unknown && ++it->unknownPolls >= 3) {
+          done = true;
+          st = slurm::JobState::Completed;
+        }
+        if (done) {
+          Live l = *it;
+          it = live_.erase(it);
+          lock.unlock();
+          finish(l, st);
+          lock.lock();
+        } else {
+          ++it;
+        }
+      }
+    }
+  }
+
+  SlurmOptions opt_;
+  CommandRunner run_;
+  std::thread poller_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Task>> waiting_;
+  std::vector<Live> live_;
+  bool stop_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Executor> makeLocalExecutor(std::shared_ptr<Evaluator> evaluator, int workers) {
+  return std::make_unique<LocalExecutor>(std::move(evaluator), workers);
+}
+
+std::unique_ptr<Executor> makeSlurmExecutor(const SlurmOptions& opt, CommandRunner run) {
+  return std::make_unique<SlurmExecutor>(opt, std::move(run));
+}
+
+CommandRunner systemCommandRunner() {
+  return [](const std::string& command, std::string* out) {
+    FILE* p = popen((command + " 2>&1").c_str(), "r");
+    if (!p) return -1;
+    std::string s;
+    char buf[4096];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0) s.append(buf, n);
+    const int st = pclose(p);
+    if (out) *out = s;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  };
+}
+
+namespace slurm {
+
+std::string jobScript(const SlurmOptions& opt, const EvalJob& job) {
+  std::ostringstream s;
+  s << "#!/bin/bash\n";
+  s << "#SBATCH --job-name=lm-" << job.shapeId << "\n";
+  s << "#SBATCH --output=" << (fs::path(job.workDir) / "slurm.log").string() << "\n";
+  s << "#SBATCH --chdir=" << job.workDir << "\n";
+  s << "#SBATCH --ntasks=1\n";
+  s << "#SBATCH --cpus-per-task=" << opt.cpus << "\n";
+  if (!opt.time.empty()) s << "#SBATCH --time=" << opt.time << "\n";
+  if (!opt.memory.empty()) s << "#SBATCH --mem=" << opt.memory << "\n";
+  if (!opt.partition.empty()) s << "#SBATCH --partition=" << opt.partition << "\n";
+  if (!opt.account.empty()) s << "#SBATCH --account=" << opt.account << "\n";
+  if (!opt.extra.empty()) s << opt.extra << (opt.extra.back() == '\n' ? "" : "\n");
+  s << "set -u\n";
+  s << "export OMP_NUM_THREADS=" << opt.cpus << "\n";
+  s << opt.command << " " << shellQuote(job.stl) << " " << shellQuote(job.workDir) << " " << job.seed << "\n";
+  return s.str();
+}
+
+std::string parseSubmit(const std::string& out) {
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    line = trim(line);
+    const std::string key = "Submitted batch job ";
+    if (auto p = line.find(key); p != std::string::npos) return trim(line.substr(p + key.size()));
+    // --parsable: "1234" or "1234;cluster"
+    const std::string id = line.substr(0, line.find(';'));
+    if (!id.empty() && id.find_first_not_of("0123456789_") == std::string::npos) return id;
+  }
+  return "";
+}
+
+JobState parseState(const std::string& raw) {
+  std::string s = trim(raw);
+  s = s.substr(0, s.find(' '));  // "CANCELLED by 0"
+  if (s == "PENDING" || s == "CONFIGURING" || s == "REQUEUED" || s == "RESIZING" || s == "SUSPENDED" ||
+      s == "REQUEUE_HOLD" || s == "REQUEUE_FED")
+    return JobState::Queued;
+  if (s == "RUNNING" || s == "COMPLETING" || s == "STAGE_OUT" || s == "SIGNALING") return JobState::Running;
+  if (s == "COMPLETED") return JobState::Completed;
+  if (s == "FAILED" || s == "CANCELLED" || s == "TIMEOUT" || s == "NODE_FAIL" || s == "OUT_OF_MEMORY" ||
+      s == "BOOT_FAIL" || s == "DEADLINE" || s == "PREEMPTED" || s == "REVOKED")
+    return JobState::Failed;
+  return JobState::Unknown;
+}
+
+std::map<std::string, JobState> parseSqueue(const std::string& out) {
+  std::map<std::string, JobState> m;
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::string id, st;
+    if (ls >> id >> st && id.find_first_not_of("0123456789_[]-") == std::string::npos) m[id] = parseState(st);
+  }
+  return m;
+}
+
+std::map<std::string, JobState> parseSacct(const std::string& out) {
+  std::map<std::string, JobState> m;
+  std::istringstream in(out);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto a = line.find('|');
+    if (a == std::string::npos) continue;
+    const std::string id = trim(line.substr(0, a));
+    const auto b = line.find('|', a + 1);
+    const std::string st = line.substr(a + 1, b == std::string::npos ? std::string::npos : b - a - 1);
+    if (id.empty() || id.find('.') != std::string::npos) continue;  // steps: 1234.batch
+    JobState s = parseState(st);
+    if (s == JobState::Completed && b != std::string::npos) {
+      const std::string code = trim(line.substr(b + 1));
+      if (!code.empty() && code != "0:0") s = JobState::Failed;
+    }
+    m[id] = s;
+  }
+  return m;
+}
+
+}  // namespace slurm
+
+std::string evaluationToJson(const Evaluation& e) {
+  json j;
+  j["status"] = e.ok() ? "done" : "failed";
+  j["objectives"] = json::object();
+  for (const auto& [k, v] : e.objectives) j["objectives"][k] = v;
+  j["diagnostics"] = json::object();
+  for (const auto& [k, v] : e.diagnostics) j["diagnostics"][k] = v;
+  j["reason"] = e.reason;
+  j["note"] = e.note;
+  j["seconds"] = e.seconds;
+  j["work_dir"] = e.workDir;
+  return j.dump(2) + "\n";
+}
+
+Evaluation evaluationFromJson(const std::string& text, const std::string& source) {
+  json j = json::parse(text, nullptr, false);
+  if (!j.is_object() || !j.contains("status")) throw Error(source, "not an evaluation result (JSON with \"status\")");
+  Evaluation e;
+  e.status = j.value("status", "") == "done" ? Evaluation::Status::Done : Evaluation::Status::Failed;
+  if (j.contains("objectives") && j["objectives"].is_object())
+    for (auto it = j["objectives"].begin(); it != j["objectives"].end(); ++it)
+      if (it->is_number()) e.objectives[it.key()] = it->get<double>();
+  if (j.contains("diagnostics") && j["diagnostics"].is_object())
+    for (auto it = j["diagnostics"].begin(); it != j["diagnostics"].end(); ++it)
+      if (it->is_number()) e.diagnostics[it.key()] = it->get<double>();
+  e.reason = j.value("reason", "");
+  e.note = j.value("note", "");
+  e.seconds = j.value("seconds", 0.0);
+  e.workDir = j.value("work_dir", "");
+  if (!e.ok() && e.reason.empty()) e.reason = "failed (no reason given)";
+  return e;
+}
+
+}  // namespace lm
