@@ -35,5 +35,6 @@ void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);
 void addInfo(CLI::App& app);
 void addMorph(CLI::App& app);
+void addRun(CLI::App& app);
 
 }  // namespace lm::cli

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   lm::cli::addExtract(app);
   lm::cli::addInfo(app);
   lm::cli::addMorph(app);
+  lm::cli::addRun(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
