@@ -7,7 +7,9 @@
 //   lm-pde       levelmorph's PDE engine alone (detail::PdeMorpher: HJ-WENO5, TVD-RK3, same criterion)
 //   lm-morph-*   the whole lm::morph() pipeline (rasterisation, engine, 2 frames, frame records), for the
 //                PDE and arrival-time engines, when lm::morph is built
-// Every case runs in a child process so its peak RSS is its own; times are medians over --reps runs.
+// Every case runs in a child process so its peak RSS is its own; times are medians over --reps runs
+// (wall time; the CPU time of all threads of the same run is shown too, as the machine may be shared).
+// The ratio is OpenVDB's wall time over the engine's.
 //
 // The convergence measure is the same for all: max |f_B| over the zero crossings of phi on the lattice
 // edges, f_B (the cube's exact distance) interpolated linearly like the crossing, in voxels.
@@ -17,7 +19,8 @@
 // distance f_B (the seed's eq. 4), so far fronts move faster in pseudo-time while every step still moves
 // the front by at most cfl voxels.
 //
-// usage: bench_morph_openvdb [--n400] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]
+// usage: bench_morph_openvdb [--n400 | --n N] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]
+//   default N = 100 and 200 (and 400 with --n400), --n runs one size; reps default 5 / 3 / 1 by size.
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetMorph.h>
 #include <openvdb/tools/LevelSetPlatonic.h>
@@ -34,6 +37,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,6 +63,27 @@ constexpr int kMaxSteps = 20000;
 
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+// CPU time of the whole process (all threads), seconds.
+double cpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+// Wall and CPU time of a timed region.
+struct Timer {
+  Clock::time_point wall = Clock::now();
+  double cpu = cpuSeconds();
+  void add(double& w, double& c) const {
+    w += seconds(wall, Clock::now());
+    c += cpuSeconds() - cpu;
+  }
+};
+// Median of wall times, with the CPU time of the same repetition.
+void median(std::vector<std::pair<double, double>> t, double& wall, double& cpu) {
+  std::sort(t.begin(), t.end());
+  wall = t[t.size() / 2].first;
+  cpu = t[t.size() / 2].second;
+}
 
 double cubeDistance(double x, double y, double z) {
   const double hs = 0.5 * kCubeSide;
@@ -69,7 +94,8 @@ double cubeDistance(double x, double y, double z) {
 
 struct Result {
   int steps = 0;
-  double seconds = 0;     // median
+  double seconds = 0;     // median wall time
+  double cpu = 0;         // CPU time (all threads) of that repetition
   double front = 0;       // final front distance, voxels
   double gridMB = 0;      // the morphing grid at the end
   double peakMB = 0;      // peak RSS of the child process
@@ -109,7 +135,7 @@ Result runOpenvdb(int n, int reps) {
   const float h = float(1.0 / n), halfWidth = 3.0f;
   FloatGrid::Ptr target = tools::createLevelSetCube<FloatGrid>(float(kCubeSide), Vec3f(0.0f), h, halfWidth);
   Result r;
-  std::vector<double> times;
+  std::vector<std::pair<double, double>> times;
   for (int rep = 0; rep < reps; ++rep) {
     FloatGrid::Ptr phi = tools::createLevelSetSphere<FloatGrid>(float(kSphereR), Vec3f(0.0f), h, halfWidth);
     tools::LevelSetMorphing<FloatGrid> morph(*phi, *target);
@@ -118,25 +144,24 @@ Result runOpenvdb(int n, int reps) {
     // One call = one CFL step: |speed| <= the target's background (3 voxels), so dt_cfl >= this, and
     // advect(0, chunk) then ends after exactly one step (a shorter one only if dt_cfl were smaller).
     const float chunk = (0.9f / std::sqrt(3.0f)) * h / (halfWidth * h);
-    double t = 0;
+    double t = 0, c = 0;
     size_t steps = 0;
     double front = openvdbFront(*phi);
     while (front > kTolerance && steps < size_t(kMaxSteps)) {
-      const auto a = Clock::now();
+      const Timer timer;
       const size_t k = morph.advect(0.0f, chunk);
-      t += seconds(a, Clock::now());
+      timer.add(t, c);
       if (k == 0) break;
       steps += k;
       front = openvdbFront(*phi);
     }
-    times.push_back(t);
+    times.push_back({t, c});
     r.steps = int(steps);
     r.front = front;
     r.converged = front <= kTolerance;
     r.gridMB = double(phi->memUsage()) / (1 << 20);
   }
-  std::sort(times.begin(), times.end());
-  r.seconds = times[times.size() / 2];
+  median(times, r.seconds, r.cpu);
   return r;
 }
 
@@ -153,20 +178,21 @@ Result runLmPde(int n, int reps) {
   lm::SdfGrid phi = lat;
   lm::rasteriseSolid(lm::Solid::sphere(kSphereR), phi);
   Result r;
-  std::vector<double> times;
+  std::vector<std::pair<double, double>> times;
   for (int rep = 0; rep < reps; ++rep) {
     lm::TargetField target(lm::Solid::cube(kCubeSide), lat);  // f_B blocks are computed lazily, timed
-    const auto a = Clock::now();
+    double t = 0, c = 0;
+    const Timer timer;
     lm::detail::PdeMorpher m(phi, target, lm::PdeOptions{});
     m.advance(1e9, kTolerance, kMaxSteps);
-    times.push_back(seconds(a, Clock::now()));
+    timer.add(t, c);
+    times.push_back({t, c});
     r.steps = m.steps();
     r.front = m.frontDistanceVoxels();
     r.converged = r.front <= kTolerance;
     r.gridMB = double(m.phi().memoryBytes()) / (1 << 20);
   }
-  std::sort(times.begin(), times.end());
-  r.seconds = times[times.size() / 2];
+  median(times, r.seconds, r.cpu);
   return r;
 }
 
@@ -179,23 +205,23 @@ bool runLmMorph(int n, int reps, bool pde, Result& r) {
   opt.tolerance = kTolerance;
   opt.maxSteps = kMaxSteps;
   opt.engine = pde ? lm::MorphEngine::Pde : lm::MorphEngine::Arrival;
-  std::vector<double> times;
+  std::vector<std::pair<double, double>> times;
   for (int rep = 0; rep < reps; ++rep) {
-    double front = 0;
-    const auto a = Clock::now();
+    double front = 0, t = 0, c = 0;
+    const Timer timer;
     const lm::MorphResult res = lm::morph(lm::Solid::sphere(kSphereR), lm::Solid::cube(kCubeSide), opt,
                                           [&](const lm::SdfGrid& g, lm::FrameRecord& rec) {
                                             front = rec.maxDistanceVoxels;
                                             r.gridMB = double(g.memoryBytes()) / (1 << 20);
                                           });
-    times.push_back(seconds(a, Clock::now()));
+    timer.add(t, c);
+    times.push_back({t, c});
     r.steps = res.steps;
     r.front = front;
     r.converged = res.converged;
     std::snprintf(r.note, sizeof r.note, "%s", res.note.c_str());
   }
-  std::sort(times.begin(), times.end());
-  r.seconds = times[times.size() / 2];
+  median(times, r.seconds, r.cpu);
   return true;
 #else
   (void)n, (void)reps, (void)pde, (void)r;
@@ -260,7 +286,7 @@ bool runCase(Engine e, int n, int reps, int threads, Result& out) {
 
 int main(int argc, char** argv) {
   bool n400 = false;
-  int reps = 0, threads = 0;
+  int reps = 0, threads = 0, onlyN = 0;
   std::string only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -268,13 +294,15 @@ int main(int argc, char** argv) {
     else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
+    else if (a == "--n" && i + 1 < argc) onlyN = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--n400] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--n400 | --n N] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]\n", argv[0]);
       return 2;
     }
   }
   std::vector<int> sizes{100, 200};
   if (n400) sizes.push_back(400);
+  if (onlyN > 0) sizes = {onlyN};
   std::vector<Engine> engines;
   for (Engine e : {Engine::Openvdb, Engine::LmPde, Engine::LmMorphPde, Engine::LmMorphArrival})
     if (only.empty() || std::string(name(e)).rfind(only, 0) == 0) engines.push_back(e);
@@ -282,22 +310,23 @@ int main(int argc, char** argv) {
   std::printf("sphere r=%.2f -> cube side %.2f, voxel = 1/N, band 3, converged at front <= %.1f voxel%s\n", kSphereR,
               kCubeSide, kTolerance, LM_HAVE_MORPH ? "" : "  (lm::morph not built: lm-morph-* skipped)");
   std::printf("threads: %s\n\n", threads > 0 ? std::to_string(threads).c_str() : "all");
-  std::printf("%5s  %-17s %6s %10s %9s %9s %9s %5s %12s\n", "N", "engine", "steps", "time [s]", "front", "grid MB",
-              "peak MB", "reps", "openvdb/this");
+  std::printf("%5s  %-17s %6s %10s %9s %9s %9s %9s %5s %18s\n", "N", "engine", "steps", "wall [s]", "cpu [s]", "front",
+              "grid MB", "peak MB", "reps", "openvdb/this (cpu)");
   for (int n : sizes) {
     const int r = reps > 0 ? reps : (n <= 100 ? 5 : (n <= 200 ? 3 : 1));
-    double vdb = 0;
+    double vdb = 0, vdbCpu = 0;
     for (Engine e : engines) {
       Result res;
       if (!runCase(e, n, r, threads, res)) {
         std::printf("%5d  %-17s %s\n", n, name(e), e >= Engine::LmMorphPde && !LM_HAVE_MORPH ? "(not built)" : "FAILED");
         continue;
       }
-      if (e == Engine::Openvdb) vdb = res.seconds;
-      char ratio[32] = "";
-      if (vdb > 0 && e != Engine::Openvdb) std::snprintf(ratio, sizeof ratio, "%.2fx", vdb / res.seconds);
-      std::printf("%5d  %-17s %6d %10.3f %9.3f %9.1f %9.1f %5d %12s%s%s\n", n, name(e), res.steps, res.seconds,
-                  res.front, res.gridMB, res.peakMB, r, ratio, res.converged ? "" : "  NOT CONVERGED ",
+      if (e == Engine::Openvdb) vdb = res.seconds, vdbCpu = res.cpu;
+      char ratio[48] = "";
+      if (vdb > 0 && e != Engine::Openvdb)
+        std::snprintf(ratio, sizeof ratio, "%.2fx (%.2fx)", vdb / res.seconds, vdbCpu / res.cpu);
+      std::printf("%5d  %-17s %6d %10.3f %9.3f %9.3f %9.1f %9.1f %5d %18s%s%s\n", n, name(e), res.steps, res.seconds,
+                  res.cpu, res.front, res.gridMB, res.peakMB, r, ratio, res.converged ? "" : "  NOT CONVERGED ",
                   res.note);
       std::fflush(stdout);
     }

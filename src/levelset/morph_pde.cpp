@@ -33,6 +33,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include "hj_weno.h"
@@ -279,33 +280,52 @@ void eulerBlock(const float* u, const float* k, float dt, float bg, float* out) 
 // Max |f_B| at the zero crossings of phi on the lattice edges from the block's samples to their +x, +y,
 // +z neighbours, with f_B interpolated linearly like the crossing itself: the distance of the front from
 // S_B (to O(h^2) where f_B is smooth). Edges to the -x, -y, -z neighbours belong to those blocks.
-// p: phi with halo H; q: f_B with halo 1.
+// p: phi with halo H; q: f_B with halo 1. Row-vectorised like the stages; rows without a sign change in
+// reach cost a few compares.
 template <int H>
 float frontBlock(const float* p, const float* q) {
   constexpr int sp[3] = {1, kPadded<H>, kPadded<H> * kPadded<H>};
   constexpr int sq[3] = {1, kP1, kP1 * kP1};
-  float m = 0;
+  Row m{};
   for (int z = 0; z < kBlockDim; ++z)
-    for (int y = 0; y < kBlockDim; ++y)
-      for (int x = 0; x < kBlockDim; ++x) {
-        const int c = padIndex<H>(x, y, z), cq = padIndex<1>(x, y, z);
-        const float v = p[c];
-        for (int a = 0; a < 3; ++a) {
-          const float n = p[c + sp[a]];
-          if ((n < 0) == (v < 0)) continue;
-          const float t = v / (v - n);
-          m = std::max(m, std::fabs(q[cq] + t * (q[cq + sq[a]] - q[cq])));
-        }
+    for (int y = 0; y < kBlockDim; ++y) {
+      const float* r = p + padIndex<H>(0, y, z);
+      const float* f = q + padIndex<1>(0, y, z);
+      const Row v = load(r), fv = load(f);
+      for (int a = 0; a < 3; ++a) {
+        const Row n = load(r + sp[a]);
+        const auto cross = (v < 0.0f) != (n < 0.0f);
+        int any = 0;
+        for (int x = 0; x < kBlockDim; ++x) any |= cross[x];
+        if (!any) continue;
+        const Row t = v / (v - n);  // lanes without a crossing may divide by 0; they are not selected
+        m = rmax(m, cross ? rabs(fv + t * (load(f + sq[a]) - fv)) : Row{});
       }
-  return m;
+    }
+  float out = 0;
+  for (int x = 0; x < kBlockDim; ++x) out = std::max(out, m[x]);
+  return out;
 }
 
 void gatherSpeed(const SdfGrid& g, int32_t s, const SpeedField& sp, float* q) {
   gatherHalo<1>(g, g.leafBlock(s), [&](int32_t t) { return sp.fb[size_t(t)]; }, 0.0f, 0.0f, q, Edge::Fill);
 }
 
+// Per-leaf stage buffers, left uninitialised (every stage writes a whole block before it is read).
+struct StageBuffer {
+  std::unique_ptr<Block[]> blocks;
+  size_t size = 0, capacity = 0;
+  void resize(size_t n) {
+    if (n > capacity) {
+      blocks.reset(new Block[n]);  // default-initialised: no zero fill
+      capacity = n;
+    }
+    size = n;
+  }
+  Block& operator[](size_t s) { return blocks[s]; }
+};
 struct StepBuffers {
-  std::vector<Block> k, phi1;  // L(phi0), later phi2; phi1
+  StageBuffer k, phi1;  // L(phi0), later phi2; phi1
 };
 
 template <bool Weno>

@@ -1,97 +1,23 @@
 // The PDE morph engine (narrow-band HJ-WENO5 / TVD-RK3) against analytic solutions.
-#include "../../src/levelset/morph_pde.h"
-
 #include <gtest/gtest.h>
 #include <omp.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <memory>
 
-#include "levelmorph/rasterise.h"
+#include "morph_pde_cases.h"
 
 namespace lm {
 namespace {
 
-const BBox kUnit{{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}};
+using namespace pdetest;
 
-// A and B rasterised on the lattice of `box` with n voxels across it.
-struct Case {
-  SdfGrid lattice, phi;
-  std::unique_ptr<TargetField> target;
-  Case(const Solid& a, const Solid& b, int n, const BBox& box = kUnit) {
-    LatticeOptions lo;
-    lo.resolution = n;
-    lattice = makeLattice(box, lo);
-    phi = lattice;
-    rasteriseSolid(a, phi);
-    target = std::make_unique<TargetField>(b, lattice);
-  }
-};
-
-// Zero crossings of phi on the lattice edges (world positions, linear interpolation). Tiles hold
-// +-background, so every crossing starts at a sample of a leaf.
-std::vector<Vec3> crossings(const SdfGrid& g) {
-  std::vector<Vec3> out;
-  const Coord d = g.voxelDims();
-  for (size_t s = 0; s < g.leafCount(); ++s) {
-    const Coord b = g.leafBlock(int32_t(s));
-    for (int n = 0; n < kBlockVoxels; ++n) {
-      const Coord c{b.i * kBlockDim + (n & 7), b.j * kBlockDim + ((n >> 3) & 7), b.k * kBlockDim + (n >> 6)};
-      const float a = g.leaf(int32_t(s)).v[n];
-      for (int ax = 0; ax < 3; ++ax) {
-        Coord m = c;
-        m[ax] += 1;
-        if (m[ax] >= d[ax]) continue;
-        const float v = g.value(m);
-        if ((a < 0) == (v < 0)) continue;
-        Vec3 p = g.worldOf(c);
-        p[ax] += double(a) / (double(a) - double(v)) * g.voxelSize();
-        out.push_back(p);
-      }
-    }
-  }
-  return out;
-}
-
-struct RadiusStats {
-  double mean = 0, minR = 1e9, maxR = 0;
-};
-RadiusStats radius(const SdfGrid& g) {
-  RadiusStats s;
-  const auto pts = crossings(g);
-  for (const Vec3& p : pts) {
-    const double r = length(p);
-    s.mean += r;
-    s.minR = std::min(s.minR, r);
-    s.maxR = std::max(s.maxR, r);
-  }
-  s.mean /= double(pts.size());
-  return s;
-}
-
-// Runs a concentric-sphere morph and returns the worst |mean radius - analytic| in voxels over the
-// checkpoints, printing each.
-double sphereError(double r0, double R, int n, const PdeOptions& opt, const char* label, double* worstSpread = nullptr) {
-  Case c(Solid::sphere(r0), Solid::sphere(R), n);
-  detail::PdeMorpher m(c.phi, *c.target, opt);
-  const double h = c.lattice.voxelSize();
-  double worst = 0, spread = 0;
-  for (double t : {0.25, 0.5, 1.0, 2.0}) {
-    EXPECT_DOUBLE_EQ(m.advance(t, 0.0, 100000), t);
-    const RadiusStats s = radius(m.phi());
-    const double expect = R - (R - r0) * std::exp(-t);
-    const double err = (s.mean - expect) / h;
-    std::printf("[%s] t=%.2f steps=%d r=%.5f expect=%.5f err=%+.3f vox  spread=%.3f vox\n", label, t, m.steps(), s.mean,
-                expect, err, (s.maxR - s.minR) / h);
-    worst = std::max(worst, std::fabs(err));
-    spread = std::max(spread, (s.maxR - s.minR) / h);
-  }
-  if (worstSpread) *worstSpread = spread;
-  return worst;
-}
-
+// Tolerances of the sphere tests: measured errors of the mean radius are 0.002-0.011 voxel for WENO5
+// with RK3 or RK2 at N = 100 and N = 60 (t = 0.25 ... 2, 14 re-initialisations by t = 2), so the issue's
+// 0.1 voxel bound holds with a wide margin; first order in space and time lags by ~0.2 voxel (numerical
+// diffusion of the front's curvature). The spread (max - min crossing radius, i.e. loss of sphericity)
+// measures 0.02-0.03 voxel; bound 0.5.
 TEST(MorphPde, GrowingSphereWeno5Rk3) {
   // F = -f_B = R - r: dr/dt = R - r, r(t) = R - (R - r0) e^{-t}.
   double spread = 0;
@@ -111,14 +37,15 @@ TEST(MorphPde, GrowingSphereFirstOrderEuler) {
   PdeOptions opt;
   opt.space = SpatialScheme::FirstOrder;
   opt.time = TimeScheme::Euler;
-  const double err = sphereError(0.25, 0.45, 100, opt, "first/euler grow");
-  EXPECT_LT(err, 1.0);
+  const double err = sphereError(0.25, 0.45, 60, opt, "first/euler grow N=60");
+  // First order in space and time: measured 0.2 voxel at N=100; bound 0.5 voxel.
+  EXPECT_LT(err, 0.5);
 }
 
 TEST(MorphPde, ShrinkingSphereRk2) {
   PdeOptions opt;
   opt.time = TimeScheme::Rk2;
-  const double err = sphereError(0.45, 0.25, 100, opt, "weno5/rk2 shrink");
+  const double err = sphereError(0.45, 0.25, 60, opt, "weno5/rk2 shrink N=60");
   EXPECT_LT(err, 0.1);
 }
 
