@@ -46,4 +46,15 @@ inline float godunovSq(float dm, float dp, bool positiveSpeed) {
   return std::max(up * up, dn * dn);
 }
 
+// The same without a branch, for float or vector T: with sg = +1 where F > 0 and -1 where F < 0,
+// |upwind derivative| = max(sg dm, -sg dp, 0), so godunovUpwind^2 == godunovSq.
+template <class T>
+[[gnu::always_inline]] inline T maxOf(const T& a, const T& b) {
+  return a > b ? a : b;
+}
+template <class T>
+[[gnu::always_inline]] inline T godunovUpwind(const T& dm, const T& dp, const T& sg) {
+  return maxOf(maxOf(sg * dm, -sg * dp), T{});
+}
+
 }  // namespace lm::detail

@@ -160,8 +160,7 @@ static_assert(sizeof(Row) == kBlockDim * sizeof(float));
 [[gnu::always_inline]] inline Row rabs(const Row& a) { return a < 0.0f ? -a : a; }
 
 // Godunov's upwind derivative along the axis with stride s for the row at padded sample r (voxel
-// units), with sg = +1 where F > 0 and -1 where F < 0: max(sg D-, -sg D+, 0), whose square is
-// godunovSq(D-, D+, F > 0) (hj_weno.h) without a branch.
+// units), with sg = +1 where F > 0 and -1 where F < 0 (hj_weno.h).
 template <bool Weno>
 [[gnu::always_inline]] inline Row upwind(const float* r, int s, float invh, const Row& sg) {
   Row dm, dp;
@@ -177,7 +176,7 @@ template <bool Weno>
     dm = (c - m1) * invh;
     dp = (p1 - c) * invh;
   }
-  return rmax(rmax(sg * dm, -sg * dp), Row{} );
+  return godunovUpwind(dm, dp, sg);
 }
 
 [[gnu::always_inline]] inline void store(float* p, const Row& v) { std::memcpy(p, &v, sizeof v); }

@@ -6,12 +6,48 @@
 #include <cstdio>
 #include <cstring>
 
+#include "../../src/levelset/hj_weno.h"
 #include "morph_pde_cases.h"
 
 namespace lm {
 namespace {
 
 using namespace pdetest;
+
+TEST(MorphPde, Weno5IsFifthOrderOnSmoothData) {
+  // D- and D+ of sin at x = 0.3 from samples at spacing h: the error of WENO5 on smooth data is O(h^5)
+  // (the nonlinear weights approach the optimal ones); float arithmetic limits it to ~1e-6.
+  for (double h : {0.1, 0.05}) {
+    const double x = 0.3;
+    auto v = [&](int k) { return float((std::sin(x + (k + 1) * h) - std::sin(x + k * h)) / h); };  // (f_{k+1} - f_k) / h
+    const float dm = detail::weno5(v(-3), v(-2), v(-1), v(0), v(1));
+    const float dp = detail::weno5(v(2), v(1), v(0), v(-1), v(-2));
+    EXPECT_NEAR(dm, std::cos(x), 4 * std::pow(h, 5) + 2e-6) << "h=" << h;
+    EXPECT_NEAR(dp, std::cos(x), 4 * std::pow(h, 5) + 2e-6) << "h=" << h;
+  }
+  // Across a kink (|x| at 0) the weights pick the smooth side: D- = -1 and D+ = +1 at the kink's apex.
+  EXPECT_NEAR(detail::weno5(-1.0f, -1.0f, -1.0f, 1.0f, 1.0f), -1.0f, 1e-3);
+  EXPECT_NEAR(detail::weno5(1.0f, 1.0f, 1.0f, -1.0f, -1.0f), 1.0f, 1e-3);
+}
+
+TEST(MorphPde, GodunovPicksTheUpwindSide) {
+  // F > 0: information comes from behind the moving front, i.e. from D- where it is positive, D+
+  // where it is negative; a minimum (D- < 0 < D+) has zero gradient, a maximum takes the larger side.
+  EXPECT_EQ(detail::godunovSq(1.0f, 1.0f, true), 1.0f);
+  EXPECT_EQ(detail::godunovSq(-1.0f, 2.0f, true), 0.0f);
+  EXPECT_EQ(detail::godunovSq(1.0f, -2.0f, true), 4.0f);
+  // F < 0: mirrored.
+  EXPECT_EQ(detail::godunovSq(-1.0f, -1.0f, false), 1.0f);
+  EXPECT_EQ(detail::godunovSq(-1.0f, 2.0f, false), 4.0f);
+  EXPECT_EQ(detail::godunovSq(1.0f, -2.0f, false), 0.0f);
+  // The engine's branch-free form agrees everywhere.
+  for (float dm : {-2.0f, -0.5f, 0.0f, 0.5f, 2.0f})
+    for (float dp : {-2.0f, -0.5f, 0.0f, 0.5f, 2.0f})
+      for (bool positive : {true, false}) {
+        const float u = detail::godunovUpwind(dm, dp, positive ? 1.0f : -1.0f);
+        EXPECT_EQ(u * u, detail::godunovSq(dm, dp, positive)) << dm << " " << dp << " " << positive;
+      }
+}
 
 // Tolerances of the sphere tests: measured errors of the mean radius are 0.002-0.011 voxel for WENO5
 // with RK3 or RK2 at N = 100 and N = 60 (t = 0.25 ... 2, 14 re-initialisations by t = 2), so the issue's
