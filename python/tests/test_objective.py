@@ -1,0 +1,50 @@
+"""Python callables as objectives: the evaluator adapter, failures as data, calls from threads."""
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+import levelmorph as lm
+
+
+def volume_and_height(stl, work_dir):
+    m = lm.read_mesh(stl)
+    z = m.vertices()[:, 2]
+    return {"volume": m.info()["volume"], "height": float(np.ptp(z))}
+
+
+def test_objective_evaluates_a_mesh_and_a_path(tmp_path):
+    obj = lm.objective(volume_and_height, ["volume", "height"], "python:geometry")
+    assert obj.name() == "python:geometry" and obj.objective_names() == ["volume", "height"]
+    m = lm.extract(lm.voxelise(lm.cylinder(0.3, 1), res=24))
+    e = lm.evaluate(obj, m, work_dir=str(tmp_path / "w"))
+    assert e.ok, e.reason
+    assert abs(e.objectives["volume"] - m.info()["volume"]) < 1e-6
+    assert abs(e.objectives["height"] - 1.0) < 0.05
+    assert e.work_dir == str(tmp_path / "w") and (tmp_path / "w" / "shape.stl").exists()
+    m.write(tmp_path / "c.stl")
+    e2 = lm.evaluate(obj, tmp_path / "c.stl")
+    assert e2.ok and e2.objectives["volume"] == e.objectives["volume"]
+
+
+def test_failures_are_data():
+    m = lm.extract(lm.voxelise(lm.sphere(0.5), res=12))
+
+    def diverges(stl, work_dir):
+        raise RuntimeError("solver diverged")
+
+    e = lm.evaluate(lm.objective(diverges, "cd"), m)
+    assert not e.ok and "solver diverged" in e.reason
+    e = lm.evaluate(lm.objective(lambda s, w: {"lift": 1.0}, ["cd"]), m)
+    assert not e.ok and "cd" in e.reason
+    e = lm.evaluate(lm.objective(lambda s, w: [1, 2], "cd"), m)
+    assert not e.ok and "dict" in e.reason
+
+
+def test_evaluations_from_threads():
+    obj = lm.objective(volume_and_height, ["volume", "height"])
+    meshes = [lm.extract(lm.voxelise(lm.sphere(r), res=12)) for r in (0.3, 0.4, 0.5, 0.6)]
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(lambda m: lm.evaluate(obj, m), meshes))
+    assert all(r.ok for r in results)
+    vols = [r.objectives["volume"] for r in results]
+    assert vols == sorted(vols)

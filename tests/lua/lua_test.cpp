@@ -1,0 +1,327 @@
+// Lua scripting: the operations table against the bindings and the docs, error positions, each operation,
+// and the example scripts (which assert on their own results; these tests assert on what they return).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "levelmorph/api.h"
+#include "levelmorph/error.h"
+#include "levelmorph/lua.h"
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kRoot = std::string(LM_TEST_DATA) + "/../..";
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs `code`; expects an lm::Error and returns it.
+lm::Error scriptFails(const std::string& code, const std::string& name = "t.lua") {
+  try {
+    lm::lua::runString(code, name);
+  } catch (const lm::Error& e) {
+    return e;
+  }
+  ADD_FAILURE() << "script did not fail:\n" << code;
+  return lm::Error("", "");
+}
+
+}  // namespace
+
+TEST(LuaApi, EveryOperationIsBoundAndNothingElse) {
+  const auto reg = lm::lua::registeredNames();
+  const std::set<std::string> have(reg.begin(), reg.end());
+  std::set<std::string> listed;
+  for (const auto& op : lm::api::operations()) {
+    if (op.pythonOnly) continue;
+    const std::string n = op.scope == lm::api::Scope::Module ? std::string(op.name)
+                                                              : std::string(lm::api::scopeName(op.scope)) + "." + std::string(op.name);
+    listed.insert(n);
+    EXPECT_TRUE(have.count(n)) << n << " is in the operations table but not bound in Lua";
+  }
+  for (const auto& n : reg) {
+    if (n.find(".__") != std::string::npos) continue;  // metamethods: the operators table
+    EXPECT_TRUE(listed.count(n)) << n << " is bound in Lua but missing from the operations table (api.cpp)";
+  }
+  for (const char* m : {"Solid.__add", "Solid.__bor", "Solid.__mul", "Solid.__band", "Solid.__sub"})
+    EXPECT_TRUE(have.count(m)) << m;
+}
+
+TEST(LuaApi, ScriptingDocHoldsTheGeneratedReference) {
+  const std::string path = kRoot + "/docs/SCRIPTING.md";
+  std::string doc = readText(path);
+  const std::string begin = "<!-- api:begin (generated from src/lua/api.cpp; LM_UPDATE_DOCS=1 rewrites it) -->\n";
+  const std::string end = "<!-- api:end -->";
+  const size_t b = doc.find(begin), e = doc.find(end);
+  ASSERT_NE(b, std::string::npos) << path << " lacks the begin marker";
+  ASSERT_NE(e, std::string::npos) << path << " lacks the end marker";
+  const std::string want = lm::api::referenceMarkdown();
+  const std::string got = doc.substr(b + begin.size(), e - b - begin.size());
+  if (got != want && std::getenv("LM_UPDATE_DOCS")) {
+    doc.replace(b + begin.size(), e - b - begin.size(), want);
+    std::ofstream(path, std::ios::binary) << doc;
+    GTEST_SKIP() << "rewrote " << path;
+  }
+  EXPECT_EQ(got, want) << "docs/SCRIPTING.md is out of date; rerun this test with LM_UPDATE_DOCS=1";
+}
+
+TEST(LuaErrors, BadArgumentTypeNamesScriptLine) {
+  const lm::Error e = scriptFails("local lm = require('levelmorph')\n\nlocal s = lm.sphere('big')\n", "bad.lua");
+  EXPECT_EQ(e.source(), "bad.lua:3");
+  EXPECT_NE(e.problem().find("bad argument #1 to 'sphere' (number expected, got string)"), std::string::npos)
+      << e.problem();
+}
+
+TEST(LuaErrors, LibraryErrorsNameScriptLine) {
+  lm::Error e = scriptFails("local s = lm.sphere(-1)", "neg.lua");
+  EXPECT_EQ(e.source(), "neg.lua:1");
+  EXPECT_NE(e.problem().find("sphere"), std::string::npos) << e.problem();
+
+  e = scriptFails("local a = lm.sphere(0.5)\nlocal r = lm.morph(a, lm.cube(0.8), {frame = 3})\n", "opt.lua");
+  EXPECT_EQ(e.source(), "opt.lua:2");
+  EXPECT_NE(e.problem().find("morph: unknown option 'frame'"), std::string::npos) << e.problem();
+  EXPECT_NE(e.problem().find("frames"), std::string::npos) << "should list the options it takes: " << e.problem();
+
+  e = scriptFails("local m = lm.mesh(lm.extract(lm.voxelise(lm.sphere(0.5), {res = 12})))\nprint(m:distance(0, 0, 0))", "m.lua");
+  EXPECT_EQ(e.source(), "m.lua:2");
+  EXPECT_NE(e.problem().find("no closed-form distance"), std::string::npos) << e.problem();
+
+  e = scriptFails("lm.read_mesh('/nonexistent/part.stl')", "io.lua");
+  EXPECT_EQ(e.source(), "io.lua:1");
+  EXPECT_NE(e.problem().find("/nonexistent/part.stl"), std::string::npos) << e.problem();
+
+  e = scriptFails("local s = lm.sphere(0.5)\nlocal t = s.translate(1, 2, 3)", "self.lua");
+  EXPECT_EQ(e.source(), "self.lua:2");
+  EXPECT_NE(e.problem().find("calling 'translate' on bad self (Solid expected, got number)"), std::string::npos)
+      << e.problem();
+
+  e = scriptFails("local s = lm.sphere(0.5)\n\nlocal u = s + 3", "op.lua");
+  EXPECT_EQ(e.source(), "op.lua:3");
+
+  e = scriptFails("local x = 1\nlocal y = = 2\n", "syntax.lua");
+  EXPECT_EQ(e.source(), "syntax.lua:2");
+
+  e = scriptFails("error('plain failure')", "plain.lua");
+  EXPECT_EQ(e.source(), "plain.lua:1");
+  EXPECT_EQ(e.problem(), "plain failure");
+}
+
+TEST(LuaErrors, BrokenScriptFileReportsItsLine) {
+  const std::string dir = lm::test::tempDir("lua_broken");
+  const std::string path = dir + "/broken.lua";
+  std::ofstream(path) << "-- a script with a mistake on line 4\nlocal lm = require('levelmorph')\nlocal a = lm.sphere(0.5)\n"
+                         "local g = lm.voxelise(a, {res = 'fine'})\n";
+  try {
+    lm::lua::runFile(path);
+    FAIL() << "no error";
+  } catch (const lm::Error& e) {
+    EXPECT_EQ(e.source(), path + ":4");
+    EXPECT_NE(e.problem().find("'res' must be a number"), std::string::npos) << e.problem();
+  }
+  std::string out;
+  EXPECT_EQ(lm::test::runCli("run " + path, &out), 1) << out;
+  EXPECT_NE(out.find("levelmorph: " + path + ":4: voxelise: option 'res' must be a number"), std::string::npos) << out;
+  EXPECT_EQ(lm::test::runCli("run " + dir + "/missing.lua", &out), 1) << out;
+  EXPECT_NE(out.find("missing.lua: cannot read the script"), std::string::npos) << out;
+}
+
+TEST(LuaErrors, ScriptsCatchErrorsWithPcall) {
+  const json r = lm::lua::runString(
+      "local ok, err = pcall(lm.sphere, 'x')\n"
+      "local ok2, err2 = pcall(function() return lm.cube(1) * 'y' end)\n"
+      "return {ok = ok, err = err, ok2 = ok2, after = lm.sphere(1):describe()}");
+  EXPECT_EQ(r["ok"], false);
+  EXPECT_NE(r["err"].get<std::string>().find("number expected"), std::string::npos) << r.dump();
+  EXPECT_EQ(r["ok2"], false);
+  EXPECT_EQ(r["after"], "sphere:r=1");
+}
+
+TEST(LuaRun, ArgumentsAndReturnValue) {
+  const json r = lm::lua::runString("local a, b = ...\nreturn {n = #arg, first = arg[1], second = b, script = arg[0], list = {1, 2.5, 'x'}}",
+                                    "args.lua", {"out/dir", "--res"});
+  EXPECT_EQ(r["n"], 2);
+  EXPECT_EQ(r["first"], "out/dir");
+  EXPECT_EQ(r["second"], "--res");
+  EXPECT_EQ(r["script"], "args.lua");
+  EXPECT_EQ(r["list"], json({1, 2.5, "x"}));
+}
+
+TEST(LuaRun, CliPassesArguments) {
+  const std::string dir = lm::test::tempDir("lua_cli");
+  const std::string path = dir + "/hello.lua";
+  std::ofstream(path) << "print('args', #arg, arg[1], arg[2], lm.sphere(0.25):describe())\n";
+  std::string out;
+  EXPECT_EQ(lm::test::runCli("run " + path + " one --two", &out), 0) << out;
+  EXPECT_NE(out.find("args\t2\tone\t--two\tsphere:r=0.25"), std::string::npos) << out;
+}
+
+TEST(LuaSolids, PrimitivesOperatorsTransforms) {
+  const json r = lm::lua::runString(R"(
+    local s, c = lm.sphere(0.5), lm.cube(0.8)
+    local lo, hi = c:translate(1, 0, 0):bounds()
+    return {
+      union = (s + c):describe(), bor = (s | c):describe(), inter = (s * c):describe(), band = (s & c):describe(),
+      diff = (s - c):describe(), fn_union = lm.union(s, c):describe(),
+      d_out = s:distance(1, 0, 0), d_in = s:distance(0, 0, 0),
+      d_moved = s:translate(1, 0, 0):distance(1, 0, 0), d_scaled = s:scale(2):distance(1, 0, 0),
+      d_rot = lm.box(1, 0.2, 0.2):rotate(0, 0, 90):distance(0, 0.5, 0),
+      lo = lo, hi = hi, analytic = s:analytic(),
+      spec = lm.spec("cylinder:r=0.3,h=1"):describe(), solid = lm.solid("torus:R=0.4,r=0.1"):describe(),
+      kinds = {lm.cylinder(0.3, 1):describe(), lm.cone(0.5, 1):describe(), lm.torus(0.4, 0.1):describe(),
+               lm.prism(0.5, 1):describe(), lm.capsule(0.2, 0.6):describe(), lm.box(0.8):describe()},
+      tostr = tostring(s),
+    })");
+  EXPECT_NE(r["union"].get<std::string>().find("union("), std::string::npos) << r.dump();
+  EXPECT_EQ(r["union"], r["bor"]);
+  EXPECT_EQ(r["union"], r["fn_union"]);
+  EXPECT_NE(r["inter"].get<std::string>().find("intersection("), std::string::npos) << r.dump();
+  EXPECT_EQ(r["inter"], r["band"]);
+  EXPECT_NE(r["diff"].get<std::string>().find("difference("), std::string::npos) << r.dump();
+  EXPECT_NEAR(r["d_out"].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(r["d_in"].get<double>(), -0.5, 1e-12);
+  EXPECT_NEAR(r["d_moved"].get<double>(), -0.5, 1e-12);
+  EXPECT_NEAR(r["d_scaled"].get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(r["d_rot"].get<double>(), 0.0, 1e-9);
+  EXPECT_NEAR(r["lo"][0].get<double>(), 0.6, 1e-12);
+  EXPECT_NEAR(r["hi"][0].get<double>(), 1.4, 1e-12);
+  EXPECT_EQ(r["analytic"], true);
+  EXPECT_EQ(r["spec"], "cylinder:r=0.3,h=1");
+  EXPECT_EQ(r["kinds"].size(), 6u);
+  EXPECT_EQ(r["tostr"], "sphere:r=0.5");
+}
+
+TEST(LuaGrids, VoxeliseExtractWriteRead) {
+  const std::string dir = lm::test::tempDir("lua_grid");
+  const json r = lm::lua::runString(R"(
+    local dir = ...
+    local g = lm.voxelise(lm.sphere(0.5), {res = 24, band = 3})
+    local i, j, k = g:dims()
+    g:write(dir .. "/s.vdb"); g:write(dir .. "/s.vti")
+    local back = lm.read_grid(dir .. "/s.vdb")
+    local ri = lm.reinitialise(g)
+    local m = lm.extract(g)
+    m:write(dir .. "/s.stl"); m:write(dir .. "/s.obj"); m:write(dir .. "/s.vtp")
+    local again = lm.read_mesh(dir .. "/s.stl")
+    local info = m:info()
+    local ok_fmt = pcall(function() m:write(dir .. "/s.xyz") end)
+    local ev = lm.voxelise(m, {voxel = g:voxel_size()})
+    return {h = g:voxel_size(), dims = {i, j, k}, leaves = g:leaf_count(), band = g:band(), mem = g:memory_bytes(),
+            centre = g:value(0, 0, 0), surface = g:value(0.5, 0, 0), back_leaves = back:leaf_count(),
+            ri_leaves = ri:leaf_count(), tris = m:triangle_count(), verts = m:vertex_count(),
+            again = again:triangle_count(), info = info, ok_fmt = ok_fmt, mesh_leaves = ev:leaf_count(),
+            origin = g:origin()}
+  )", "grid.lua", {dir});
+  EXPECT_GT(r["h"].get<double>(), 0);
+  EXPECT_EQ(r["dims"].size(), 3u);
+  EXPECT_GT(r["leaves"].get<int>(), 0);
+  EXPECT_EQ(r["band"], 3);
+  EXPECT_LT(r["centre"].get<double>(), 0);
+  EXPECT_NEAR(r["surface"].get<double>(), 0, 0.5 * r["h"].get<double>());
+  EXPECT_EQ(r["back_leaves"], r["leaves"]);
+  EXPECT_GT(r["ri_leaves"].get<int>(), 0);
+  EXPECT_GT(r["tris"].get<int>(), 100);
+  EXPECT_EQ(r["again"], r["tris"]);
+  EXPECT_EQ(r["info"]["watertight"], true);
+  EXPECT_EQ(r["info"]["genus"], 0);
+  EXPECT_EQ(r["info"]["shells"], 1);
+  EXPECT_NEAR(r["info"]["volume"].get<double>(), 4.0 / 3 * M_PI * 0.125, 0.05 * 4.0 / 3 * M_PI * 0.125);
+  for (const auto& f : lm::api::meshInfoFields()) EXPECT_TRUE(r["info"].contains(std::string(f.name))) << f.name;
+  EXPECT_EQ(r["ok_fmt"], false);
+  EXPECT_GT(r["mesh_leaves"].get<int>(), 0);
+  for (const char* f : {"s.vdb", "s.vti", "s.stl", "s.obj", "s.vtp"}) EXPECT_TRUE(fs::exists(dir + "/" + f)) << f;
+}
+
+TEST(LuaMorph, InMemoryRecordsMeshesAndFrameFiles) {
+  const std::string dir = lm::test::tempDir("lua_morph");
+  const json r = lm::lua::runString(R"(
+    local dir = ...
+    local f = lm.morph(lm.sphere(0.5), "box:size=0.8", {frames = 4, res = 20, meshes = true})
+    lm.write_frames(f, dir .. "/f.csv"); lm.write_frames(f, dir .. "/f.json")
+    local t = lm.morph(lm.sphere(0.5), lm.cube(0.8), {res = 20, times = {0, 0.05, 0.1}})
+    return {n = #f, converged = f.converged, voxel = f.voxel_size, steps = f.steps, note = f.note,
+            final_time = f.final_time, first = f[1], last = f[#f], tris = f[#f].mesh:triangle_count(),
+            times = #t, whole = f}
+  )", "morph.lua", {dir});
+  EXPECT_EQ(r["n"], 4);
+  EXPECT_EQ(r["converged"], true);
+  EXPECT_GT(r["voxel"].get<double>(), 0);
+  EXPECT_EQ(r["steps"], 0);
+  EXPECT_EQ(r["times"], 3);
+  for (const auto& f : lm::api::frameFields()) EXPECT_TRUE(r["last"].contains(std::string(f.name))) << f.name;
+  for (const auto& f : lm::api::morphFields()) EXPECT_TRUE(r["whole"].contains(std::string(f.name))) << f.name;
+  EXPECT_TRUE(r["whole"].contains("4"));
+  EXPECT_EQ(r["first"]["index"], 0);
+  EXPECT_EQ(r["last"]["index"], 3);
+  EXPECT_EQ(r["last"]["genus"], 0);
+  EXPECT_GT(r["tris"].get<int>(), 0);
+  const std::string csv = readText(dir + "/f.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "index,time,volume,area,genus,watertight,similarity,symmetric_difference,max_distance");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
+  const json j = json::parse(readText(dir + "/f.json"));
+  ASSERT_EQ(j.size(), 4u);
+  EXPECT_EQ(j[3]["volume"].get<double>(), r["last"]["volume"].get<double>());
+}
+
+TEST(LuaObjective, FunctionsAsEvaluators) {
+  const json r = lm::lua::runString(R"(
+    local vol = lm.objective(function(stl, dir) return {volume = lm.read_mesh(stl):info().volume, dir_len = #dir} end,
+                             {"volume"}, "lua:volume")
+    local m = lm.extract(lm.voxelise(lm.sphere(0.5), {res = 20}))
+    local good = lm.evaluate(vol, m)
+    local broken = lm.evaluate(lm.objective(function() error("solver diverged") end, "cd"), m)
+    local missing = lm.evaluate(lm.objective(function() return {lift = 1} end, {"cd"}), m)
+    return {good = good, broken = broken, missing = missing, name = vol:name(), names = vol:objective_names(),
+            volume = m:info().volume}
+  )", "obj.lua");
+  EXPECT_EQ(r["good"]["ok"], true) << r.dump();
+  EXPECT_NEAR(r["good"]["objectives"]["volume"].get<double>(), r["volume"].get<double>(), 1e-6);
+  EXPECT_FALSE(r["good"]["objectives"].contains("dir_len"));
+  EXPECT_EQ(r["broken"]["ok"], false);
+  EXPECT_NE(r["broken"]["reason"].get<std::string>().find("solver diverged"), std::string::npos) << r.dump();
+  EXPECT_EQ(r["missing"]["ok"], false);
+  EXPECT_NE(r["missing"]["reason"].get<std::string>().find("cd"), std::string::npos);
+  EXPECT_EQ(r["name"], "lua:volume");
+  EXPECT_EQ(r["names"], json({"volume"}));
+}
+
+TEST(LuaExamples, SphereToCube) {
+  const std::string dir = lm::test::tempDir("lua_s2c") + "/out";
+  const json r = lm::lua::runFile(kRoot + "/examples/lua/sphere_to_cube.lua", {dir, "48", "9"});
+  EXPECT_EQ(r["frames"], 9);
+  EXPECT_EQ(r["genus"], 0);
+  EXPECT_TRUE(r.contains("converged"));
+  EXPECT_NEAR(r["first_volume"].get<double>(), 4.0 / 3 * M_PI * 0.125, 0.03 * 0.5236);
+  EXPECT_NEAR(r["last_volume"].get<double>(), 0.512, 0.03 * 0.512);
+  EXPECT_TRUE(fs::exists(dir + "/frames/frame_008.stl"));
+  EXPECT_TRUE(fs::exists(dir + "/morph.pvd"));
+  EXPECT_TRUE(fs::exists(dir + "/frames.csv"));
+}
+
+TEST(LuaExamples, TriadOfMorphPaths) {
+  const std::string dir = lm::test::tempDir("lua_triad");
+  const json r = lm::lua::runFile(kRoot + "/examples/lua/triad.lua", {dir, "40", "6"});
+  ASSERT_EQ(r["paths"].size(), 3u) << r.dump();
+  const char* names[] = {"cylinder_to_cone", "cone_to_cube", "cube_to_cylinder"};
+  const double vols[] = {M_PI * 0.16, M_PI * 0.25 / 3, 0.512};
+  for (int i = 0; i < 3; ++i) {
+    const json& p = r["paths"][i];
+    EXPECT_EQ(p["path"], names[i]);
+    EXPECT_EQ(p["frames"], 6);
+    EXPECT_EQ(p["genus"], 0);
+    EXPECT_NEAR(p["first_volume"].get<double>(), vols[i], 0.05 * vols[i]);
+    EXPECT_NEAR(p["last_volume"].get<double>(), vols[(i + 1) % 3], 0.05 * vols[(i + 1) % 3]);
+    EXPECT_TRUE(fs::exists(dir + "/" + names[i] + "/summary.json")) << names[i];
+  }
+}
