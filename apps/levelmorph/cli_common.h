@@ -35,6 +35,9 @@ void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);
 void addInfo(CLI::App& app);
 void addMorph(CLI::App& app);
+void addEvaluate(CLI::App& app);
 void addRun(CLI::App& app);
+void addOptimize(CLI::App& app);
+void addReport(CLI::App& app);
 
 }  // namespace lm::cli

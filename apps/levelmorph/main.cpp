@@ -17,7 +17,10 @@ int main(int argc, char** argv) {
   lm::cli::addExtract(app);
   lm::cli::addInfo(app);
   lm::cli::addMorph(app);
+  lm::cli::addEvaluate(app);
   lm::cli::addRun(app);
+  lm::cli::addOptimize(app);
+  lm::cli::addReport(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,200 @@
+// OpenFOAM back end: external-aerodynamics drag of one shape (a watertight STL), as an lm::Evaluator.
+//
+// For each shape a complete, ordinary OpenFOAM (v1912, Debian's package) case is written into the work
+// folder: blockMesh background box sized from the body, snappyHexMesh with surface and wake refinement and
+// boundary layers, simpleFoam (k-omega SST, or laminar) with inlet / outlet / slip side walls and the
+// forceCoeffs function object, and an `Allrun` script that reruns it by hand. The flow is along +x; the
+// shape is used where it lies (levelmorph's frames keep the world placement of the morph).
+//
+// Failures are data: a mesh of the wrong region (snappyHexMesh exits 0 but the inlet has no faces), a
+// failed checkMesh, a diverged solver (signal 8, NaN, exploding residuals) or a timeout (the process group
+// is killed) give Evaluation::Status::Failed with the reason; the case folder is always kept.
+//
+// See docs/FLOW.md for the case layout, the mesh and solver settings, validation and run times.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "levelmorph/evaluate.h"
+#include "levelmorph/trimesh.h"
+
+namespace lm {
+
+// The box around the body, in multiples of the body size L (the largest extent of its bounding box).
+struct DomainOptions {
+  double upstream = 3.5;    // inlet this many L before the body's front
+  double downstream = 7.5;  // outlet this many L behind the body's back
+  double lateral = 2.5;     // each side wall this many L from the body's side (y and z)
+};
+
+struct OpenFoamOptions {
+  // Physics. Velocity is 1 along +x; nu = U * refLength / re.
+  double re = 1e4;
+  bool laminar = false;       // laminar simpleFoam (low Re); otherwise RANS k-omega SST
+  double turbulenceIntensity = 0.01;
+  double viscosityRatio = 10;  // nut / nu at the inlet, sets omega
+  double refArea = 0;         // 0: frontal (projected on the y-z plane) area of the body
+  double refLength = 0;       // 0: the larger of the body's y and z extents (the sphere's diameter)
+
+  // Domain and mesh.
+  DomainOptions domain;
+  double backgroundCells = 2;  // blockMesh cells across L
+  int surfaceLevel = 3;        // snappyHexMesh refinement level at the body (cell L / (bg * 2^level))
+  int wakeLevel = 2;           // refinement level of the wake box
+  double wakeLength = 3;       // wake box length behind the body, in L
+  double wakeWidth = 1.5;      // wake box width, in multiples of the body's lateral extent
+  int layers = 3;              // boundary layers on the body
+  double layerExpansion = 1.2;
+  double finalLayerThickness = 0.5;  // relative to the local cell size
+  int featureAngle = 150;      // surfaceFeatureExtract included angle (edges of a cube are snapped)
+  std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
+
+  // Solver.
+  int iterations = 400;        // simpleFoam iterations (the paper: at least 300)
+  bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
+  int averageWindow = 100;     // Cd is averaged over the last this many iterations
+  double cdTolerance = 0.02;   // converged when (max - min) / |mean| of Cd over the window is below this
+  double relaxU = 0.7, relaxP = 0.3, relaxTurbulence = 0.7;
+  int np = 1;                  // MPI ranks for simpleFoam (decomposePar hierarchical; 1 = serial)
+
+  // Running.
+  double timeoutSeconds = 3600;  // whole evaluation (mesh + solve); the process group is killed past it
+  std::string foamDir = "/usr/share/openfoam";  // WM_PROJECT_DIR (Debian's package)
+};
+
+// What the case is built from: the body's bounds and the numbers derived from them.
+struct CasePlan {
+  BBox body, domain;
+  double bodySize = 0;      // L
+  double frontalArea = 0;   // projected on the y-z plane
+  double refArea = 0, refLength = 0, nu = 0;
+  double backgroundCell = 0;
+  int cells[3] = {0, 0, 0};  // blockMesh divisions
+  Vec3 locationInMesh;
+  BBox wakeBox;
+  double blockage = 0;      // frontal area / inlet area
+};
+
+// Area of the body's shadow on the y-z plane (rasterised at `pixels` across its larger extent).
+double frontalArea(const TriMesh& mesh, int pixels = 1024);
+
+CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt);
+
+// Writes the whole case into `dir` (created if missing): constant/triSurface/body.stl, system/*,
+// constant/*, 0/*, Allrun, Allclean, and levelmorph_case.json (the plan and options).
+void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOptions& opt, const CasePlan& plan);
+
+// --- Log and result parsers (plain text in, numbers out; unit tested on canned logs) ---
+
+struct CheckMeshReport {
+  bool parsed = false;   // the log reached its end ("End")
+  bool ok = false;       // "Mesh OK."
+  int failedChecks = 0;  // "Failed N mesh checks."
+  long cells = 0, faces = 0, points = 0;
+  double maxNonOrtho = 0, maxSkewness = 0, maxAspectRatio = 0;
+  std::vector<std::string> errors;  // the "***" lines
+};
+CheckMeshReport parseCheckMesh(const std::string& log);
+
+struct LayerPatch {
+  std::string patch;
+  long faces = 0;
+  double layers = 0;        // average layers
+  double thicknessPercent = 0;
+};
+struct SnappyReport {
+  bool finished = false;    // "Finished meshing" / "End"
+  long cells = 0;           // final "Layer mesh : cells:" or "Snapped mesh : cells:"
+  std::vector<LayerPatch> layerPatches;
+  double extrudedPercent = -1;  // last "Extruding N out of M faces (x%)"
+};
+SnappyReport parseSnappyLog(const std::string& log);
+// Average layers / requested layers over all layered patches (face weighted), 0..1; -1 when unknown.
+double layerCoverage(const SnappyReport& r, int requestedLayers);
+
+struct SolverReport {
+  int lastIteration = 0;    // last "Time = N"
+  bool finished = false;    // "End" reached
+  bool floatingPointException = false;  // sigFpe trace / "Floating point exception"
+  bool nan = false;         // a nan residual
+  double maxInitialResidual = 0;  // over the last iteration's fields
+  std::vector<std::pair<std::string, double>> lastResiduals;  // field -> initial residual, last iteration
+};
+SolverReport parseSolverLog(const std::string& log);
+
+// forceCoeffs' coefficient.dat: the time column and the columns by header name.
+struct CoefficientTable {
+  std::vector<std::string> columns;  // e.g. Time Cd Cs Cl ...
+  std::vector<std::vector<double>> rows;
+  std::vector<double> column(const std::string& name) const;  // empty when absent
+};
+CoefficientTable parseCoefficientDat(const std::string& text);
+// All postProcessing/forceCoeffs/<start>/coefficient*.dat of a case, in time order (restarts appended).
+CoefficientTable readForceCoeffs(const std::string& caseDir);
+
+struct CdStatistics {
+  double mean = 0, min = 0, max = 0, stddev = 0;
+  int samples = 0;
+  bool converged = false;  // (max - min) / |mean| <= tolerance and enough samples
+  bool finite = true;
+};
+CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tolerance);
+
+// Number of faces of each patch in constant/polyMesh/boundary text.
+std::vector<std::pair<std::string, long>> parseBoundary(const std::string& text);
+
+// Largest velocity deficit 1 - |U|/U_inf sampled along the four side walls (the "sets" function object
+// writes them at the last time); -1 when the samples are missing.
+double wallVelocityDeficit(const std::string& caseDir);
+
+// --- Running ---
+
+struct ProcessResult {
+  int exitCode = -1;     // when it exited normally
+  int signal = 0;        // when it was killed by a signal (8 = SIGFPE: OpenFOAM's divergence trap)
+  bool timedOut = false;
+  bool started = true;
+  double seconds = 0;
+};
+// Runs argv in `cwd` in its own process group, stdout+stderr to `logPath`, killing the group past
+// `timeoutSeconds` (SIGTERM, then SIGKILL). `env` adds NAME=value entries.
+ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
+                         double timeoutSeconds, const std::vector<std::string>& env = {});
+
+// Writes the case for `stlPath` into `workDir` and runs it: the drag evaluation. objectives: {"cd"};
+// diagnostics: cd_std, cd_min, cd_max, cl, cells, layer_coverage, iterations, converged, frontal_area,
+// ref_area, ref_length, blockage, seconds_mesh, seconds_solve, wall_deficit.
+Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt);
+
+class OpenFoamDragEvaluator : public Evaluator {
+ public:
+  explicit OpenFoamDragEvaluator(OpenFoamOptions opt = {});
+  std::string name() const override;
+  std::vector<std::string> objectiveNames() const override { return {"cd"}; }
+  Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
+  const OpenFoamOptions& options() const { return opt_; }
+
+ private:
+  OpenFoamOptions opt_;
+};
+
+// The paper's domain sizing: simulate the end shapes (e.g. the first and last frame of a morph, or the
+// bulkiest parent) and enlarge the lateral extent by `growth` until the velocity deficit at every side wall
+// is below `maxDeficit` (at most `rounds` rounds). Returns the domain to use for every frame; each trial
+// case is kept under workDir/size_<shape>_<round>.
+struct DomainSizing {
+  DomainOptions domain;
+  std::vector<double> deficits;  // last deficit per shape
+  int rounds = 0;
+  bool ok = false;               // every deficit below the limit
+  std::string note;
+};
+DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,
+                        double maxDeficit = 0.02, double growth = 1.5, int rounds = 3);
+
+// Throws lm::Error when the OpenFOAM binaries are not installed (scripts/setup installs them).
+void requireOpenFoam(const OpenFoamOptions& opt);
+
+}  // namespace lm

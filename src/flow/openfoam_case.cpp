@@ -1,0 +1,425 @@
+// OpenFOAM case generation for external-aerodynamics drag: domain from the body, dictionaries, Allrun.
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/openfoam.h"
+
+namespace lm {
+
+namespace fs = std::filesystem;
+
+double frontalArea(const TriMesh& mesh, int pixels) {
+  const BBox b = mesh.bounds();
+  if (mesh.empty() || b.empty()) return 0;
+  const double ey = b.size().y, ez = b.size().z, ext = std::max(ey, ez);
+  if (!(ext > 0)) return 0;
+  const double h = ext / pixels;
+  const int ny = std::max(1, int(std::ceil(ey / h))), nz = std::max(1, int(std::ceil(ez / h)));
+  std::vector<uint8_t> cover(size_t(ny) * nz, 0);
+  // Each triangle's shadow on the y-z plane covers the pixels whose centres lie inside it.
+  for (const auto& t : mesh.triangles) {
+    double py[3], pz[3];
+    for (int c = 0; c < 3; ++c) {
+      py[c] = (mesh.vertices[size_t(t[c])].y - b.lo.y) / h - 0.5;  // pixel-centre coordinates
+      pz[c] = (mesh.vertices[size_t(t[c])].z - b.lo.z) / h - 0.5;
+    }
+    const double area2 = (py[1] - py[0]) * (pz[2] - pz[0]) - (py[2] - py[0]) * (pz[1] - pz[0]);
+    if (area2 == 0) continue;
+    const int j0 = std::max(0, int(std::ceil(std::min({py[0], py[1], py[2]})))),
+              j1 = std::min(ny - 1, int(std::floor(std::max({py[0], py[1], py[2]})))),
+              k0 = std::max(0, int(std::ceil(std::min({pz[0], pz[1], pz[2]})))),
+              k1 = std::min(nz - 1, int(std::floor(std::max({pz[0], pz[1], pz[2]}))));
+    const double s = area2 > 0 ? 1.0 : -1.0;
+    for (int k = k0; k <= k1; ++k)
+      for (int j = j0; j <= j1; ++j) {
+        bool in = true;
+        for (int e = 0; e < 3 && in; ++e) {
+          const int f = (e + 1) % 3;
+          const double w = s * ((py[f] - py[e]) * (k - pz[e]) - (pz[f] - pz[e]) * (j - py[e]));
+          in = w >= 0;
+        }
+        if (in) cover[size_t(k) * ny + j] = 1;
+      }
+  }
+  size_t n = 0;
+  for (uint8_t c : cover) n += c;
+  return double(n) * h * h;
+}
+
+CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
+  if (body.empty()) throw Error("body", "the shape has no triangles");
+  if (!(opt.re > 0)) throw Error("--re", "the Reynolds number must be positive");
+  if (opt.iterations < 1) throw Error("--iterations", "must be at least 1");
+  if (opt.np < 1) throw Error("--np", "must be at least 1");
+  if (!(opt.backgroundCells > 0)) throw Error("backgroundCells", "must be positive");
+  CasePlan p;
+  p.body = body.bounds();
+  const Vec3 s = p.body.size();
+  p.bodySize = p.body.maxExtent();
+  if (!(p.bodySize > 0)) throw Error("body", "the shape has zero size");
+  p.frontalArea = frontalArea(body);
+  p.refArea = opt.refArea > 0 ? opt.refArea : p.frontalArea;
+  p.refLength = opt.refLength > 0 ? opt.refLength : std::max(s.y, s.z);
+  if (!(p.refArea > 0) || !(p.refLength > 0))
+    throw Error("body", "the shape has no frontal area (flat in y or z); give the reference area and length");
+  p.nu = 1.0 * p.refLength / opt.re;
+  const double L = p.bodySize, h = L / opt.backgroundCells;
+  p.backgroundCell = h;
+  const DomainOptions& d = opt.domain;
+  Vec3 lo{p.body.lo.x - d.upstream * L, p.body.lo.y - d.lateral * L, p.body.lo.z - d.lateral * L};
+  Vec3 hi{p.body.hi.x + d.downstream * L, p.body.hi.y + d.lateral * L, p.body.hi.z + d.lateral * L};
+  // Whole cubic cells: grow the box symmetrically in y and z, at the outlet in x.
+  for (int a = 0; a < 3; ++a) {
+    const double len = hi[a] - lo[a];
+    p.cells[a] = std::max(1, int(std::ceil(len / h - 1e-9)));
+    const double extra = p.cells[a] * h - len;
+    if (a == 0) {
+      hi[a] += extra;
+    } else {
+      lo[a] -= extra / 2;
+      hi[a] += extra / 2;
+    }
+  }
+  p.domain = BBox(lo, hi);
+  p.blockage = p.frontalArea / ((hi.y - lo.y) * (hi.z - lo.z));
+  // A point in the fluid: halfway up the upstream gap, off every cell face and refinement face.
+  if (opt.locationInMesh) {
+    p.locationInMesh = *opt.locationInMesh;
+  } else {
+    const Vec3 c = p.body.center();
+    p.locationInMesh = {lo.x + 0.5 * (p.body.lo.x - lo.x) + 0.1234 * h, c.y + 0.2718 * h, c.z + 0.3141 * h};
+  }
+  const double half = 0.5 * opt.wakeWidth * std::max(s.y, s.z);
+  const Vec3 c = p.body.center();
+  p.wakeBox = BBox({p.body.lo.x - 0.25 * L, c.y - half, c.z - half},
+                   {std::min(hi.x, p.body.hi.x + opt.wakeLength * L), c.y + half, c.z + half});
+  return p;
+}
+
+namespace {
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+std::string vec(const Vec3& v) { return "(" + num(v.x) + " " + num(v.y) + " " + num(v.z) + ")"; }
+
+std::string header(const std::string& cls, const std::string& object, const std::string& location = "") {
+  std::string s =
+      "/*--------------------------------*- C++ -*----------------------------------*\\\n"
+      "  Written by levelmorph for OpenFOAM v1912 (Debian's package). Edit freely; rerun with ./Allrun.\n"
+      "\\*---------------------------------------------------------------------------*/\n"
+      "FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       " +
+      cls + ";\n";
+  if (!location.empty()) s += "    location    \"" + location + "\";\n";
+  s += "    object      " + object + ";\n}\n\n";
+  return s;
+}
+
+void writeText(const fs::path& path, const std::string& text) {
+  writeStreamAtomically(path.string(), [&](std::ostream& o) { o << text; });
+}
+
+std::string blockMeshDict(const CasePlan& p) {
+  const Vec3 lo = p.domain.lo, hi = p.domain.hi;
+  std::ostringstream o;
+  o << header("dictionary", "blockMeshDict", "system");
+  o << "scale 1;\n\nvertices\n(\n";
+  const Vec3 v[8] = {{lo.x, lo.y, lo.z}, {hi.x, lo.y, lo.z}, {hi.x, hi.y, lo.z}, {lo.x, hi.y, lo.z},
+                     {lo.x, lo.y, hi.z}, {hi.x, lo.y, hi.z}, {hi.x, hi.y, hi.z}, {lo.x, hi.y, hi.z}};
+  for (const Vec3& x : v) o << "    " << vec(x) << "\n";
+  o << ");\n\nblocks\n(\n    hex (0 1 2 3 4 5 6 7) (" << p.cells[0] << " " << p.cells[1] << " " << p.cells[2]
+    << ") simpleGrading (1 1 1)\n);\n\nedges\n(\n);\n\n";
+  o << "boundary\n(\n"
+       "    inlet\n    {\n        type patch;\n        faces ((0 4 7 3));\n    }\n"
+       "    outlet\n    {\n        type patch;\n        faces ((1 2 6 5));\n    }\n"
+       "    sides\n    {\n        type patch;\n        faces\n        (\n"
+       "            (0 1 5 4)\n            (3 7 6 2)\n            (0 3 2 1)\n            (4 5 6 7)\n"
+       "        );\n    }\n);\n\nmergePatchPairs\n(\n);\n";
+  return o.str();
+}
+
+std::string surfaceFeatureExtractDict(const OpenFoamOptions& opt) {
+  return header("dictionary", "surfaceFeatureExtractDict", "system") +
+         "body.stl\n{\n    extractionMethod    extractFromSurface;\n    includedAngle       " +
+         std::to_string(opt.featureAngle) +
+         ";\n    geometricTestOnly   yes;\n    intersectionMethod  none;\n    writeObj            no;\n}\n";
+}
+
+std::string snappyHexMeshDict(const OpenFoamOptions& opt, const CasePlan& p) {
+  const std::string lvl = std::to_string(opt.surfaceLevel);
+  std::ostringstream o;
+  o << header("dictionary", "snappyHexMeshDict", "system");
+  o << "castellatedMesh true;\nsnap            true;\naddLayers       " << (opt.layers > 0 ? "true" : "false")
+    << ";\n\n";
+  o << "geometry\n{\n    body.stl\n    {\n        type triSurfaceMesh;\n        name body;\n    }\n"
+    << "    wake\n    {\n        type searchableBox;\n        min " << vec(p.wakeBox.lo) << ";\n        max "
+    << vec(p.wakeBox.hi) << ";\n    }\n}\n\n";
+  o << "castellatedMeshControls\n{\n"
+       "    maxLocalCells 2000000;\n    maxGlobalCells 8000000;\n    minRefinementCells 10;\n"
+       "    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels 3;\n\n"
+       "    features\n    (\n        {\n            file \"body.eMesh\";\n            level "
+    << lvl << ";\n        }\n    );\n\n"
+    << "    refinementSurfaces\n    {\n        body\n        {\n            level (" << lvl << " " << lvl
+    << ");\n            patchInfo\n            {\n                type wall;\n            }\n        }\n    }\n\n"
+    << "    resolveFeatureAngle 30;\n\n"
+    << "    refinementRegions\n    {\n        wake\n        {\n            mode inside;\n            levels ((1e15 "
+    << opt.wakeLevel << "));\n        }\n    }\n\n"
+    << "    locationInMesh " << vec(p.locationInMesh) << ";\n    allowFreeStandingZoneFaces true;\n}\n\n";
+  o << "snapControls\n{\n    nSmoothPatch 3;\n    tolerance 2.0;\n    nSolveIter 50;\n    nRelaxIter 5;\n"
+       "    nFeatureSnapIter 10;\n    implicitFeatureSnap false;\n    explicitFeatureSnap true;\n"
+       "    multiRegionFeatureSnap false;\n}\n\n";
+  o << "addLayersControls\n{\n    relativeSizes true;\n    layers\n    {\n        \"body.*\"\n        {\n"
+       "            nSurfaceLayers "
+    << std::max(opt.layers, 0) << ";\n        }\n    }\n"
+    << "    expansionRatio " << num(opt.layerExpansion) << ";\n    finalLayerThickness "
+    << num(opt.finalLayerThickness) << ";\n"
+    << "    minThickness 0.1;\n    nGrow 0;\n    featureAngle 130;\n    slipFeatureAngle 30;\n    nRelaxIter 3;\n"
+       "    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    nSmoothThickness 10;\n"
+       "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
+       "    nBufferCellsNoExtrude 0;\n    nLayerIter 50;\n}\n\n";
+  // Quality settings inline: #includeEtc "caseDicts/meshQualityDict" fails with Debian's package.
+  o << "meshQualityControls\n{\n    maxNonOrtho 65;\n    maxBoundarySkewness 20;\n    maxInternalSkewness 4;\n"
+       "    maxConcave 80;\n    minVol 1e-13;\n    minTetQuality 1e-15;\n    minArea -1;\n    minTwist 0.02;\n"
+       "    minDeterminant 0.001;\n    minFaceWeight 0.05;\n    minVolRatio 0.01;\n    minTriangleTwist -1;\n"
+       "    nSmoothScale 4;\n    errorReduction 0.75;\n    relaxed\n    {\n        maxNonOrtho 75;\n    }\n}\n\n"
+       "writeFlags\n(\n    scalarLevels\n    layerSets\n    layerFields\n);\n\nmergeTolerance 1e-6;\n";
+  return o.str();
+}
+
+}  // namespace
+
+// Also used by the runner to continue a run to a later end time.
+std::string openfoamControlDict(const OpenFoamOptions& /*opt*/, const CasePlan& p, int endTime) {
+  std::ostringstream o;
+  o << header("dictionary", "controlDict", "system");
+  o << "application     simpleFoam;\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n"
+    << "endTime         " << endTime << ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   "
+    << endTime << ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
+    << "timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\n";
+  // Lines along the four side walls, a quarter of a background cell inside, from the body to the outlet:
+  // the velocity deficit there tells whether the wake reaches the walls (sizeDomain).
+  const double in = 0.25 * p.backgroundCell;
+  const Vec3 c = p.body.center();
+  const double x0 = p.body.lo.x, x1 = p.domain.hi.x - in;
+  const BBox& d = p.domain;
+  struct Line {
+    const char* name;
+    Vec3 a, b;
+  } lines[4] = {{"yMin", {x0, d.lo.y + in, c.z}, {x1, d.lo.y + in, c.z}},
+                {"yMax", {x0, d.hi.y - in, c.z}, {x1, d.hi.y - in, c.z}},
+                {"zMin", {x0, c.y, d.lo.z + in}, {x1, c.y, d.lo.z + in}},
+                {"zMax", {x0, c.y, d.hi.z - in}, {x1, c.y, d.hi.z - in}}};
+  o << "functions\n{\n    forceCoeffs\n    {\n        type            forceCoeffs;\n"
+    << "        libs            (\"libforces.so\");\n        writeControl    timeStep;\n        writeInterval   1;\n"
+    << "        log             false;\n        patches         (\"body.*\");\n        rho             rhoInf;\n"
+    << "        rhoInf          1;\n        CofR            " << vec(c) << ";\n"
+    << "        liftDir         (0 0 1);\n        dragDir         (1 0 0);\n        pitchAxis       (0 1 0);\n"
+    << "        magUInf         1;\n        lRef            " << num(p.refLength) << ";\n        Aref            "
+    << num(p.refArea) << ";\n    }\n\n";
+  o << "    wallSamples\n    {\n        type            sets;\n        libs            (\"libsampling.so\");\n"
+    << "        writeControl    writeTime;\n        interpolationScheme cellPoint;\n        setFormat       raw;\n"
+    << "        fields          (U);\n        sets\n        (\n";
+  for (const Line& l : lines)
+    o << "            " << l.name << "\n            {\n                type    uniform;\n                axis    xyz;\n"
+      << "                start   " << vec(l.a) << ";\n                end     " << vec(l.b)
+      << ";\n                nPoints 100;\n            }\n";
+  o << "        );\n    }\n}\n";
+  return o.str();
+}
+
+namespace {
+
+std::string fvSchemes(const OpenFoamOptions& opt) {
+  std::string s = header("dictionary", "fvSchemes", "system");
+  s += "ddtSchemes\n{\n    default         steadyState;\n}\n\n"
+       "gradSchemes\n{\n    default         Gauss linear;\n    grad(U)         cellLimited Gauss linear 1;\n"
+       "    grad(k)         cellLimited Gauss linear 1;\n    grad(omega)     cellLimited Gauss linear 1;\n}\n\n"
+       "divSchemes\n{\n    default         none;\n    div(phi,U)      bounded Gauss linearUpwind grad(U);\n";
+  if (!opt.laminar)
+    s += "    div(phi,k)      bounded Gauss upwind;\n    div(phi,omega)  bounded Gauss upwind;\n";
+  s += "    div((nuEff*dev2(T(grad(U))))) Gauss linear;\n}\n\n"
+       "laplacianSchemes\n{\n    default         Gauss linear limited corrected 0.33;\n}\n\n"
+       "interpolationSchemes\n{\n    default         linear;\n}\n\n"
+       "snGradSchemes\n{\n    default         limited corrected 0.33;\n}\n\n"
+       "wallDist\n{\n    method          meshWave;\n}\n";
+  return s;
+}
+
+std::string fvSolution(const OpenFoamOptions& opt) {
+  std::string s = header("dictionary", "fvSolution", "system");
+  s += "solvers\n{\n    p\n    {\n        solver          GAMG;\n        smoother        GaussSeidel;\n"
+       "        tolerance       1e-7;\n        relTol          0.1;\n    }\n\n"
+       "    \"(U|k|omega)\"\n    {\n        solver          smoothSolver;\n        smoother        symGaussSeidel;\n"
+       "        tolerance       1e-8;\n        relTol          0.1;\n    }\n}\n\n"
+       "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n    consistent      no;\n}\n\n"
+       "relaxationFactors\n{\n    fields\n    {\n        p               " +
+       num(opt.relaxP) + ";\n    }\n    equations\n    {\n        U               " + num(opt.relaxU) +
+       ";\n        \"(k|omega)\"       " + num(opt.relaxTurbulence) + ";\n    }\n}\n";
+  return s;
+}
+
+std::string decomposeParDict(const OpenFoamOptions& opt) {
+  // scotch is a stub in Debian's build: hierarchical along the flow.
+  return header("dictionary", "decomposeParDict", "system") + "numberOfSubdomains " + std::to_string(opt.np) +
+         ";\n\nmethod          hierarchical;\n\ncoeffs\n{\n    n               (" + std::to_string(opt.np) +
+         " 1 1);\n    order           xyz;\n}\n\nhierarchicalCoeffs\n{\n    n               (" +
+         std::to_string(opt.np) + " 1 1);\n    order           xyz;\n}\n";
+}
+
+// One field file of 0.orig with its boundary conditions.
+std::string field(const std::string& cls, const std::string& name, const std::string& dims,
+                  const std::string& internal, const std::string& inlet, const std::string& outlet,
+                  const std::string& sides, const std::string& body) {
+  return header(cls, name, "0") + "dimensions      " + dims + ";\n\ninternalField   " + internal +
+         ";\n\nboundaryField\n{\n    inlet\n    {\n" + inlet + "    }\n    outlet\n    {\n" + outlet +
+         "    }\n    sides\n    {\n" + sides + "    }\n    \"body.*\"\n    {\n" + body + "    }\n}\n";
+}
+
+std::string allrun() {
+  return R"SH(#!/bin/sh
+# Reruns this case with Debian's OpenFOAM v1912 (apt-get install openfoam openmpi-bin); written by levelmorph.
+# ./Allrun             mesh and solve (ranks from system/decomposeParDict; 1 = serial)
+# ./Allrun mesh        mesh only
+# Logs: log.<application>. Cd history: postProcessing/forceCoeffs/*/coefficient.dat
+cd "${0%/*}" || exit 1
+export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
+run() {
+    app=$1
+    echo "Running $*"
+    "$@" > "log.$app" 2>&1 || { echo "$app failed (exit $?): see log.$app" >&2; exit 1; }
+}
+NP=$(sed -n 's/^numberOfSubdomains *\([0-9]*\);.*/\1/p' system/decomposeParDict)
+NP=${NP:-1}
+ROOT=""
+[ "$(id -u)" -eq 0 ] && ROOT="--allow-run-as-root"
+
+rm -rf constant/polyMesh processor* 0
+run blockMesh
+run surfaceFeatureExtract
+run snappyHexMesh -overwrite
+run checkMesh
+mkdir -p 0 && cp 0.orig/* 0/
+[ "$1" = mesh ] && exit 0
+
+if [ "$NP" -gt 1 ]; then
+    run decomposePar -force
+    echo "Running mpirun -np $NP simpleFoam -parallel"
+    mpirun $ROOT --oversubscribe -np "$NP" simpleFoam -parallel > log.simpleFoam 2>&1 \
+        || { echo "simpleFoam failed: see log.simpleFoam" >&2; exit 1; }
+    run reconstructPar -latestTime
+else
+    run simpleFoam
+fi
+tail -n 1 postProcessing/forceCoeffs/*/coefficient.dat
+)SH";
+}
+
+std::string allclean() {
+  return "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\n"
+         "rm -rf constant/polyMesh constant/extendedFeatureEdgeMesh constant/triSurface/body.eMesh processor* "
+         "postProcessing log.* [1-9]* 0\n";
+}
+
+void writeScript(const fs::path& path, const std::string& text) {
+  writeText(path, text);
+  ::chmod(path.c_str(), 0755);
+}
+
+}  // namespace
+
+void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOptions& opt, const CasePlan& p) {
+  const fs::path d(dir);
+  std::error_code ec;
+  for (const char* sub : {"system", "constant/triSurface", "0.orig"}) fs::create_directories(d / sub, ec);
+  if (ec) throw Error(dir, "cannot create the case folder: " + ec.message());
+  writeStl((d / "constant/triSurface/body.stl").string(), body);
+  writeText(d / "system/blockMeshDict", blockMeshDict(p));
+  writeText(d / "system/surfaceFeatureExtractDict", surfaceFeatureExtractDict(opt));
+  writeText(d / "system/snappyHexMeshDict", snappyHexMeshDict(opt, p));
+  writeText(d / "system/controlDict", openfoamControlDict(opt, p, opt.iterations));
+  writeText(d / "system/fvSchemes", fvSchemes(opt));
+  writeText(d / "system/fvSolution", fvSolution(opt));
+  writeText(d / "system/decomposeParDict", decomposeParDict(opt));
+  writeText(d / "constant/transportProperties", header("dictionary", "transportProperties", "constant") +
+                                                    "transportModel  Newtonian;\n\nnu              " + num(p.nu) +
+                                                    ";\n");
+  writeText(d / "constant/turbulenceProperties",
+            header("dictionary", "turbulenceProperties", "constant") +
+                (opt.laminar ? std::string("simulationType  laminar;\n")
+                             : std::string("simulationType  RAS;\n\nRAS\n{\n    RASModel        kOmegaSST;\n"
+                                           "    turbulence      on;\n    printCoeffs     on;\n}\n")));
+
+  const std::string slip = "        type            slip;\n";
+  const std::string zeroGrad = "        type            zeroGradient;\n";
+  writeText(d / "0.orig/U",
+            field("volVectorField", "U", "[0 1 -1 0 0 0 0]", "uniform (1 0 0)",
+                  "        type            fixedValue;\n        value           uniform (1 0 0);\n",
+                  "        type            inletOutlet;\n        inletValue      uniform (0 0 0);\n"
+                  "        value           uniform (1 0 0);\n",
+                  slip, "        type            noSlip;\n"));
+  writeText(d / "0.orig/p",
+            field("volScalarField", "p", "[0 2 -2 0 0 0 0]", "uniform 0", zeroGrad,
+                  "        type            fixedValue;\n        value           uniform 0;\n", slip, zeroGrad));
+  // Turbulence at the inlet: k from the intensity, omega from the viscosity ratio nut/nu.
+  const double k = 1.5 * opt.turbulenceIntensity * opt.turbulenceIntensity;
+  const double omega = k / (p.nu * opt.viscosityRatio);
+  auto inletOutlet = [](double v) {
+    return "        type            inletOutlet;\n        inletValue      uniform " + num(v) +
+           ";\n        value           uniform " + num(v) + ";\n";
+  };
+  auto fixed = [](double v) {
+    return "        type            fixedValue;\n        value           uniform " + num(v) + ";\n";
+  };
+  // Written for laminar runs too (ignored there), so switching the model is one line in turbulenceProperties.
+  writeText(d / "0.orig/k", field("volScalarField", "k", "[0 2 -2 0 0 0 0]", "uniform " + num(k), fixed(k),
+                                  inletOutlet(k), slip,
+                                  "        type            kqRWallFunction;\n        value           uniform " +
+                                      num(k) + ";\n"));
+  writeText(d / "0.orig/omega",
+            field("volScalarField", "omega", "[0 0 -1 0 0 0 0]", "uniform " + num(omega), fixed(omega),
+                  inletOutlet(omega), slip,
+                  "        type            omegaWallFunction;\n        value           uniform " + num(omega) + ";\n"));
+  const std::string calc = "        type            calculated;\n        value           uniform 0;\n";
+  writeText(d / "0.orig/nut",
+            field("volScalarField", "nut", "[0 2 -1 0 0 0 0]", "uniform 0", calc, calc, calc,
+                  "        type            nutUSpaldingWallFunction;\n        value           uniform 0;\n"));
+  writeScript(d / "Allrun", allrun());
+  writeScript(d / "Allclean", allclean());
+
+  nlohmann::json j;
+  j["re"] = opt.re;
+  j["laminar"] = opt.laminar;
+  j["nu"] = p.nu;
+  j["ref_area"] = p.refArea;
+  j["ref_length"] = p.refLength;
+  j["frontal_area"] = p.frontalArea;
+  j["body_size"] = p.bodySize;
+  j["body_bounds"] = {{p.body.lo.x, p.body.lo.y, p.body.lo.z}, {p.body.hi.x, p.body.hi.y, p.body.hi.z}};
+  j["domain_bounds"] = {{p.domain.lo.x, p.domain.lo.y, p.domain.lo.z}, {p.domain.hi.x, p.domain.hi.y, p.domain.hi.z}};
+  j["domain_multiples"] = {{"upstream", opt.domain.upstream},
+                           {"downstream", opt.domain.downstream},
+                           {"lateral", opt.domain.lateral}};
+  j["background_cells"] = {p.cells[0], p.cells[1], p.cells[2]};
+  j["background_cell"] = p.backgroundCell;
+  j["surface_level"] = opt.surfaceLevel;
+  j["wake_level"] = opt.wakeLevel;
+  j["layers"] = opt.layers;
+  j["iterations"] = opt.iterations;
+  j["np"] = opt.np;
+  j["blockage"] = p.blockage;
+  j["location_in_mesh"] = {p.locationInMesh.x, p.locationInMesh.y, p.locationInMesh.z};
+  writeText(d / "levelmorph_case.json", j.dump(2) + "\n");
+}
+
+}  // namespace lm

@@ -1,0 +1,439 @@
+// Running OpenFOAM: processes with timeouts, the mesh-solve pipeline, the drag evaluator, domain sizing.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/mesh_check.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/openfoam.h"
+
+extern char** environ;
+
+namespace lm {
+
+std::string openfoamControlDict(const OpenFoamOptions& opt, const CasePlan& p, int endTime);  // openfoam_case.cpp
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
+                         double timeoutSeconds, const std::vector<std::string>& env) {
+  ProcessResult r;
+  const auto t0 = Clock::now();
+  if (argv.empty()) {
+    r.started = false;
+    return r;
+  }
+  // Everything the child needs is prepared before fork: it only calls async-signal-safe functions.
+  std::error_code ec;
+  const std::string logAbs = logPath.empty() ? std::string("/dev/null") : fs::absolute(logPath, ec).string();
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  std::vector<std::string> envStore;
+  for (char** e = environ; *e; ++e) {
+    const std::string s = *e;
+    bool replaced = false;
+    for (const auto& n : env)
+      if (s.substr(0, s.find('=') + 1) == n.substr(0, n.find('=') + 1)) replaced = true;
+    if (!replaced) envStore.push_back(s);
+  }
+  for (const auto& n : env) envStore.push_back(n);
+  std::vector<char*> envp;
+  for (auto& s : envStore) envp.push_back(s.data());
+  envp.push_back(nullptr);
+
+  const pid_t pid = fork();
+  if (pid < 0) {
+    r.started = false;
+    return r;
+  }
+  if (pid == 0) {
+    setpgid(0, 0);
+    if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
+    const int fd = open(logAbs.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+      close(fd);
+    }
+    const int in = open("/dev/null", O_RDONLY);
+    if (in >= 0) dup2(in, 0);
+    execvpe(args[0], args.data(), envp.data());
+    static const char msg[] = "levelmorph: cannot execute the program\n";
+    ssize_t ignored = write(2, msg, sizeof msg - 1);
+    (void)ignored;
+    _exit(127);
+  }
+  setpgid(pid, pid);  // also here, so the group exists whichever runs first
+  int status = 0;
+  bool done = false;
+  while (!done) {
+    const pid_t w = waitpid(pid, &status, WNOHANG);
+    if (w == pid) {
+      done = true;
+      break;
+    }
+    const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (timeoutSeconds > 0 && elapsed > timeoutSeconds) {
+      r.timedOut = true;
+      kill(-pid, SIGTERM);
+      for (int i = 0; i < 60 && waitpid(pid, &status, WNOHANG) != pid; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      kill(-pid, SIGKILL);  // the whole group: mpirun's ranks too
+      waitpid(pid, &status, 0);
+      done = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(elapsed < 2 ? 10 : 100));
+  }
+  kill(-pid, SIGKILL);  // stragglers of a finished leader (orphaned ranks)
+  if (WIFEXITED(status)) r.exitCode = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return r;
+}
+
+namespace {
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool onPath(const std::string& exe) {
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(ss, dir, ':'))
+    if (!dir.empty() && access((fs::path(dir) / exe).c_str(), X_OK) == 0) return true;
+  return false;
+}
+
+// The "FOAM FATAL ERROR" message of a log, on one line (or its last non-empty line).
+std::string fatalMessage(const std::string& log) {
+  std::istringstream in(log);
+  std::string l, msg, last;
+  bool in_fatal = false;
+  int taken = 0;
+  while (std::getline(in, l)) {
+    if (l.find("FOAM FATAL") != std::string::npos) {
+      in_fatal = true;
+      msg.clear();
+      taken = 0;
+      continue;
+    }
+    const size_t a = l.find_first_not_of(" \t");
+    if (a == std::string::npos) continue;
+    last = l.substr(a);
+    if (in_fatal && taken < 3) {
+      if (l.find("From function") != std::string::npos) {
+        in_fatal = false;
+        continue;
+      }
+      msg += (msg.empty() ? "" : " ") + l.substr(a);
+      ++taken;
+    }
+  }
+  return msg.empty() ? last : msg;
+}
+
+std::string fmt(double v, const char* f = "%.4g") {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+struct Pipeline {
+  const OpenFoamOptions& opt;
+  fs::path dir;
+  Clock::time_point start = Clock::now();
+  Evaluation& ev;
+  std::vector<std::string> env;
+
+  double remaining() const {
+    return opt.timeoutSeconds - std::chrono::duration<double>(Clock::now() - start).count();
+  }
+  // Runs one step; on failure fills ev and returns false.
+  bool step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out = nullptr) {
+    const double left = remaining();
+    if (left <= 0) {
+      ev.reason = "timeout: the evaluation took longer than " + fmt(opt.timeoutSeconds, "%.0f") + " s (before " +
+                  argv[0] + ")";
+      return false;
+    }
+    const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env);
+    if (out) *out = r;
+    if (r.timedOut) {
+      ev.reason = "timeout: " + logName + " was killed after the evaluation's limit of " +
+                  fmt(opt.timeoutSeconds, "%.0f") + " s (see log." + logName + ")";
+      return false;
+    }
+    if (r.exitCode == 0 && r.signal == 0) return true;
+    const std::string log = readFile(dir / ("log." + logName));
+    if (r.signal == SIGFPE || log.find("signal 8") != std::string::npos ||
+        log.find("Floating point exception") != std::string::npos) {
+      const SolverReport s = parseSolverLog(log);
+      ev.reason = logName + " diverged: floating-point exception (signal 8) at iteration " +
+                  std::to_string(s.lastIteration) + " (see log." + logName + ")";
+      return false;
+    }
+    ev.reason = logName + " failed (" +
+                (r.signal ? "signal " + std::to_string(r.signal) : "exit " + std::to_string(r.exitCode)) +
+                "): " + fatalMessage(log);
+    return false;
+  }
+};
+
+void writeTextFile(const fs::path& p, const std::string& text) {
+  writeStreamAtomically(p.string(), [&](std::ostream& o) { o << text; });
+}
+
+nlohmann::json toJson(const Evaluation& e) {
+  nlohmann::json j;
+  j["status"] = e.ok() ? "done" : "failed";
+  j["objectives"] = e.objectives;
+  j["diagnostics"] = e.diagnostics;
+  if (!e.reason.empty()) j["reason"] = e.reason;
+  if (!e.note.empty()) j["note"] = e.note;
+  j["seconds"] = e.seconds;
+  j["work_dir"] = e.workDir;
+  return j;
+}
+
+}  // namespace
+
+void requireOpenFoam(const OpenFoamOptions& opt) {
+  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "checkMesh", "simpleFoam"};
+  if (opt.np > 1) need.insert(need.end(), {"decomposePar", "reconstructPar", "mpirun"});
+  for (const auto& n : need)
+    if (!onPath(n))
+      throw Error("openfoam", n + " not found on PATH; run scripts/setup (installs Debian's openfoam and openmpi-bin)");
+  if (!fs::exists(fs::path(opt.foamDir) / "etc" / "controlDict"))
+    throw Error("openfoam", opt.foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
+}
+
+Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt) {
+  Evaluation ev;
+  ev.workDir = workDir;
+  const auto t0 = Clock::now();
+  Pipeline pl{opt, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
+  auto finish = [&]() -> Evaluation {
+    ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::error_code ec;
+    if (fs::is_directory(workDir, ec)) {
+      try {
+        writeTextFile(fs::path(workDir) / "evaluation.json", toJson(ev).dump(2) + "\n");
+      } catch (const Error&) {
+      }
+    }
+    return ev;
+  };
+  requireOpenFoam(opt);  // a configuration problem: thrown, not a failed shape
+
+  TriMesh body;
+  CasePlan plan;
+  try {
+    body = readMesh(stlPath);
+    const MeshStats st = analyse(body);
+    if (!st.watertight())
+      ev.note = "the shape is not watertight (" + std::to_string(st.boundaryEdges) + " open edges); meshed anyway";
+    plan = planCase(body, opt);
+    writeCase(workDir, body, opt, plan);
+    writeTextFile(fs::path(workDir) / "case.foam", "");  // ParaView opens the case through this file
+  } catch (const Error& e) {
+    ev.reason = std::string("case set-up: ") + e.what();
+    return finish();
+  }
+  ev.diagnostics["frontal_area"] = plan.frontalArea;
+  ev.diagnostics["ref_area"] = plan.refArea;
+  ev.diagnostics["ref_length"] = plan.refLength;
+  ev.diagnostics["blockage"] = plan.blockage;
+
+  // --- Mesh ---
+  const auto tm = Clock::now();
+  if (!pl.step("blockMesh", {"blockMesh"})) return finish();
+  if (!pl.step("surfaceFeatureExtract", {"surfaceFeatureExtract"})) return finish();
+  if (!pl.step("snappyHexMesh", {"snappyHexMesh", "-overwrite"})) return finish();
+  const SnappyReport snappy = parseSnappyLog(readFile(pl.dir / "log.snappyHexMesh"));
+  ev.diagnostics["layer_coverage"] = layerCoverage(snappy, opt.layers);
+  if (snappy.extrudedPercent >= 0) ev.diagnostics["layer_extruded_percent"] = snappy.extrudedPercent;
+  // snappyHexMesh exits 0 when it kept the wrong region (locationInMesh inside the body): no inlet faces.
+  const auto patches = parseBoundary(readFile(pl.dir / "constant/polyMesh/boundary"));
+  auto faces = [&](const std::string& name) -> long {
+    long n = 0;
+    for (const auto& [p, f] : patches)
+      if (p == name || (name == "body" && p.rfind("body", 0) == 0)) n += f;
+    return n;
+  };
+  if (faces("inlet") == 0 || faces("outlet") == 0) {
+    ev.reason = "mesh: snappyHexMesh kept the wrong region (no faces on the " +
+                std::string(faces("inlet") == 0 ? "inlet" : "outlet") + " patch; locationInMesh (" +
+                fmt(plan.locationInMesh.x) + " " + fmt(plan.locationInMesh.y) + " " + fmt(plan.locationInMesh.z) +
+                ") is not in the flow region)";
+    return finish();
+  }
+  if (faces("body") == 0) {
+    ev.reason = "mesh: the body has no faces in the mesh (the shape is smaller than the cells or outside the domain)";
+    return finish();
+  }
+  if (!pl.step("checkMesh", {"checkMesh"})) return finish();
+  const CheckMeshReport check = parseCheckMesh(readFile(pl.dir / "log.checkMesh"));
+  ev.diagnostics["cells"] = double(check.cells);
+  ev.diagnostics["max_non_orthogonality"] = check.maxNonOrtho;
+  ev.diagnostics["max_skewness"] = check.maxSkewness;
+  if (!check.ok) {
+    std::string what;
+    for (const auto& e : check.errors) what += (what.empty() ? "" : "; ") + e;
+    ev.reason = "mesh: checkMesh failed " + std::to_string(check.failedChecks) + " check(s)" +
+                (what.empty() ? "" : ": " + what);
+    return finish();
+  }
+  ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
+  {
+    std::error_code ec;
+    fs::create_directories(pl.dir / "0", ec);
+    for (const auto& e : fs::directory_iterator(pl.dir / "0.orig", ec))
+      fs::copy_file(e.path(), pl.dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
+  }
+
+  // --- Solve (and continue once to twice the iterations when Cd has not settled) ---
+  const auto ts = Clock::now();
+  const bool parallel = opt.np > 1;
+  if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
+  auto solve = [&](const std::string& logName) {
+    std::vector<std::string> argv = {"simpleFoam"};
+    if (parallel) {
+      argv = {"mpirun"};
+      if (geteuid() == 0) argv.push_back("--allow-run-as-root");
+      argv.insert(argv.end(), {"--oversubscribe", "-np", std::to_string(opt.np), "-x", "WM_PROJECT_DIR",
+                               "simpleFoam", "-parallel"});
+    }
+    if (!pl.step(logName, argv)) return false;
+    if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return false;
+    return true;
+  };
+  int endTime = opt.iterations;
+  CdStatistics stats;
+  std::vector<double> cd;
+  CoefficientTable table;
+  for (int round = 0; round < 2; ++round) {
+    const std::string logName = round == 0 ? "simpleFoam" : "simpleFoam.continued";
+    if (!solve(logName)) return finish();
+    const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
+    table = readForceCoeffs(workDir);
+    cd = table.column("Cd");
+    if (cd.empty()) {
+      ev.reason = "solver: no drag history (postProcessing/forceCoeffs/*/coefficient.dat is missing or empty)";
+      return finish();
+    }
+    stats = cdStatistics(cd, opt.averageWindow, opt.cdTolerance);
+    if (s.nan || !stats.finite || std::isnan(s.maxInitialResidual)) {
+      ev.reason = "solver diverged: NaN in the residuals or Cd at iteration " + std::to_string(s.lastIteration);
+      return finish();
+    }
+    if (s.maxInitialResidual > 1e2 || std::fabs(stats.mean) > 1e3) {
+      ev.reason = "solver diverged: residual " + fmt(s.maxInitialResidual) + ", Cd " + fmt(stats.mean) +
+                  " at iteration " + std::to_string(s.lastIteration);
+      return finish();
+    }
+    for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
+    if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
+    endTime = 2 * opt.iterations;
+    try {
+      writeTextFile(pl.dir / "system/controlDict", openfoamControlDict(opt, plan, endTime));
+    } catch (const Error& e) {
+      ev.reason = e.what();
+      return finish();
+    }
+  }
+  ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
+  ev.diagnostics["iterations"] = double(cd.size());
+  ev.diagnostics["converged"] = stats.converged ? 1 : 0;
+  ev.diagnostics["cd_std"] = stats.stddev;
+  ev.diagnostics["cd_min"] = stats.min;
+  ev.diagnostics["cd_max"] = stats.max;
+  ev.diagnostics["cd_last"] = cd.back();
+  for (const char* c : {"Cl", "Cs", "Cd(f)", "Cd(r)"}) {
+    const auto v = table.column(c);
+    if (v.empty()) continue;
+    const CdStatistics s = cdStatistics(v, opt.averageWindow, 1);
+    std::string key = c;
+    for (char& ch : key) ch = (ch == '(' || ch == ')') ? '_' : char(std::tolower(ch));
+    while (!key.empty() && key.back() == '_') key.pop_back();
+    ev.diagnostics[key] = s.mean;
+  }
+  ev.diagnostics["wall_deficit"] = wallVelocityDeficit(workDir);
+  ev.objectives["cd"] = stats.mean;
+  ev.status = Evaluation::Status::Done;
+  if (!stats.converged) {
+    const std::string n = "Cd not converged after " + std::to_string(cd.size()) + " iterations (spread " +
+                          fmt(100 * (stats.max - stats.min) / std::fabs(stats.mean), "%.2g") + "% over the last " +
+                          std::to_string(stats.samples) + ")";
+    ev.note = ev.note.empty() ? n : ev.note + "; " + n;
+  }
+  return finish();
+}
+
+OpenFoamDragEvaluator::OpenFoamDragEvaluator(OpenFoamOptions opt) : opt_(std::move(opt)) {}
+
+std::string OpenFoamDragEvaluator::name() const {
+  char re[32];
+  std::snprintf(re, sizeof re, "%g", opt_.re);
+  return std::string("openfoam:drag:re=") + re + (opt_.laminar ? ":laminar" : ":kOmegaSST");
+}
+
+Evaluation OpenFoamDragEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {
+  return runDragCase(stlPath, workDir, opt_);
+}
+
+DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,
+                        double maxDeficit, double growth, int rounds) {
+  DomainSizing out;
+  out.domain = opt.domain;
+  for (int round = 0; round < std::max(rounds, 1); ++round) {
+    out.rounds = round + 1;
+    out.deficits.clear();
+    bool allOk = true;
+    for (size_t i = 0; i < stlPaths.size(); ++i) {
+      const fs::path dir = fs::path(workDir) / ("size_" + std::to_string(i) + "_" + std::to_string(round));
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+      fs::create_directories(dir, ec);
+      opt.domain = out.domain;
+      const Evaluation e = runDragCase(stlPaths[i], dir.string(), opt);
+      if (!e.ok()) {
+        out.note = stlPaths[i] + ": " + e.reason;
+        return out;
+      }
+      const double d = e.diagnostics.count("wall_deficit") ? e.diagnostics.at("wall_deficit") : -1;
+      out.deficits.push_back(d);
+      if (d < 0 || d > maxDeficit) allOk = false;
+    }
+    if (allOk) {
+      out.ok = true;
+      return out;
+    }
+    if (round + 1 < rounds) out.domain.lateral *= growth;
+  }
+  out.note = "the wake still reaches the side walls after " + std::to_string(out.rounds) + " rounds";
+  return out;
+}
+
+}  // namespace lm
