@@ -1,0 +1,360 @@
+// levelmorph optimize A B C -o RUN ...: the micro-GA of the seed over morphs of the parents, resumable.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli_common.h"
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/design.h"
+#include "levelmorph/error.h"
+#include "levelmorph/objectives.h"
+#include "levelmorph/openfoam.h"
+#include "levelmorph/report.h"
+#include "levelmorph/store.h"
+
+namespace lm::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SolverArgs {
+  std::string solver = "geometric", reference, command;
+  int evalRes = 96;
+  double timeout = 0;
+  OpenFoamOptions of;
+};
+
+// The evaluator the options describe; `names` are the objectives the GA asks for.
+std::unique_ptr<Evaluator> makeEvaluator(const SolverArgs& s, const std::vector<std::string>& names) {
+  if (s.solver == "openfoam") {
+    OpenFoamOptions of = s.of;
+    if (s.timeout > 0) of.timeoutSeconds = s.timeout;
+    requireOpenFoam(of);
+    return std::make_unique<OpenFoamDragEvaluator>(of);
+  }
+  if (s.solver == "geometric") {
+    GeometricOptions g;
+    g.objectives = names;
+    g.reference = s.reference;
+    g.resolution = s.evalRes;
+    return std::make_unique<GeometricEvaluator>(g);
+  }
+  if (s.command.empty()) throw Error("--command", "the command solver needs --command");
+  CommandOptions c;
+  c.command = s.command;
+  c.objectives = names;
+  if (s.timeout > 0) c.timeoutSeconds = s.timeout;
+  return std::make_unique<CommandEvaluator>(c);
+}
+
+std::string quote(const std::string& s) {
+  std::string o = "'";
+  for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return o + "'";
+}
+
+std::string selfExe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("levelmorph") : p.string();
+}
+
+// The evaluator options again, as arguments of `levelmorph optimize --eval-one` (for Slurm jobs).
+std::string solverArgs(const SolverArgs& s, const std::vector<std::string>& objectives) {
+  std::ostringstream o;
+  o << " --solver " << s.solver;
+  for (const auto& n : objectives) o << " --objective " << quote(n);
+  if (!s.reference.empty()) o << " --reference " << quote(fs::absolute(s.reference).string());
+  if (!s.command.empty()) o << " --command " << quote(s.command);
+  o << " --eval-res " << s.evalRes;
+  if (s.timeout > 0) o << " --timeout " << s.timeout;
+  if (s.solver == "openfoam") {
+    o << " --re " << s.of.re << " --iterations " << s.of.iterations << " --average " << s.of.averageWindow
+      << " --surface-level " << s.of.surfaceLevel << " --wake-level " << s.of.wakeLevel << " --layers "
+      << s.of.layers << " --np " << s.of.np;
+    if (s.of.laminar) o << " --laminar";
+  }
+  return o.str();
+}
+
+// "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation (as morph).
+Similarity parsePlace(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      throw Error("--place", "'" + tok + "' is not a number; expected N:tx,ty,tz[,rx,ry,rz[,scale]]");
+    }
+  }
+  if (v.size() != 3 && v.size() != 6 && v.size() != 7)
+    throw Error("--place", "expected 3, 6 or 7 numbers after N:, got " + std::to_string(v.size()));
+  if (v.size() == 7 && !(v[6] > 0)) throw Error("--place", "scale must be positive");
+  Similarity s = Similarity::scaling(v.size() == 7 ? v[6] : 1.0);
+  if (v.size() >= 6) s = s.then(Similarity::rotationDeg({v[3], v[4], v[5]}));
+  return s.then(Similarity::translation({v[0], v[1], v[2]}));
+}
+
+std::pair<std::string, bool> parseObjective(const std::string& text) {
+  const auto c = text.rfind(':');
+  if (c == std::string::npos) return {text, false};
+  const std::string dir = text.substr(c + 1);
+  if (dir == "min") return {text.substr(0, c), false};
+  if (dir == "max") return {text.substr(0, c), true};
+  throw Error("--objective", "'" + text + "': the direction after ':' must be min or max");
+}
+
+void printTable(const std::vector<GenerationRecord>& gens) {
+  std::printf("%-4s %-10s %-14s %12s %12s %12s %9s %7s %6s %6s %6s\n", "gen", "phase", "ring", "best", "mean",
+              "variance", "cv", "frames", "new", "hits", "failed");
+  for (const auto& g : gens) {
+    std::string ring;
+    for (const auto& r : g.ring) ring += (ring.empty() ? "" : ",") + r;
+    std::printf("%-4d %-10s %-14s %12.6g %12.6g %12.4g %9.4f%s %6d %6d %6d %6d\n", g.generation, g.phase.c_str(),
+                ring.c_str(), g.best, g.mean, g.variance, g.cv, g.converged ? "*" : " ", g.frames, g.newShapes,
+                g.cacheHits, g.failed);
+  }
+}
+
+OptimizeProgressFn progressLine(bool quiet) {
+  if (quiet) return {};
+  const bool tty = isatty(STDERR_FILENO);
+  struct State {
+    std::chrono::steady_clock::time_point last{};
+    std::string lastStage;
+  };
+  auto st = std::make_shared<State>();
+  return [tty, st](const OptimizeProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    const bool milestone = p.stage != st->lastStage && (p.stage.rfind("generation", 0) == 0 || p.stage == "done");
+    if (!tty && !milestone && now - st->last < std::chrono::seconds(15)) return;
+    if (tty && !milestone && now - st->last < std::chrono::milliseconds(200)) return;
+    st->last = now;
+    st->lastStage = p.stage;
+    char best[160] = "-";
+    if (p.best) std::snprintf(best, sizeof best, "%.6g %s", *p.best, p.bestLabel.c_str());
+    char line[512];
+    std::snprintf(line, sizeof line, "gen %d (%s): %lld done, %lld pending, %lld failed, %lld cache hits; best %s; %s",
+                  p.generation, p.phase.c_str(), (long long)p.done, (long long)p.pending, (long long)p.failed,
+                  (long long)p.cacheHits, best, p.stage.c_str());
+    if (tty) {
+      std::fprintf(stderr, "\r%-150.150s", line);
+      if (p.stage == "done") std::fputc('\n', stderr);
+    } else {
+      std::fprintf(stderr, "%s\n", line);
+    }
+    std::fflush(stderr);
+  };
+}
+
+}  // namespace
+
+void addOptimize(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "optimize",
+      "micro-genetic algorithm over morphs of parent shapes (the paper's A, B, C), resumable from RUN/store.sqlite");
+  struct Args {
+    std::vector<std::string> parents, objectives, places;
+    std::string output, exportCsv, executor = "local", engine = "arrival";
+    std::string slurmPartition, slurmAccount, slurmTime = "01:00:00", slurmMem, slurmExtra;
+    std::vector<std::string> evalOne;
+    SolverArgs solver;
+    OptimizeOptions opt;
+    int workers = 0, slurmCpus = 1;
+    double slurmPoll = 5;
+    bool quiet = false, noReport = false;
+  };
+  auto x = std::make_shared<Args>();
+  x->opt.morph.lattice.resolution = 60;
+  cmd->add_option("PARENTS", x->parents, "parent shapes: mesh files or primitive specs (three in the paper)");
+  cmd->add_option("-o,--output", x->output, "run folder (store.sqlite, paths/, evals/, report.html)");
+  cmd->add_option("--place", x->places,
+                  "placement of parent N: N:tx,ty,tz[,rx,ry,rz[,scale]] (N = 1, 2, ...; repeatable)");
+  cmd->add_option("--objective", x->objectives,
+                  "objective NAME[:min|max] (default min); give one, or two for a Pareto front. geometric: volume, "
+                  "area, compactness, sphericity, symmetric_difference, mean_distance; openfoam: cd");
+  cmd->add_option("--solver", x->solver.solver, "evaluator: geometric (default), openfoam (drag) or command")
+      ->check(CLI::IsMember({"geometric", "openfoam", "command"}));
+  cmd->add_option("--reference", x->solver.reference, "geometric: reference shape (mesh file) for distance objectives");
+  cmd->add_option("--eval-res", x->solver.evalRes, "geometric: lattice for symmetric_difference (default 96)")
+      ->check(CLI::Range(8, 4096));
+  cmd->add_option("--command", x->solver.command,
+                  "command solver: run with the STL as $1 (and LM_SHAPE); prints name=value or writes results.json");
+  cmd->add_option("--timeout", x->solver.timeout, "seconds per evaluation")->check(CLI::PositiveNumber);
+  cmd->add_option("--re", x->solver.of.re, "openfoam: Reynolds number (default 1e4)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--laminar", x->solver.of.laminar, "openfoam: laminar instead of k-omega SST");
+  cmd->add_option("--iterations", x->solver.of.iterations, "openfoam: simpleFoam iterations (default 400)")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--average", x->solver.of.averageWindow, "openfoam: Cd averaged over the last N iterations")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--surface-level", x->solver.of.surfaceLevel, "openfoam: snappyHexMesh level at the body")
+      ->check(CLI::Range(0, 10));
+  cmd->add_option("--wake-level", x->solver.of.wakeLevel, "openfoam: refinement level of the wake")
+      ->check(CLI::Range(0, 10));
+  cmd->add_option("--layers", x->solver.of.layers, "openfoam: boundary layers")->check(CLI::Range(0, 50));
+  cmd->add_option("--np", x->solver.of.np, "openfoam: MPI ranks per evaluation")->check(CLI::Range(1, 4096));
+
+  addLatticeOptions(*cmd, x->opt.morph.lattice);
+  cmd->add_option("--frames", x->opt.morph.frames, "frames K per morph path, equal pseudo-time (default 25)")
+      ->check(CLI::Range(3, 10000));
+  cmd->add_option("--engine", x->engine, "morph engine: arrival (default) or pde")->check(CLI::IsMember({"arrival", "pde"}));
+  cmd->add_option("--threshold", x->opt.cvThreshold,
+                  "converged when std/|mean| of objective 1 over a generation is below this (default 0.02)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-generations", x->opt.maxGenerations, "generation limit per phase (default 10)")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--explore", x->opt.exploreRounds, "exploration rounds after convergence (default 5, the paper)")
+      ->check(CLI::Range(0, 1000));
+  cmd->add_option("--seed", x->opt.seed, "run seed (mutations, per-evaluation seeds)");
+  cmd->add_option("--mutate", x->opt.mutation.rate, "probability of moving a path's target before morphing (0: off)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--mutate-translate", x->opt.mutation.translate, "mutation shift, fraction of the shape size (0.1)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--mutate-rotate", x->opt.mutation.rotateDeg, "mutation rotation, degrees per axis (15)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--refine", x->opt.refineDelta,
+                  "adaptive increments: insert frames between neighbours whose objective differs by more (0: off)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--refine-rounds", x->opt.refineRounds, "times a path may be refined (1)")->check(CLI::Range(1, 10));
+  cmd->add_flag("--retry-failed", x->opt.retryFailed, "evaluate failed shapes again when resuming");
+
+  cmd->add_option("--executor", x->executor, "local (threads, default) or slurm (one sbatch per evaluation)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_option("-j,--workers", x->workers, "local: evaluations at once (default: half the cores, at least 1)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--slurm-partition", x->slurmPartition, "slurm: partition");
+  cmd->add_option("--slurm-account", x->slurmAccount, "slurm: account");
+  cmd->add_option("--slurm-time", x->slurmTime, "slurm: time limit per job (01:00:00)");
+  cmd->add_option("--slurm-mem", x->slurmMem, "slurm: memory per job (e.g. 4G)");
+  cmd->add_option("--slurm-cpus", x->slurmCpus, "slurm: cpus per job (1)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--slurm-poll", x->slurmPoll, "slurm: seconds between squeue polls (5)")->check(CLI::PositiveNumber);
+  cmd->add_option("--slurm-extra", x->slurmExtra, "slurm: extra lines for the job script (e.g. '#SBATCH --qos=x')");
+  cmd->add_option("--export-csv", x->exportCsv, "write the store as CSV (one line per shape) after the run");
+  cmd->add_flag("--no-report", x->noReport, "do not write RUN/report.html at the end");
+  cmd->add_option("--eval-one", x->evalOne, "internal (Slurm jobs): evaluate STL WORKDIR SEED, write WORKDIR/result.json")
+      ->expected(3);
+  cmd->add_flag("-q,--quiet", x->quiet, "no progress line");
+
+  cmd->callback([x, cmd] {
+    std::vector<std::string> names;
+    std::vector<ObjectiveSpec> objs;
+    for (const auto& o : x->objectives) {
+      auto [n, mx] = parseObjective(o);
+      names.push_back(n);
+      objs.push_back({n, mx});
+    }
+    if (objs.empty() && x->solver.solver == "openfoam") {
+      names = {"cd"};
+      objs = {{"cd", false}};
+    }
+
+    if (!x->evalOne.empty()) {  // one evaluation, for a Slurm job
+      auto ev = makeEvaluator(x->solver, names);
+      const std::string work = x->evalOne[1];
+      std::error_code ec;
+      fs::create_directories(work, ec);
+      Evaluation e = ev->evaluate(x->evalOne[0], work, std::stoull(x->evalOne[2]));
+      if (e.workDir.empty()) e.workDir = work;
+      writeStreamAtomically((fs::path(work) / "result.json").string(),
+                            [&](std::ostream& o) { o << evaluationToJson(e); });
+      return;
+    }
+
+    if (x->output.empty()) throw Error("-o", "give the run folder with -o RUN");
+    if (x->parents.empty() && !x->exportCsv.empty()) {  // export an existing run's store only
+      if (!fs::exists(fs::path(x->output) / "store.sqlite"))
+        throw Error(x->output, "no design run here (store.sqlite is missing)");
+      EvalStore st((fs::path(x->output) / "store.sqlite").string());
+      st.exportCsv(x->exportCsv);
+      std::printf("wrote %s\n", x->exportCsv.c_str());
+      return;
+    }
+    if (objs.empty()) throw Error("--objective", "give the objective(s) to optimise, e.g. --objective symmetric_difference");
+    if (objs.size() > 2) throw Error("--objective", "at most two objectives");
+    if (x->parents.size() < 2)
+      throw Error("PARENTS", "give at least two parent shapes (the paper uses three: A B C)");
+
+    OptimizeOptions opt = x->opt;
+    opt.runDir = x->output;
+    opt.objectives = objs;
+    opt.morph.engine = x->engine == "pde" ? MorphEngine::Pde : MorphEngine::Arrival;
+    std::vector<std::string> place(x->parents.size());
+    for (const auto& p : x->places) {
+      const auto c = p.find(':');
+      size_t idx = 0;
+      try {
+        idx = std::stoul(p.substr(0, c));
+      } catch (const std::exception&) {
+        idx = 0;
+      }
+      if (c == std::string::npos || idx < 1 || idx > x->parents.size())
+        throw Error("--place", "'" + p + "': expected N:tx,ty,tz[,rx,ry,rz[,scale]] with N = 1.." +
+                                   std::to_string(x->parents.size()));
+      place[idx - 1] = p.substr(c + 1);
+    }
+    for (size_t i = 0; i < x->parents.size(); ++i) {
+      ParentSpec ps{x->parents[i], loadSolid(x->parents[i])};
+      if (!place[i].empty()) {
+        ps.solid = ps.solid.transformed(parsePlace(place[i]));
+        ps.source += " @ " + place[i];
+      }
+      opt.parents.push_back(ps);
+    }
+
+    {
+      std::shared_ptr<Evaluator> ev = makeEvaluator(x->solver, names);
+      std::unique_ptr<Executor> ex;
+      if (x->executor == "slurm") {
+        SlurmOptions so;
+        so.command = quote(selfExe()) + " optimize" + solverArgs(x->solver, x->objectives) + " --eval-one";
+        so.partition = x->slurmPartition;
+        so.account = x->slurmAccount;
+        so.time = x->slurmTime;
+        so.memory = x->slurmMem;
+        so.cpus = x->slurmCpus;
+        so.pollSeconds = x->slurmPoll;
+        so.extra = x->slurmExtra;
+        ex = makeSlurmExecutor(so);
+      } else {
+        int w = x->workers;
+        if (w <= 0) w = std::max(1, int(std::thread::hardware_concurrency()) / 2);
+        ex = makeLocalExecutor(ev, w);
+      }
+      const OptimizeResult r = optimize(opt, *ev, *ex, progressLine(x->quiet));
+      printTable(r.generations);
+      EvalStore st((fs::path(x->output) / "store.sqlite").string());
+      if (auto best = st.get(r.bestId)) {
+        std::printf("best: #%lld %s = %.6g (generation %d, path %s, frame %d): %s\n", (long long)r.bestId,
+                    objs[0].name.c_str(), r.best, best->lineage.generation, best->lineage.path.c_str(),
+                    best->lineage.frame, best->lineage.stl.c_str());
+      }
+      if (!r.pareto.empty()) std::printf("pareto front: %zu shapes\n", r.pareto.size());
+      std::printf("%s; %lld evaluations run, %lld served from the store, %lld reused from an earlier run%s\n",
+                  r.stopReason.c_str(), (long long)r.evaluations, (long long)r.cacheHits, (long long)r.reused,
+                  r.resetRunning ? (", " + std::to_string(r.resetRunning) + " interrupted evaluations re-run").c_str()
+                                 : "");
+      if (!x->noReport) {
+        const ReportSummary rep = writeReport(x->output);
+        std::printf("wrote %s\n", rep.path.c_str());
+      }
+    }
+    if (!x->exportCsv.empty()) {
+      EvalStore st((fs::path(x->output) / "store.sqlite").string());
+      st.exportCsv(x->exportCsv);
+      std::printf("wrote %s\n", x->exportCsv.c_str());
+    }
+    (void)cmd;
+  });
+}
+
+}  // namespace lm::cli
