@@ -1,0 +1,166 @@
+// OpenFOAM case generation: the plan from the body, and every file read back.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "flow_test_util.h"
+#include "levelmorph/error.h"
+#include "levelmorph/openfoam.h"
+
+namespace lm {
+namespace {
+
+using test::readFoamFile;
+
+TEST(FrontalArea, SphereAndBoxMatchTheirShadows) {
+  const TriMesh s = test::uvSphere(0.5, {0, 0, 0}, 20000);
+  EXPECT_NEAR(frontalArea(s), std::numbers::pi * 0.25, 0.01 * std::numbers::pi * 0.25);
+  const TriMesh b = test::boxMesh({0, -0.2, -0.3}, {2, 0.2, 0.3});  // shadow 0.4 x 0.6, whatever its length
+  EXPECT_NEAR(frontalArea(b), 0.24, 0.24 * 0.01);
+}
+
+TEST(FrontalArea, ConcaveShadowIsTheUnionNotTheSum) {
+  // Two boxes one behind the other along x: the shadow is counted once.
+  TriMesh m = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  m.append(test::boxMesh({2, 0.5, 0}, {3, 1.5, 1}));
+  EXPECT_NEAR(frontalArea(m), 1.5, 0.015);
+}
+
+TEST(PlanCase, DomainFromBodyMultiples) {
+  const TriMesh b = test::boxMesh({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  OpenFoamOptions o;
+  o.re = 1e4;
+  const CasePlan p = planCase(b, o);
+  EXPECT_DOUBLE_EQ(p.bodySize, 1.0);
+  EXPECT_NEAR(p.refArea, 1.0, 0.01);
+  EXPECT_DOUBLE_EQ(p.refLength, 1.0);
+  EXPECT_DOUBLE_EQ(p.nu, 1e-4);
+  EXPECT_NEAR(p.domain.lo.x, -0.5 - 3.5, 1e-12);
+  EXPECT_GE(p.domain.hi.x, 0.5 + 7.5 - 1e-12);
+  EXPECT_NEAR(p.domain.lo.y, -3.0, 1e-12);
+  EXPECT_NEAR(p.domain.hi.z, 3.0, 1e-12);
+  EXPECT_EQ(p.cells[0], 24);
+  EXPECT_EQ(p.cells[1], 12);
+  EXPECT_EQ(p.cells[2], 12);
+  EXPECT_NEAR(p.blockage, 1.0 / 36, 1e-3);
+  // The kept point is in the fluid, upstream of the body.
+  EXPECT_LT(p.locationInMesh.x, b.bounds().lo.x);
+  EXPECT_TRUE(p.domain.contains(p.locationInMesh));
+  // Wider walls on request.
+  o.domain.lateral = 5;
+  EXPECT_NEAR(planCase(b, o).domain.hi.y, 5.5, 1e-12);
+  // Explicit references win.
+  o.refArea = 2;
+  o.refLength = 3;
+  const CasePlan q = planCase(b, o);
+  EXPECT_DOUBLE_EQ(q.refArea, 2);
+  EXPECT_DOUBLE_EQ(q.nu, 3e-4);
+}
+
+TEST(PlanCase, BadInputsAreErrors) {
+  OpenFoamOptions o;
+  EXPECT_THROW(planCase(TriMesh{}, o), Error);
+  o.re = -1;
+  EXPECT_THROW(planCase(test::boxMesh({0, 0, 0}, {1, 1, 1}), o), Error);
+}
+
+TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
+  const std::string dir = test::tempDir("flow_case") + "/case";
+  const TriMesh body = test::uvSphere(0.5, {0, 0, 0}, 4000);
+  OpenFoamOptions o;
+  o.re = 2e4;
+  o.np = 2;
+  o.iterations = 321;
+  const CasePlan p = planCase(body, o);
+  writeCase(dir, body, o, p);
+
+  EXPECT_EQ(readMesh(dir + "/constant/triSurface/body.stl").triangleCount(), body.triangleCount());
+  const auto bm = readFoamFile(dir + "/system/blockMeshDict");
+  EXPECT_NE(test::at(bm, "blocks").find("(24 12 12)"), std::string::npos) << test::at(bm, "blocks");
+  // boundary is a list of patch dictionaries: read its inside as a dictionary.
+  const std::string blist = test::at(bm, "boundary");
+  const auto bd = test::readFoamDict(blist.substr(blist.find('(') + 1, blist.rfind(')') - blist.find('(') - 1));
+  for (const char* patch : {"inlet", "outlet", "sides"}) EXPECT_EQ(test::at(bd, std::string(patch) + "/type"), "patch");
+  EXPECT_EQ(test::at(bd, "inlet/faces"), "((0 4 7 3))");
+  EXPECT_NE(test::at(bd, "sides/faces").find("(4 5 6 7)"), std::string::npos);
+
+  const auto sh = readFoamFile(dir + "/system/snappyHexMeshDict");
+  EXPECT_EQ(test::at(sh, "addLayers"), "true");
+  EXPECT_EQ(test::at(sh, "geometry/body.stl/type"), "triSurfaceMesh");
+  EXPECT_EQ(test::at(sh, "geometry/body.stl/name"), "body");
+  EXPECT_EQ(test::at(sh, "castellatedMeshControls/refinementSurfaces/body/level"), "(3 3)");
+  EXPECT_EQ(test::at(sh, "castellatedMeshControls/refinementSurfaces/body/patchInfo/type"), "wall");
+  EXPECT_EQ(test::at(sh, "castellatedMeshControls/refinementRegions/wake/levels"), "((1e15 2))");
+  EXPECT_EQ(test::at(sh, "addLayersControls/layers/\"body.*\"/nSurfaceLayers"), "3");
+  EXPECT_EQ(test::at(sh, "meshQualityControls/maxNonOrtho"), "65");  // inline, not #includeEtc
+  EXPECT_EQ(sh.count("#includeEtc"), 0u);
+  std::istringstream loc(test::at(sh, "castellatedMeshControls/locationInMesh").substr(1));
+  Vec3 l;
+  loc >> l.x >> l.y >> l.z;
+  EXPECT_NEAR(l.x, p.locationInMesh.x, 1e-9);
+
+  const auto cd = readFoamFile(dir + "/system/controlDict");
+  EXPECT_EQ(test::at(cd, "application"), "simpleFoam");
+  EXPECT_EQ(test::at(cd, "endTime"), "321");
+  EXPECT_EQ(test::at(cd, "startFrom"), "latestTime");
+  EXPECT_EQ(test::at(cd, "functions/forceCoeffs/type"), "forceCoeffs");
+  EXPECT_EQ(test::at(cd, "functions/forceCoeffs/patches"), "(\"body.*\")");
+  EXPECT_EQ(test::at(cd, "functions/forceCoeffs/dragDir"), "(1 0 0)");
+  EXPECT_NEAR(std::stod(test::at(cd, "functions/forceCoeffs/Aref")), p.refArea, 1e-9);
+  EXPECT_NEAR(std::stod(test::at(cd, "functions/forceCoeffs/lRef")), p.refLength, 1e-9);
+  EXPECT_EQ(test::at(cd, "functions/wallSamples/type"), "sets");
+
+  const auto dp = readFoamFile(dir + "/system/decomposeParDict");
+  EXPECT_EQ(test::at(dp, "numberOfSubdomains"), "2");
+  EXPECT_EQ(test::at(dp, "method"), "hierarchical");  // scotch is a stub in Debian's build
+
+  const auto tr = readFoamFile(dir + "/constant/transportProperties");
+  EXPECT_NEAR(std::stod(test::at(tr, "nu")), p.refLength / 2e4, 1e-12);
+  EXPECT_EQ(test::at(readFoamFile(dir + "/constant/turbulenceProperties"), "RAS/RASModel"), "kOmegaSST");
+
+  const auto fs = readFoamFile(dir + "/system/fvSchemes");
+  EXPECT_EQ(test::at(fs, "ddtSchemes/default"), "steadyState");
+  EXPECT_EQ(fs.count("divSchemes/div(phi,omega)"), 1u);
+  const auto fv = readFoamFile(dir + "/system/fvSolution");
+  EXPECT_EQ(test::at(fv, "solvers/p/solver"), "GAMG");
+  EXPECT_EQ(test::at(fv, "relaxationFactors/fields/p"), "0.3");
+
+  // Boundary conditions: every field names all four patches.
+  const auto U = readFoamFile(dir + "/0.orig/U");
+  EXPECT_EQ(test::at(U, "boundaryField/inlet/type"), "fixedValue");
+  EXPECT_EQ(test::at(U, "boundaryField/inlet/value"), "uniform (1 0 0)");
+  EXPECT_EQ(test::at(U, "boundaryField/outlet/type"), "inletOutlet");
+  EXPECT_EQ(test::at(U, "boundaryField/sides/type"), "slip");
+  EXPECT_EQ(test::at(U, "boundaryField/\"body.*\"/type"), "noSlip");
+  EXPECT_EQ(test::at(readFoamFile(dir + "/0.orig/p"), "boundaryField/outlet/type"), "fixedValue");
+  EXPECT_EQ(test::at(readFoamFile(dir + "/0.orig/k"), "boundaryField/\"body.*\"/type"), "kqRWallFunction");
+  EXPECT_EQ(test::at(readFoamFile(dir + "/0.orig/omega"), "boundaryField/\"body.*\"/type"), "omegaWallFunction");
+  EXPECT_EQ(test::at(readFoamFile(dir + "/0.orig/nut"), "boundaryField/\"body.*\"/type"), "nutUSpaldingWallFunction");
+
+  // Allrun: executable, Debian's environment, root-safe mpirun.
+  struct stat st {};
+  ASSERT_EQ(::stat((dir + "/Allrun").c_str(), &st), 0);
+  EXPECT_TRUE(st.st_mode & S_IXUSR);
+  const std::string allrun = test::slurp(dir + "/Allrun");
+  for (const char* s : {"WM_PROJECT_DIR", "--allow-run-as-root", "snappyHexMesh -overwrite", "decomposePar",
+                        "reconstructPar", "simpleFoam -parallel", "0.orig"})
+    EXPECT_NE(allrun.find(s), std::string::npos) << s;
+  EXPECT_EQ(allrun.find("bashrc"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/levelmorph_case.json"));
+}
+
+TEST(WriteCase, LaminarSwitchesTheModel) {
+  const std::string dir = test::tempDir("flow_case_lam") + "/case";
+  const TriMesh body = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  OpenFoamOptions o;
+  o.laminar = true;
+  o.re = 100;
+  writeCase(dir, body, o, planCase(body, o));
+  EXPECT_EQ(test::at(readFoamFile(dir + "/constant/turbulenceProperties"), "simulationType"), "laminar");
+  EXPECT_EQ(readFoamFile(dir + "/system/fvSchemes").count("divSchemes/div(phi,k)"), 0u);
+}
+
+}  // namespace
+}  // namespace lm
