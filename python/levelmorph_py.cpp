@@ -37,8 +37,14 @@ struct MorphFrames {
 };
 
 struct Objective {
-  std::shared_ptr<api::FunctionEvaluator> evaluator;
+  std::shared_ptr<Evaluator> evaluator;
 };
+
+std::vector<std::string> nameList(const py::object& names) {
+  if (names.is_none()) return {};
+  if (py::isinstance<py::str>(names)) return {names.cast<std::string>()};
+  return names.cast<std::vector<std::string>>();
+}
 
 py::tuple vec(const Vec3& v) { return py::make_tuple(v.x, v.y, v.z); }
 py::tuple bounds(const BBox& b) { return py::make_tuple(vec(b.lo), vec(b.hi)); }
@@ -257,9 +263,7 @@ std::vector<FrameRecord> recordsOf(py::handle frames) {
 }
 
 Objective makeObjective(py::function fn, py::object names, std::string name) {
-  std::vector<std::string> list;
-  if (py::isinstance<py::str>(names)) list.push_back(names.cast<std::string>());
-  else list = names.cast<std::vector<std::string>>();
+  std::vector<std::string> list = nameList(names);
   // The function is released with the GIL held, whichever thread drops the last reference.
   std::shared_ptr<py::object> held(new py::object(std::move(fn)), [](py::object* o) {
     if (Py_IsInitialized()) {
@@ -306,6 +310,28 @@ Evaluation evaluatePy(const Objective& o, py::object shape, py::object opts, py:
   }
   py::gil_scoped_release rel;
   return api::evaluateShape(*o.evaluator, mesh.get(), path, workDir, seed);
+}
+
+py::object optimisePy(py::object parents, const Objective& o, py::object opts, py::kwargs kw) {
+  std::vector<Solid> solids;
+  std::vector<std::string> sources;
+  for (py::handle p : parents) {
+    solids.push_back(toSolid(p, "optimise"));
+    if (py::isinstance<py::str>(p) || isPathLike(p)) sources.push_back(pathString(p, "optimise"));
+    else sources.push_back(py::isinstance<Solid>(p) ? p.cast<const Solid&>().describe() : "mesh");
+  }
+  const api::Options op = toOptions("optimise", opts, kw);
+  api::OptimiseRun run;
+  {
+    py::gil_scoped_release rel;
+    run = api::runOptimise(solids, sources, o.evaluator, op);
+  }
+  const OptimizeResult& r = run.result;
+  return py::module_::import("types").attr("SimpleNamespace")(
+      py::arg("best_id") = r.bestId, py::arg("best") = r.best, py::arg("best_stl") = run.bestStl,
+      py::arg("best_objectives") = run.bestObjectives, py::arg("generations") = r.generations.size(),
+      py::arg("evaluations") = r.evaluations, py::arg("cache_hits") = r.cacheHits, py::arg("pareto") = r.pareto,
+      py::arg("stop_reason") = r.stopReason);
 }
 
 }  // namespace
@@ -484,6 +510,13 @@ PYBIND11_MODULE(levelmorph, m) {
       .def("name", [](const Objective& o) { return o.evaluator->name(); })
       .def("objective_names", [](const Objective& o) { return o.evaluator->objectiveNames(); });
   m.def("objective", &makeObjective, py::arg("fn"), py::arg("names"), py::arg("name") = "python");
+  m.def("geometric", [](py::object names, py::object opts, py::kwargs kw) {
+          return Objective{api::geometricObjective(nameList(names), toOptions("geometric", opts, kw))};
+        }, py::arg("names") = py::none(), py::arg("opts") = py::none());
+  m.def("command", [](const std::string& cmd, py::object names, py::object opts, py::kwargs kw) {
+          return Objective{api::commandObjective(cmd, nameList(names), toOptions("command", opts, kw))};
+        }, py::arg("command"), py::arg("names") = py::none(), py::arg("opts") = py::none());
+  m.def("optimise", &optimisePy, py::arg("parents"), py::arg("objective"), py::arg("opts") = py::none());
   py::class_<Evaluation>(m, "Evaluation", "the result of evaluate()")
       .def_property_readonly("ok", &Evaluation::ok)
       .def_readonly("objectives", &Evaluation::objectives)
@@ -508,7 +541,8 @@ PYBIND11_MODULE(levelmorph, m) {
   }, "(name, scope, python_only) for every operation in the table");
   m.def("_fields", [](const std::string& which) {
     std::span<const api::FieldDoc> f = which == "frame" ? api::frameFields() : which == "morph" ? api::morphFields()
-                                     : which == "mesh_info" ? api::meshInfoFields() : api::evaluationFields();
+                                     : which == "mesh_info" ? api::meshInfoFields() : which == "optimise" ? api::optimiseFields()
+                                     : api::evaluationFields();
     std::vector<std::string> names;
     for (const auto& x : f) names.emplace_back(x.name);
     return names;

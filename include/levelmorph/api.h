@@ -16,6 +16,7 @@
 #include <variant>
 #include <vector>
 
+#include "levelmorph/design.h"
 #include "levelmorph/evaluate.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/morph.h"
@@ -60,6 +61,7 @@ std::span<const FieldDoc> frameFields();     // of each morph frame record
 std::span<const FieldDoc> morphFields();     // of the morph result (besides its frames)
 std::span<const FieldDoc> meshInfoFields();  // of Mesh:info()
 std::span<const FieldDoc> evaluationFields();  // of the result of evaluate()
+std::span<const FieldDoc> optimiseFields();    // of the result of optimise()
 // Options of each operation that takes an option table (Lua) / keyword arguments (Python).
 struct OptionDoc {
   std::string_view op, name, type, summary;
@@ -129,6 +131,20 @@ class FunctionEvaluator : public Evaluator {
   std::vector<std::string> objectives_;
   Call call_;
 };
+
+// The built-in evaluators (include/levelmorph/objectives.h) by the scripting names and options.
+std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts);
+std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
+                                            const Options& opts);
+
+// The micro-GA (include/levelmorph/design.h) over a ring of parents with a local executor.
+struct OptimiseRun {
+  OptimizeResult result;
+  std::string bestStl;
+  std::map<std::string, double> bestObjectives;
+};
+OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
+                        const std::shared_ptr<Evaluator>& evaluator, const Options& opts);
 
 // Evaluates a mesh (written as a binary STL into the work folder) or an existing STL file. `workDir`
 // empty: a fresh folder under the system temp folder. Never throws for a failed evaluation.

@@ -43,3 +43,4 @@ def test_lua_and_python_write_identical_frames(source, cli, tmp_path):
     assert len(stl) == 9 and pathlib.Path("frames.csv") in files
     different = [str(f) for f in files if not filecmp.cmp(lua_out / f, py_out / f, shallow=False)]
     assert not different, f"Lua and Python wrote different bytes: {different}"
+

@@ -48,3 +48,24 @@ def test_evaluations_from_threads():
     assert all(r.ok for r in results)
     vols = [r.objectives["volume"] for r in results]
     assert vols == sorted(vols)
+
+
+def test_optimise_with_a_python_objective_on_worker_threads(tmp_path):
+    calls = []
+
+    def volume(stl, work_dir):
+        calls.append(stl)
+        return {"volume": lm.read_mesh(stl).info()["volume"]}
+
+    parents = [lm.cylinder(0.4, 1.0), lm.cone(0.5, 1.0), "box:size=0.8"]
+    r = lm.optimise(parents, lm.objective(volume, "volume"), output=tmp_path / "a", frames=4, res=20,
+                    max_generations=2, explore=0, workers=2)
+    for f in lm._fields("optimise"):
+        assert hasattr(r, f), f
+    assert r.evaluations == len(calls) > 0
+    assert r.best == r.best_objectives["volume"]
+    assert r.best < 3.1416 * 0.25 / 3 * 1.05
+    g = lm.optimise(parents, lm.geometric(["volume", "area"]), {"objectives": "volume:max,area"},
+                    output=str(tmp_path / "g"), frames=4, res=20, max_generations=1, explore=0)
+    assert g.pareto
+    assert lm.command("echo volume=1", "volume").name() == "command:echo volume=1"

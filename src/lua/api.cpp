@@ -17,6 +17,8 @@
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
+#include "levelmorph/objectives.h"
+#include "levelmorph/store.h"
 #include "levelmorph/vdb_io.h"
 #include "levelmorph/vtk_io.h"
 
@@ -85,6 +87,9 @@ const Operation kOperations[] = {
   // evaluation (the optimiser will take the same objectives)
   {"objective",    S::Module, "fn, names [, name]",       "Objective", "wrap fn(stl_path, work_dir) -> {name = value} as an evaluator"},
   {"evaluate",     S::Module, "objective, Mesh | path [, {work_dir=, seed=}]", "Evaluation", "evaluate one shape (fields below)"},
+  {"geometric",    S::Module, "names [, {reference=, res=}]", "Objective", "geometric objectives: volume, area, compactness, sphericity, symmetric_difference, mean_distance"},
+  {"command",      S::Module, "command, names [, {timeout=}]", "Objective", "a shell command run per shape ($1 = STL; prints name=value or writes results.json)"},
+  {"optimise",     S::Module, "parents, objective, {output=, objectives=, frames=, ...}", "table", "micro-GA over the morph paths of a ring of parents (fields below)"},
   {"name",         S::Objective, "",                      "string", "the evaluator's identifier"},
   {"objective_names", S::Objective, "",                   "{string}", "the objective names it returns"},
   {"operations",   S::Module, "",                         "{string}", "names of the module's operations (this table)"},
@@ -142,6 +147,18 @@ const FieldDoc kEvaluationFields[] = {
   {"work_dir", F::String, "the folder it ran in"},
 };
 
+const FieldDoc kOptimiseFields[] = {
+  {"best_id", F::Integer, "store id of the best shape"},
+  {"best", F::Number, "its value of objective 1"},
+  {"best_stl", F::String, "its STL"},
+  {"best_objectives", F::Number, "table / dict of all its objective values"},
+  {"generations", F::Integer, "generations run (main phase and explorations)"},
+  {"evaluations", F::Integer, "evaluations run by this call"},
+  {"cache_hits", F::Integer, "frames served from the store"},
+  {"pareto", F::Integer, "non-dominated shape ids (two objectives)"},
+  {"stop_reason", F::String, "why it stopped"},
+};
+
 const OptionDoc kOptions[] = {
   {"voxelise", "res", "integer", "voxels across the bounding box (default 100)"},
   {"voxelise", "voxel", "number", "voxel size, world units (overrides res)"},
@@ -165,6 +182,23 @@ const OptionDoc kOptions[] = {
   {"morph", "output", "string", "folder: frames/frame_NNN.stl and .vtp, morph.pvd, summary.json/.csv"},
   {"morph", "vdb", "boolean", "with output: also a .vdb level set per frame"},
   {"morph", "meshes", "boolean", "keep each frame's surface: record field mesh"},
+  {"geometric", "reference", "string", "reference mesh for symmetric_difference and mean_distance"},
+  {"geometric", "res", "integer", "lattice for symmetric_difference (default 128)"},
+  {"command", "timeout", "number", "seconds per evaluation (default 3600)"},
+  {"optimise", "output", "string", "run folder (store.sqlite, paths/, evals/); a run there is resumed"},
+  {"optimise", "objectives", "string", "\"name[:min|max][,name2[:min|max]]\" (default: the objective's first name, min)"},
+  {"optimise", "frames", "integer", "frames per morph path (default 25)"},
+  {"optimise", "res", "integer", "morph lattice: voxels across the box (default 60)"},
+  {"optimise", "voxel", "number", "morph voxel size (overrides res)"},
+  {"optimise", "band", "number", "narrow-band half-width, voxels"},
+  {"optimise", "engine", "string", "morph engine: \"arrival\" or \"pde\""},
+  {"optimise", "threshold", "number", "converged when std/|mean| of objective 1 is below (default 0.02)"},
+  {"optimise", "max_generations", "integer", "generations per phase (default 10)"},
+  {"optimise", "explore", "integer", "exploration rounds after convergence (default 5)"},
+  {"optimise", "seed", "integer", "run seed (default 1)"},
+  {"optimise", "workers", "integer", "evaluations at once (default 1; script objectives run one at a time)"},
+  {"optimise", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
+  {"optimise", "refine", "number", "insert frames between neighbours whose objective differs by more (0: off)"},
   {"evaluate", "work_dir", "string", "folder to evaluate in (default: a fresh temporary folder)"},
   {"evaluate", "seed", "integer", "seed passed to the evaluator (default 0)"},
 };
@@ -261,6 +295,7 @@ std::span<const FieldDoc> frameFields() { return kFrameFields; }
 std::span<const FieldDoc> morphFields() { return kMorphFields; }
 std::span<const FieldDoc> meshInfoFields() { return kMeshInfoFields; }
 std::span<const FieldDoc> evaluationFields() { return kEvaluationFields; }
+std::span<const FieldDoc> optimiseFields() { return kOptimiseFields; }
 std::span<const OptionDoc> optionDocs() { return kOptions; }
 
 const char* scopeName(Scope s) {
@@ -296,6 +331,7 @@ std::string referenceMarkdown() {
   fieldTable(md, "Morph result fields (besides its frames)", kMorphFields);
   fieldTable(md, "Mesh info fields", kMeshInfoFields);
   fieldTable(md, "Evaluation fields", kEvaluationFields);
+  fieldTable(md, "Optimise result fields", kOptimiseFields);
   return md;
 }
 
@@ -559,6 +595,85 @@ Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& 
     throw Error(stl, "no such file");
   }
   return ev.evaluate(stl, workDir, seed);
+}
+
+std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts) {
+  checkOptions("geometric", opts);
+  GeometricOptions g;
+  if (!names.empty()) g.objectives = names;
+  g.reference = string(opts, "geometric", "reference", "");
+  g.resolution = int(integer(opts, "geometric", "res", g.resolution, 8, 4096));
+  return std::make_shared<GeometricEvaluator>(g);
+}
+
+std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
+                                            const Options& opts) {
+  checkOptions("command", opts);
+  if (command.empty()) throw Error("command", "give the command to run");
+  CommandOptions c;
+  c.command = command;
+  c.objectives = names;
+  c.timeoutSeconds = number(opts, "command", "timeout", c.timeoutSeconds);
+  if (!(c.timeoutSeconds > 0)) throw Error("command", "option 'timeout' must be positive");
+  return std::make_shared<CommandEvaluator>(c);
+}
+
+OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
+                        const std::shared_ptr<Evaluator>& evaluator, const Options& opts) {
+  const std::string_view op = "optimise";
+  checkOptions(op, opts);
+  if (parents.size() < 2) throw Error("optimise", "give at least two parent shapes (the paper uses three)");
+  OptimizeOptions o;
+  o.runDir = string(opts, op, "output", "");
+  if (o.runDir.empty()) throw Error("optimise", "option 'output' (the run folder) is required");
+  for (size_t i = 0; i < parents.size(); ++i) o.parents.push_back({i < sources.size() ? sources[i] : parents[i].describe(), parents[i]});
+  std::string spec = string(opts, op, "objectives", "");
+  if (spec.empty()) {
+    const auto names = evaluator->objectiveNames();
+    if (names.empty()) throw Error("optimise", "option 'objectives' is required for this objective");
+    spec = names[0];
+  }
+  for (size_t start = 0; start <= spec.size();) {
+    size_t end = spec.find(',', start);
+    if (end == std::string::npos) end = spec.size();
+    std::string item = spec.substr(start, end - start);
+    ObjectiveSpec s;
+    if (auto c = item.find(':'); c != std::string::npos) {
+      const std::string dir = item.substr(c + 1);
+      if (dir != "min" && dir != "max") throw Error("optimise", "objective '" + item + "': use NAME:min or NAME:max");
+      s.maximize = dir == "max";
+      item = item.substr(0, c);
+    }
+    if (item.empty()) throw Error("optimise", "option 'objectives' has an empty name");
+    s.name = item;
+    o.objectives.push_back(s);
+    start = end + 1;
+  }
+  if (o.objectives.size() > 2) throw Error("optimise", "at most two objectives");
+  o.morph.lattice.resolution = 60;
+  if (find(opts, "res") || find(opts, "voxel") || find(opts, "band")) o.morph.lattice = latticeOptions(opts, op);
+  o.morph.frames = int(integer(opts, op, "frames", o.morph.frames, 3, 10000));
+  o.morph.engine = choice(opts, op, "engine", "arrival", {"arrival", "pde"}) == "pde" ? MorphEngine::Pde : MorphEngine::Arrival;
+  o.cvThreshold = number(opts, op, "threshold", o.cvThreshold);
+  if (!(o.cvThreshold > 0)) throw Error("optimise", "option 'threshold' must be positive");
+  o.maxGenerations = int(integer(opts, op, "max_generations", o.maxGenerations, 1, 1000));
+  o.exploreRounds = int(integer(opts, op, "explore", o.exploreRounds, 0, 1000));
+  o.seed = uint64_t(integer(opts, op, "seed", long(o.seed), 0, 1L << 52));
+  o.mutation.rate = number(opts, op, "mutate", 0);
+  if (!(o.mutation.rate >= 0 && o.mutation.rate <= 1)) throw Error("optimise", "option 'mutate' must be in [0, 1]");
+  o.refineDelta = number(opts, op, "refine", 0);
+  if (!(o.refineDelta >= 0)) throw Error("optimise", "option 'refine' must be non-negative");
+  const int workers = int(integer(opts, op, "workers", 1, 1, 4096));
+
+  auto executor = makeLocalExecutor(evaluator, workers);
+  OptimiseRun run;
+  run.result = optimize(o, *evaluator, *executor);
+  EvalStore store((fs::path(o.runDir) / "store.sqlite").string());
+  if (auto best = store.get(run.result.bestId)) {
+    run.bestStl = best->lineage.stl;
+    run.bestObjectives = best->objectives;
+  }
+  return run;
 }
 
 }  // namespace lm::api

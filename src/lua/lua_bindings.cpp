@@ -38,8 +38,8 @@ struct LuaFunction {
 };
 
 struct Objective {
-  std::shared_ptr<api::FunctionEvaluator> evaluator;
-  std::shared_ptr<LuaFunction> fn;
+  std::shared_ptr<Evaluator> evaluator;
+  std::shared_ptr<LuaFunction> fn;  // for objectives backed by a Lua function
 };
 
 using MeshPtr = std::shared_ptr<TriMesh>;
@@ -114,6 +114,24 @@ struct Args {
     fail(i, "Solid, Mesh or spec string");
   }
   api::Options options(int i, std::string_view op) const;
+  // A name or a list of names.
+  std::vector<std::string> names(int i) const {
+    std::vector<std::string> out;
+    if (lua_type(L, i) == LUA_TSTRING) {
+      out.push_back(str(i));
+      return out;
+    }
+    if (!lua_istable(L, i)) fail(i, "name or list of names");
+    const lua_Unsigned n = lua_rawlen(L, i);
+    for (lua_Unsigned k = 1; k <= n; ++k) {
+      const int t = lua_rawgeti(L, i, lua_Integer(k));
+      std::string v = t == LUA_TSTRING ? lua_tostring(L, -1) : "";
+      lua_pop(L, 1);
+      if (t != LUA_TSTRING) throw ArgError(std::string(fn) + ": names must be strings");
+      out.push_back(v);
+    }
+    return out;
+  }
 };
 
 api::Options Args::options(int i, std::string_view op) const {
@@ -416,20 +434,7 @@ int l_write_frames(lua_State* L) {
 int l_objective(lua_State* L) {
   Args a{L, "objective"};
   if (lua_type(L, 1) != LUA_TFUNCTION) a.fail(1, "function");
-  std::vector<std::string> names;
-  if (lua_type(L, 2) == LUA_TSTRING) {
-    names.push_back(a.str(2));
-  } else if (lua_istable(L, 2)) {
-    const lua_Unsigned n = lua_rawlen(L, 2);
-    for (lua_Unsigned i = 1; i <= n; ++i) {
-      const int t = lua_rawgeti(L, 2, lua_Integer(i));
-      if (t != LUA_TSTRING) throw ArgError("objective: objective names must be strings");
-      names.emplace_back(lua_tostring(L, -1));
-      lua_pop(L, 1);
-    }
-  } else {
-    a.fail(2, "name or list of names");
-  }
+  const std::vector<std::string> names = a.names(2);
   const std::string name = a.none(3) ? "lua" : a.str(3);
   auto fn = std::make_shared<LuaFunction>();
   auto call = [fn](const std::string& stl, const std::string& dir) {
@@ -469,9 +474,67 @@ int l_objective(lua_State* L) {
   return 1;
 }
 
+int l_geometric(lua_State* L) {
+  Args a{L, "geometric"};
+  const std::vector<std::string> names = a.none(1) ? std::vector<std::string>{} : a.names(1);
+  pushUd(L, Objective{api::geometricObjective(names, a.options(2, "geometric")), nullptr});
+  return 1;
+}
+
+int l_command(lua_State* L) {
+  Args a{L, "command"};
+  const std::string cmd = a.str(1);
+  const std::vector<std::string> names = a.none(2) ? std::vector<std::string>{} : a.names(2);
+  pushUd(L, Objective{api::commandObjective(cmd, names, a.options(3, "command")), nullptr});
+  return 1;
+}
+
+int l_optimise(lua_State* L) {
+  Args a{L, "optimise"};
+  if (!lua_istable(L, 1)) a.fail(1, "list of parent shapes");
+  std::vector<Solid> parents;
+  std::vector<std::string> sources;
+  const lua_Unsigned n = lua_rawlen(L, 1);
+  for (lua_Unsigned i = 1; i <= n; ++i) {
+    lua_rawgeti(L, 1, lua_Integer(i));
+    const int top = lua_gettop(L);
+    if (lua_type(L, top) == LUA_TSTRING) sources.emplace_back(lua_tostring(L, top));
+    else if (Solid* s = testUd<Solid>(L, top)) sources.push_back(s->describe());
+    else sources.push_back("mesh");
+    try {
+      parents.push_back(a.solid(top));
+    } catch (const ArgError&) {
+      throw ArgError("optimise: parent " + std::to_string(i) + " is not a Solid, Mesh or spec string");
+    }
+    lua_pop(L, 1);
+  }
+  Objective& o = a.ud<Objective>(2);
+  const api::Options opts = a.options(3, "optimise");
+  const api::OptimiseRun run = api::runOptimise(parents, sources, o.evaluator, opts);
+  const OptimizeResult& r = run.result;
+  lua_createtable(L, 0, 9);
+  setField(L, "best_id", double(r.bestId), api::FieldType::Integer);
+  setField(L, "best", r.best, api::FieldType::Number);
+  setString(L, "best_stl", run.bestStl);
+  lua_createtable(L, 0, int(run.bestObjectives.size()));
+  for (const auto& [k, v] : run.bestObjectives) setField(L, k.c_str(), v, api::FieldType::Number);
+  lua_setfield(L, -2, "best_objectives");
+  setField(L, "generations", double(r.generations.size()), api::FieldType::Integer);
+  setField(L, "evaluations", double(r.evaluations), api::FieldType::Integer);
+  setField(L, "cache_hits", double(r.cacheHits), api::FieldType::Integer);
+  lua_createtable(L, int(r.pareto.size()), 0);
+  for (size_t i = 0; i < r.pareto.size(); ++i) {
+    lua_pushinteger(L, lua_Integer(r.pareto[i]));
+    lua_rawseti(L, -2, lua_Integer(i + 1));
+  }
+  lua_setfield(L, -2, "pareto");
+  setString(L, "stop_reason", r.stopReason);
+  return 1;
+}
+
 int l_objective_gc(lua_State* L) {
   if (Objective* o = testUd<Objective>(L, 1)) {
-    {
+    if (o->fn) {
       std::lock_guard<std::mutex> lock(o->fn->mutex);
       luaL_unref(L, LUA_REGISTRYINDEX, o->fn->fnRef);
       luaL_unref(L, LUA_REGISTRYINDEX, o->fn->threadRef);
@@ -559,7 +622,8 @@ const luaL_Reg kModule[] = {
     LM_FN("intersection", l_csg<1>), LM_FN("difference", l_csg<2>), LM_FN("voxelise", l_voxelise),
     LM_FN("read_grid", l_read_grid), LM_FN("reinitialise", l_reinitialise), LM_FN("extract", l_extract),
     LM_FN("read_mesh", l_read_mesh), LM_FN("morph", l_morph), LM_FN("write_frames", l_write_frames),
-    LM_FN("objective", l_objective), LM_FN("evaluate", l_evaluate), LM_FN("operations", l_operations),
+    LM_FN("objective", l_objective), LM_FN("evaluate", l_evaluate), LM_FN("geometric", l_geometric),
+    LM_FN("command", l_command), LM_FN("optimise", l_optimise), LM_FN("operations", l_operations),
     {nullptr, nullptr}};
 
 const luaL_Reg kSolidMethods[] = {

@@ -325,3 +325,43 @@ TEST(LuaExamples, TriadOfMorphPaths) {
     EXPECT_TRUE(fs::exists(dir + "/" + names[i] + "/summary.json")) << names[i];
   }
 }
+
+TEST(LuaOptimise, LuaObjectiveFromWorkerThreadsAndBuiltIns) {
+  const std::string dir = lm::test::tempDir("lua_opt");
+  const json r = lm::lua::runString(R"(
+    local dir = ...
+    local parents = {lm.cylinder(0.4, 1.0), lm.cone(0.5, 1.0), "box:size=0.8"}
+    local calls = 0
+    local vol = lm.objective(function(stl) calls = calls + 1; return {volume = lm.read_mesh(stl):info().volume} end, "volume")
+    local a = lm.optimise(parents, vol, {output = dir .. "/a", frames = 4, res = 20, max_generations = 2, explore = 0, workers = 2})
+    local g = lm.optimise(parents, lm.geometric({"volume", "area"}),
+                          {output = dir .. "/g", objectives = "volume:max,area", frames = 4, res = 20, max_generations = 1, explore = 0})
+    local again = lm.optimise(parents, vol, {output = dir .. "/a", frames = 4, res = 20, max_generations = 2, explore = 0})
+    local ok, err = pcall(lm.optimise, parents, vol, {output = dir .. "/b", objectives = "volume:up"})
+    return {a = a, g = g, calls = calls, again = again, err = err,
+            geo = lm.geometric():objective_names(), cmd = lm.command("echo volume=1", "volume"):name()}
+  )", "opt.lua", {dir});
+  const json& a = r["a"];
+  for (const auto& f : lm::api::optimiseFields()) EXPECT_TRUE(a.contains(std::string(f.name))) << f.name;
+  EXPECT_GT(a["evaluations"].get<int>(), 0);
+  EXPECT_EQ(r["calls"], a["evaluations"]);
+  EXPECT_GE(a["generations"].get<int>(), 1);
+  EXPECT_TRUE(fs::exists(a["best_stl"].get<std::string>()));
+  EXPECT_NEAR(a["best_objectives"]["volume"].get<double>(), a["best"].get<double>(), 1e-12);
+  // minimising volume: the best is at most the cone's volume (the smallest parent)
+  EXPECT_LT(a["best"].get<double>(), M_PI * 0.25 / 3 * 1.05);
+  EXPECT_FALSE(r["g"]["pareto"].empty());
+  EXPECT_EQ(r["again"]["evaluations"], 0) << "a resumed run re-uses the store";
+  EXPECT_EQ(r["again"]["best_id"], a["best_id"]);
+  EXPECT_NE(r["err"].get<std::string>().find("NAME:min or NAME:max"), std::string::npos) << r["err"];
+  EXPECT_EQ(r["geo"], json({"volume"}));
+  EXPECT_EQ(r["cmd"], "command:echo volume=1");
+}
+
+TEST(LuaExamples, Optimise) {
+  const std::string dir = lm::test::tempDir("lua_optex") + "/run";
+  const json r = lm::lua::runFile(kRoot + "/examples/lua/optimise.lua", {dir, "32", "5"});
+  EXPECT_GE(r["best"].get<double>(), r["best_parent"].get<double>() - 0.01);
+  EXPECT_GE(r["generations"].get<int>(), 2);
+  EXPECT_TRUE(fs::exists(r["best_stl"].get<std::string>()));
+}
