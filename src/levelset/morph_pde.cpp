@@ -75,7 +75,8 @@ bool interfaceSample(const float* p, int c) {
 }
 
 // The leaves a front needs: the current leaves plus every block with interface samples and its 26
-// neighbours (the band reinitialise() builds), so the front can move a voxel without leaving the leaves.
+// neighbours (the band reinitialise() builds), so the front can drift between re-initialisations without
+// leaving the leaves.
 // Values are kept; new leaves hold their tile's clamped value.
 std::vector<int64_t> bandLeaves(const SdfGrid& g) {
   const int64_t nl = int64_t(g.leafCount());
@@ -235,7 +236,7 @@ template <bool Weno, bool Raw>
 }
 
 // The kernels compiled twice, for AVX2 (one register per row) and for the baseline (SSE2, two), and
-// chosen at run time. Without FMA contraction (ISO C++ mode) both give the same bits.
+// chosen at run time. target("avx2") does not enable FMA, so both round alike and give the same bits.
 template <bool Weno, bool Raw>
 float stageBlockBase(const float* p, const float* fb, float bg, float invh, const float* u, float alpha, float beta,
                      float dt, float* out) {
