@@ -40,7 +40,7 @@ struct OpenFoamOptions {
 
   // Domain and mesh.
   DomainOptions domain;
-  double backgroundCells = 2;  // blockMesh cells across L
+  double backgroundCells = 2;  // blockMesh cells across L (at least 2)
   int surfaceLevel = 3;        // snappyHexMesh refinement level at the body (cell L / (bg * 2^level))
   int wakeLevel = 2;           // refinement level of the wake box
   double wakeLength = 3;       // wake box length behind the body, in L

@@ -60,7 +60,9 @@ CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
   if (!(opt.re > 0)) throw Error("--re", "the Reynolds number must be positive");
   if (opt.iterations < 1) throw Error("--iterations", "must be at least 1");
   if (opt.np < 1) throw Error("--np", "must be at least 1");
-  if (!(opt.backgroundCells > 0)) throw Error("backgroundCells", "must be positive");
+  // snappyHexMesh finds the surface from the background cells' centres: with fewer than 2 across the body
+  // it misses it and refines nothing.
+  if (!(opt.backgroundCells >= 2)) throw Error("backgroundCells", "must be at least 2 cells across the body");
   CasePlan p;
   p.body = body.bounds();
   const Vec3 s = p.body.size();

@@ -62,6 +62,9 @@ TEST(PlanCase, DomainFromBodyMultiples) {
 TEST(PlanCase, BadInputsAreErrors) {
   OpenFoamOptions o;
   EXPECT_THROW(planCase(TriMesh{}, o), Error);
+  o.backgroundCells = 1;  // snappyHexMesh would miss the body
+  EXPECT_THROW(planCase(test::boxMesh({0, 0, 0}, {1, 1, 1}), o), Error);
+  o.backgroundCells = 2;
   o.re = -1;
   EXPECT_THROW(planCase(test::boxMesh({0, 0, 0}, {1, 1, 1}), o), Error);
 }
