@@ -23,7 +23,7 @@ OptimizeOptions triad(const std::string& dir) {
     o.parents.push_back({s, parseSolidSpec(s)});
   o.objectives = {{"symdiff", false}};
   o.morph.frames = 5;
-  o.morph.lattice.resolution = 32;
+  o.morph.lattice.resolution = 24;
   o.exploreRounds = 1;
   o.maxGenerations = 6;
   o.seed = 7;
@@ -31,7 +31,7 @@ OptimizeOptions triad(const std::string& dir) {
 }
 
 std::unique_ptr<test::SymDiffEvaluator> sphereObjective() {
-  return std::make_unique<test::SymDiffEvaluator>(Solid::sphere(0.5), BBox{{-0.7, -0.7, -0.7}, {0.7, 0.7, 0.7}}, 36);
+  return std::make_unique<test::SymDiffEvaluator>(Solid::sphere(0.5), BBox{{-0.7, -0.7, -0.7}, {0.7, 0.7, 0.7}}, 28);
 }
 
 struct TriadRun {

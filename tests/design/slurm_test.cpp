@@ -1,0 +1,186 @@
+// Slurm executor: job scripts, sbatch/squeue/sacct parsing, and the polling loop against canned output
+// (a fake sbatch that runs the job script itself).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+#include "levelmorph/design.h"
+#include "levelmorph/error.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Slurm, JobScript) {
+  SlurmOptions o;
+  o.command = "/opt/lm/levelmorph optimize --solver geometric --eval-one";
+  o.partition = "short";
+  o.memory = "2G";
+  o.cpus = 4;
+  o.extra = "#SBATCH --qos=low";
+  EvalJob j{42, "/run/paths/g01/frames/frame_003.stl", "/run/evals/42", 1234};
+  const std::string s = slurm::jobScript(o, j);
+  EXPECT_EQ(s.rfind("#!/bin/bash\n", 0), 0u);
+  for (const char* want : {"#SBATCH --job-name=lm-42\n", "#SBATCH --output=/run/evals/42/slurm.log\n",
+                           "#SBATCH --chdir=/run/evals/42\n", "#SBATCH --cpus-per-task=4\n", "#SBATCH --mem=2G\n",
+                           "#SBATCH --partition=short\n", "#SBATCH --time=01:00:00\n", "#SBATCH --qos=low\n",
+                           "export OMP_NUM_THREADS=4\n",
+                           "/opt/lm/levelmorph optimize --solver geometric --eval-one "
+                           "'/run/paths/g01/frames/frame_003.stl' '/run/evals/42' 1234\n"})
+    EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
+  EXPECT_EQ(s.find("--account"), std::string::npos);
+}
+
+TEST(Slurm, ParseSubmit) {
+  EXPECT_EQ(slurm::parseSubmit("Submitted batch job 1234\n"), "1234");
+  EXPECT_EQ(slurm::parseSubmit("77\n"), "77");
+  EXPECT_EQ(slurm::parseSubmit("77;cluster1\n"), "77");
+  EXPECT_EQ(slurm::parseSubmit("sbatch: error: Batch job submission failed: Invalid partition name specified\n"), "");
+  EXPECT_EQ(slurm::parseSubmit(""), "");
+}
+
+TEST(Slurm, ParseSqueueAndSacct) {
+  const auto q = slurm::parseSqueue("101 PENDING\n102 RUNNING\n103 COMPLETING\n  \ngarbage line here\n");
+  ASSERT_EQ(q.size(), 3u);
+  EXPECT_EQ(q.at("101"), slurm::JobState::Queued);
+  EXPECT_EQ(q.at("102"), slurm::JobState::Running);
+  EXPECT_EQ(q.at("103"), slurm::JobState::Running);
+  const auto a = slurm::parseSacct(
+      "104|COMPLETED|0:0\n104.batch|COMPLETED|0:0\n105|FAILED|1:0\n106|CANCELLED by 0|0:15\n107|TIMEOUT|0:0\n"
+      "108|OUT_OF_MEMORY|0:125\n109|COMPLETED|2:0\n110|RUNNING|0:0\n");
+  EXPECT_EQ(a.at("104"), slurm::JobState::Completed);
+  EXPECT_EQ(a.count("104.batch"), 0u);
+  EXPECT_EQ(a.at("105"), slurm::JobState::Failed);
+  EXPECT_EQ(a.at("106"), slurm::JobState::Failed);
+  EXPECT_EQ(a.at("107"), slurm::JobState::Failed);
+  EXPECT_EQ(a.at("108"), slurm::JobState::Failed);
+  EXPECT_EQ(a.at("109"), slurm::JobState::Failed);  // exit code 2
+  EXPECT_EQ(a.at("110"), slurm::JobState::Running);
+}
+
+TEST(Slurm, EvaluationJsonRoundTrip) {
+  Evaluation e;
+  e.status = Evaluation::Status::Done;
+  e.objectives = {{"cd", 0.4512345678901234}, {"mdot", 1e-3}};
+  e.diagnostics = {{"cells", 12345}};
+  e.note = "Cd not converged";
+  e.seconds = 12.5;
+  e.workDir = "/w";
+  const Evaluation r = evaluationFromJson(evaluationToJson(e), "x");
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.objectives, e.objectives);
+  EXPECT_EQ(r.diagnostics, e.diagnostics);
+  EXPECT_EQ(r.note, e.note);
+  EXPECT_THROW(evaluationFromJson("[1,2]", "x"), Error);
+  const Evaluation f = evaluationFromJson("{\"status\":\"failed\",\"reason\":\"diverged\"}", "x");
+  EXPECT_FALSE(f.ok());
+  EXPECT_EQ(f.reason, "diverged");
+}
+
+// A fake cluster: sbatch runs the script at once (in the background of the test's view: state goes
+// PENDING -> RUNNING -> gone from squeue), squeue/sacct answer from the canned states.
+struct FakeSlurm {
+  std::mutex mu;
+  int next = 500;
+  std::map<std::string, int> polls;        // squeue calls seen per job
+  std::map<std::string, std::string> final; // sacct state once gone
+  std::vector<std::string> commands;
+  int run(const std::string& cmd, std::string* out) {
+    std::lock_guard lock(mu);
+    commands.push_back(cmd);
+    if (cmd.rfind("sbatch --parsable ", 0) == 0) {
+      std::string script = cmd.substr(18);
+      const std::string id = std::to_string(next++);
+      // The script's own command line decides the outcome; run it as Slurm would (cwd = --chdir).
+      const std::string work = fs::path(script.substr(1, script.size() - 2)).parent_path().string();
+      const int rc = std::system(("cd '" + work + "' && bash " + script + " > slurm.log 2>&1").c_str());
+      final[id] = rc == 0 ? "COMPLETED|0:0" : "FAILED|1:0";
+      polls[id] = 0;
+      *out = id + "\n";
+      return 0;
+    }
+    if (cmd.rfind("squeue ", 0) == 0) {
+      std::string ids = cmd.substr(cmd.find("-j ") + 3), s;
+      std::stringstream ss(ids);
+      std::string id;
+      while (std::getline(ss, id, ',')) {
+        const int n = polls[id]++;
+        if (n == 0) s += id + " PENDING\n";
+        else if (n == 1) s += id + " RUNNING\n";
+      }
+      *out = s;
+      return 0;
+    }
+    if (cmd.rfind("sacct ", 0) == 0) {
+      std::string ids = cmd.substr(cmd.find("-j ") + 3), s;
+      std::stringstream ss(ids);
+      std::string id;
+      while (std::getline(ss, id, ','))
+        if (final.count(id)) s += id + "|" + final[id] + "\n" + id + ".batch|" + final[id] + "\n";
+      *out = s;
+      return 0;
+    }
+    *out = "unknown command";
+    return 127;
+  }
+};
+
+TEST(Slurm, ExecutorSubmitsPollsAndReadsResults) {
+  const std::string dir = test::tempDir("slurm_exec");
+  // The "evaluator": writes result.json from the STL's size; fails for a shape named bad.stl.
+  const std::string evalScript = (fs::path(dir) / "eval.sh").string();
+  {
+    std::ofstream o(evalScript);
+    o << "#!/bin/sh\n"
+         "case \"$1\" in *bad.stl) echo 'mesh failed' >&2; exit 3;; esac\n"
+         "n=$(wc -c < \"$1\")\n"
+         "printf '{\"status\":\"done\",\"objectives\":{\"size\":%s,\"seed\":%s}}' \"$n\" \"$3\" > \"$2/result.json\"\n";
+  }
+  for (const char* f : {"a.stl", "bb.stl", "bad.stl"}) {
+    std::ofstream o((fs::path(dir) / f).string());
+    o << std::string(f[0] == 'a' ? 10 : 20, 'x');
+  }
+  auto fake = std::make_shared<FakeSlurm>();
+  SlurmOptions so;
+  so.command = "sh " + evalScript;
+  so.pollSeconds = 0.01;
+  auto ex = makeSlurmExecutor(so, [fake](const std::string& c, std::string* out) { return fake->run(c, out); });
+  std::mutex mu;
+  std::map<int64_t, std::string> started;
+  std::map<int64_t, Evaluation> finished;
+  std::vector<std::shared_future<Evaluation>> fs_;
+  int64_t id = 1;
+  for (const char* f : {"a.stl", "bb.stl", "bad.stl"}) {
+    EvalJob j{id, (fs::path(dir) / f).string(), (fs::path(dir) / ("evals/" + std::to_string(id))).string(),
+              uint64_t(100 + id)};
+    fs_.push_back(ex->submit(
+        j, [&](const EvalJob& jj, const std::string& jobId) { std::lock_guard l(mu); started[jj.shapeId] = jobId; },
+        [&](const EvalJob& jj, const Evaluation& e) { std::lock_guard l(mu); finished[jj.shapeId] = e; }));
+    ++id;
+  }
+  const Evaluation a = fs_[0].get(), b = fs_[1].get(), bad = fs_[2].get();
+  ASSERT_TRUE(a.ok()) << a.reason;
+  EXPECT_EQ(a.objectives.at("size"), 10);
+  EXPECT_EQ(a.objectives.at("seed"), 101);
+  ASSERT_TRUE(b.ok()) << b.reason;
+  EXPECT_EQ(b.objectives.at("size"), 20);
+  EXPECT_FALSE(bad.ok());
+  EXPECT_NE(bad.reason.find("ended FAILED without a result"), std::string::npos) << bad.reason;
+  EXPECT_NE(bad.reason.find("mesh failed"), std::string::npos) << bad.reason;  // tail of slurm.log
+  EXPECT_EQ(started.size(), 3u);
+  EXPECT_EQ(started.at(1), "500");
+  EXPECT_EQ(finished.size(), 3u);
+  // The batch script was written into the work folder and names the log there.
+  std::ifstream js((fs::path(dir) / "evals/1/job.sh").string());
+  std::stringstream ss;
+  ss << js.rdbuf();
+  EXPECT_NE(ss.str().find("#SBATCH --output=" + (fs::path(dir) / "evals/1/slurm.log").string()), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lm
