@@ -658,6 +658,10 @@ void newType(lua_State* L, const char* meta, const luaL_Reg* methods, const luaL
   lua_newtable(L);  // (luaL_newlib needs a literal array)
   luaL_setfuncs(L, methods, 0);
   lua_setfield(L, -2, "__index");
+  // getmetatable() answers this string: a script cannot reach __gc (calling it twice would free twice)
+  // or replace the methods.
+  lua_pushstring(L, meta);
+  lua_setfield(L, -2, "__metatable");
   lua_pop(L, 1);
 }
 

@@ -148,6 +148,19 @@ TEST(LuaErrors, ScriptsCatchErrorsWithPcall) {
   EXPECT_EQ(r["after"], "sphere:r=1");
 }
 
+TEST(LuaErrors, ScriptsCannotReachTheFinalisers) {
+  const json r = lm::lua::runString(
+      "local g = lm.voxelise(lm.sphere(1), {res = 8})\n"
+      "local ok = pcall(function() getmetatable(g).__gc(g) end)\n"
+      "local ok2 = pcall(setmetatable, g, {})\n"
+      "collectgarbage()\n"
+      "return {meta = getmetatable(g), ok = ok, ok2 = ok2, leaves = g:leaf_count()}");
+  EXPECT_EQ(r["meta"], "lm.Grid");
+  EXPECT_EQ(r["ok"], false);
+  EXPECT_EQ(r["ok2"], false);
+  EXPECT_GT(r["leaves"].get<int>(), 0);
+}
+
 TEST(LuaRun, ArgumentsAndReturnValue) {
   const json r = lm::lua::runString("local a, b = ...\nreturn {n = #arg, first = arg[1], second = b, script = arg[0], list = {1, 2.5, 'x'}}",
                                     "args.lua", {"out/dir", "--res"});
