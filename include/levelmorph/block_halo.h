@@ -2,6 +2,7 @@
 // so stencils (upwind differences, WENO, interface tests) run without per-sample hash or table lookups.
 #pragma once
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include "levelmorph/sdf_grid.h"
@@ -63,10 +64,18 @@ void gatherHalo(const SdfGrid& g, const Coord& b, LeafValues&& leafValues, float
         for (int z = z0; z < z1; ++z)
           for (int y = y0; y < y1; ++y) {
             float* row = out + padIndex<H>(dx * kBlockDim + x0, dy * kBlockDim + y, dz * kBlockDim + z);
+            // Row lengths are compile-time constants (8 in the block, H in the halo): fixed-size copies
+            // compile to a few moves, where a variable-length copy costs a library call per row.
             if (src) {
-              std::copy(src + localIndex(x0, y, z), src + localIndex(x0, y, z) + (x1 - x0), row);
+              const float* from = src + localIndex(x0, y, z);
+              if (dx == 0)
+                std::memcpy(row, from, kBlockDim * sizeof(float));
+              else
+                std::memcpy(row, from, H * sizeof(float));
+            } else if (dx == 0) {
+              std::fill_n(row, kBlockDim, fill);
             } else {
-              std::fill(row, row + (x1 - x0), fill);
+              std::fill_n(row, H, fill);
             }
           }
       }
