@@ -194,7 +194,7 @@ void addEvaluate(CLI::App& app) {
                        {"lateral", ds.domain.lateral},
                        {"sizing_rounds", ds.rounds},
                        {"sizing_ok", ds.ok},
-                       {"wall_deficits", ds.deficits}};
+                       {"wall_disturbances", ds.deficits}};
     }
     out["frames"] = nlohmann::json::array();
     std::string csv = "index,frame,status";

@@ -145,9 +145,10 @@ CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tole
 // Number of faces of each patch in constant/polyMesh/boundary text.
 std::vector<std::pair<std::string, long>> parseBoundary(const std::string& text);
 
-// Largest velocity deficit 1 - |U|/U_inf sampled along the four side walls (the "sets" function object
-// writes them at the last time); -1 when the samples are missing.
-double wallVelocityDeficit(const std::string& caseDir);
+// Largest disturbance |U - U_inf| / |U_inf| sampled along the four side walls from the body to the outlet
+// (the "sets" function object writes them at the last time): the wake's deficit and the blockage's
+// speed-up both count. -1 when the samples are missing.
+double wallDisturbance(const std::string& caseDir);
 
 // --- Running ---
 
@@ -165,7 +166,7 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
 
 // Writes the case for `stlPath` into `workDir` and runs it: the drag evaluation. objectives: {"cd"};
 // diagnostics: cd_std, cd_min, cd_max, cl, cells, layer_coverage, iterations, converged, frontal_area,
-// ref_area, ref_length, blockage, seconds_mesh, seconds_solve, wall_deficit.
+// ref_area, ref_length, blockage, seconds_mesh, seconds_solve, wall_disturbance.
 Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt);
 
 class OpenFoamDragEvaluator : public Evaluator {
@@ -181,18 +182,18 @@ class OpenFoamDragEvaluator : public Evaluator {
 };
 
 // The paper's domain sizing: simulate the end shapes (e.g. the first and last frame of a morph, or the
-// bulkiest parent) and enlarge the lateral extent by `growth` until the velocity deficit at every side wall
-// is below `maxDeficit` (at most `rounds` rounds). Returns the domain to use for every frame; each trial
-// case is kept under workDir/size_<shape>_<round>.
+// bulkiest parent) and enlarge the lateral extent by `growth` until the flow disturbance at every side wall
+// (wallDisturbance) is below `maxDisturbance` (at most `rounds` rounds). Returns the domain to use for
+// every frame; each trial case is kept under workDir/size_<shape>_<round>.
 struct DomainSizing {
   DomainOptions domain;
-  std::vector<double> deficits;  // last deficit per shape
+  std::vector<double> deficits;  // last wall disturbance per shape
   int rounds = 0;
-  bool ok = false;               // every deficit below the limit
+  bool ok = false;               // every disturbance below the limit
   std::string note;
 };
 DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,
-                        double maxDeficit = 0.02, double growth = 1.5, int rounds = 3);
+                        double maxDisturbance = 0.03, double growth = 1.5, int rounds = 3);
 
 // Throws lm::Error when the OpenFOAM binaries are not installed (scripts/setup installs them).
 void requireOpenFoam(const OpenFoamOptions& opt);

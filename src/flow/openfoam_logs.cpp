@@ -269,7 +269,7 @@ std::vector<std::pair<std::string, long>> parseBoundary(const std::string& text)
   return out;
 }
 
-double wallVelocityDeficit(const std::string& caseDir) {
+double wallDisturbance(const std::string& caseDir) {
   const fs::path root = fs::path(caseDir) / "postProcessing" / "wallSamples";
   std::error_code ec;
   if (!fs::is_directory(root, ec)) return -1;
@@ -290,8 +290,8 @@ double wallVelocityDeficit(const std::string& caseDir) {
       while (in >> x) v.push_back(x);
       if (v.size() < 6) continue;  // x y z Ux Uy Uz
       const size_t n = v.size();
-      const double u = std::sqrt(v[n - 3] * v[n - 3] + v[n - 2] * v[n - 2] + v[n - 1] * v[n - 1]);
-      deficit = std::max(deficit, 1.0 - u);
+      const double ux = v[n - 3] - 1.0, uy = v[n - 2], uz = v[n - 1];  // U_inf = (1 0 0)
+      deficit = std::max(deficit, std::sqrt(ux * ux + uy * uy + uz * uz));
     }
   }
   return deficit;

@@ -379,7 +379,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     while (!key.empty() && key.back() == '_') key.pop_back();
     ev.diagnostics[key] = s.mean;
   }
-  ev.diagnostics["wall_deficit"] = wallVelocityDeficit(workDir);
+  ev.diagnostics["wall_disturbance"] = wallDisturbance(workDir);
   ev.objectives["cd"] = stats.mean;
   ev.status = Evaluation::Status::Done;
   if (!stats.converged) {
@@ -404,7 +404,7 @@ Evaluation OpenFoamDragEvaluator::evaluate(const std::string& stlPath, const std
 }
 
 DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,
-                        double maxDeficit, double growth, int rounds) {
+                        double maxDisturbance, double growth, int rounds) {
   DomainSizing out;
   out.domain = opt.domain;
   for (int round = 0; round < std::max(rounds, 1); ++round) {
@@ -422,9 +422,9 @@ DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::str
         out.note = stlPaths[i] + ": " + e.reason;
         return out;
       }
-      const double d = e.diagnostics.count("wall_deficit") ? e.diagnostics.at("wall_deficit") : -1;
+      const double d = e.diagnostics.count("wall_disturbance") ? e.diagnostics.at("wall_disturbance") : -1;
       out.deficits.push_back(d);
-      if (d < 0 || d > maxDeficit) allOk = false;
+      if (d < 0 || d > maxDisturbance) allOk = false;
     }
     if (allOk) {
       out.ok = true;

@@ -264,16 +264,18 @@ TEST(Boundary, FacesPerPatch) {
   EXPECT_EQ(p[3], (std::pair<std::string, long>{"body", 744}));
 }
 
-TEST(WallSamples, LargestDeficitOverTheWalls) {
+TEST(WallSamples, LargestDisturbanceOverTheWalls) {
   namespace fs = std::filesystem;
   const std::string dir = test::tempDir("flow_walls");
   fs::create_directories(dir + "/postProcessing/wallSamples/100");
   fs::create_directories(dir + "/postProcessing/wallSamples/400");
   std::ofstream(dir + "/postProcessing/wallSamples/100/yMax_U.xy") << "0 2.9 0 0.5 0 0\n";  // older: ignored
   std::ofstream(dir + "/postProcessing/wallSamples/400/yMax_U.xy") << "0 2.9 0 1.01 0 0\n1 2.9 0 0.97 0 0\n";
-  std::ofstream(dir + "/postProcessing/wallSamples/400/zMin_U.xy") << "0 0 -2.9 0.99 0.0 0\n";
-  EXPECT_NEAR(wallVelocityDeficit(dir), 0.03, 1e-12);
-  EXPECT_EQ(wallVelocityDeficit(dir + "/none"), -1);
+  std::ofstream(dir + "/postProcessing/wallSamples/400/zMin_U.xy") << "0 0 -2.9 1.0 0.04 0\n";  // cross flow
+  EXPECT_NEAR(wallDisturbance(dir), 0.04, 1e-12);
+  std::ofstream(dir + "/postProcessing/wallSamples/400/zMin_U.xy") << "0 0 -2.9 1.05 0 0\n";  // speed-up counts
+  EXPECT_NEAR(wallDisturbance(dir), 0.05, 1e-12);
+  EXPECT_EQ(wallDisturbance(dir + "/none"), -1);
 }
 
 }  // namespace

@@ -1,0 +1,147 @@
+// OpenFOAM accuracy and failure cases (label "slow"): each meshes an STL that levelmorph produced, as the
+// real pipeline does. Reference values: /work/shared/reference/validation.md (docs/FLOW.md has the table).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "flow_test_util.h"
+#include "levelmorph/openfoam.h"
+
+namespace lm {
+namespace {
+
+namespace fs = std::filesystem;
+
+void requireFoam() {
+  try {
+    requireOpenFoam(OpenFoamOptions{});
+  } catch (const std::exception& e) {
+    FAIL() << e.what() << " -- the flow tests need OpenFOAM: run scripts/setup";
+  }
+}
+
+Evaluation run(const std::string& tag, const std::string& spec, const OpenFoamOptions& o) {
+  const std::string dir = test::tempDir(tag);
+  const std::string stl = test::levelmorphStl(spec, 64, dir + "/shape.stl");
+  fs::create_directories(dir + "/case");
+  Evaluation e = runDragCase(stl, dir + "/case", o);
+  auto d = [&](const char* k) { return e.diagnostics.count(k) ? e.diagnostics.at(k) : NAN; };
+  std::printf("[%s] %s: %s cd=%.4f cells=%.0f iterations=%.0f layers=%.0f%% time=%.1fs (mesh %.1fs) %s %s\n",
+              tag.c_str(), spec.c_str(), e.ok() ? "done" : "FAILED", e.ok() ? e.objectives.at("cd") : NAN, d("cells"),
+              d("iterations"), 100 * d("layer_coverage"), e.seconds, d("seconds_mesh"), e.reason.c_str(),
+              e.note.c_str());
+  return e;
+}
+
+OpenFoamOptions tiny() {
+  OpenFoamOptions o;
+  o.laminar = true;
+  o.re = 50;
+  o.domain = {2, 4, 1.5};
+  o.surfaceLevel = 2;
+  o.wakeLevel = 1;
+  o.layers = 1;
+  o.iterations = 60;
+  o.averageWindow = 20;
+  o.doubleIfNotConverged = false;
+  o.timeoutSeconds = 600;
+  return o;
+}
+
+// Schiller-Naumann at Re = 100: 24/Re (1 + 0.15 Re^0.687) = 1.09. The default mesh (D/16 at the surface,
+// ~17k cells) with 2.2 % blockage reads about 3 % high.
+TEST(OpenFoamAccuracy, LaminarSphereRe100) {
+  requireFoam();
+  OpenFoamOptions o;
+  o.laminar = true;
+  o.re = 100;
+  o.iterations = 300;
+  const Evaluation e = run("of_lam100", "sphere:r=0.5", o);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  const double sn = 24.0 / 100 * (1 + 0.15 * std::pow(100.0, 0.687));
+  EXPECT_NEAR(e.objectives.at("cd"), sn, 0.05 * sn);
+}
+
+// RANS k-omega SST at Re = 1e4: the reference band 0.39-0.47 (Clift 0.41 at 1e4, Morrison 0.40).
+TEST(OpenFoamAccuracy, RansSphereRe1e4) {
+  requireFoam();
+  OpenFoamOptions o;
+  o.re = 1e4;
+  const Evaluation e = run("of_rans1e4", "sphere:r=0.5", o);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  EXPECT_GE(e.objectives.at("cd"), 0.39);
+  EXPECT_LE(e.objectives.at("cd"), 0.47);
+}
+
+// Cube face-on at Re = 1e4: 1.05-1.07 in free air. Separation is fixed at the sharp front edges, so RANS
+// gets it roughly right; the coarse mesh (L/16), the 2.8 % blockage of the default domain (which raises a
+// bluff body's Cd by several per cent) and the rounded edges of a res-64 STL make 10 % the tolerance we
+// can justify: measured 1.13 on 22k cells.
+TEST(OpenFoamAccuracy, CubeFaceOnRe1e4) {
+  requireFoam();
+  OpenFoamOptions o;
+  o.re = 1e4;
+  const Evaluation e = run("of_cube", "box:size=1", o);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  EXPECT_NEAR(e.objectives.at("cd"), 1.06, 0.106);
+}
+
+// Full relaxation of p and U on a coarse RANS case blows up: OpenFOAM's FPE trap ends it with signal 8.
+TEST(OpenFoamFailures, DivergenceIsAFailedEvaluation) {
+  requireFoam();
+  OpenFoamOptions o = tiny();
+  o.laminar = false;
+  o.re = 1e6;
+  o.relaxP = 1.0;
+  o.relaxU = 1.0;
+  o.relaxTurbulence = 1.0;
+  o.iterations = 300;
+  const Evaluation e = run("of_diverge", "sphere:r=0.5", o);
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.reason.find("diverged"), std::string::npos) << e.reason;
+  EXPECT_TRUE(fs::exists(e.workDir + "/log.simpleFoam"));
+}
+
+TEST(OpenFoamFailures, MeshOfTheWrongRegion) {
+  requireFoam();
+  OpenFoamOptions o;
+  o.locationInMesh = Vec3{0.0123, 0.0234, 0.0345};
+  const Evaluation e = run("of_wrongregion", "sphere:r=0.5", o);
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.reason.find("wrong region"), std::string::npos) << e.reason;
+}
+
+// decomposePar (hierarchical) + mpirun -np 2 + reconstructPar gives the serial answer.
+TEST(OpenFoamParallel, TwoRanksMatchSerial) {
+  requireFoam();
+  OpenFoamOptions o = tiny();
+  const Evaluation serial = run("of_np1", "sphere:r=0.5", o);
+  o.np = 2;
+  const Evaluation par = run("of_np2", "sphere:r=0.5", o);
+  ASSERT_TRUE(serial.ok()) << serial.reason;
+  ASSERT_TRUE(par.ok()) << par.reason;
+  EXPECT_NEAR(par.objectives.at("cd"), serial.objectives.at("cd"), 0.02 * serial.objectives.at("cd"));
+  EXPECT_TRUE(fs::exists(par.workDir + "/processor1"));
+  EXPECT_TRUE(fs::exists(par.workDir + "/60/U"));  // reconstructed
+}
+
+// The paper's domain sizing: walls too close to the body see the wake, and are moved out.
+TEST(OpenFoamDomain, SizingWidensUntilTheWallsAreClear) {
+  requireFoam();
+  const std::string dir = test::tempDir("of_sizing");
+  const std::string stl = test::levelmorphStl("sphere:r=0.5", 48, dir + "/shape.stl");
+  OpenFoamOptions o = tiny();
+  o.domain.lateral = 0.5;
+  const DomainSizing s = sizeDomain({stl}, dir, o, 0.05, 2.0, 3);
+  std::printf("sizing: lateral %.3g after %d rounds, deficit %.4f, %s\n", s.domain.lateral, s.rounds,
+              s.deficits.empty() ? -1.0 : s.deficits.back(), s.note.c_str());
+  EXPECT_GT(s.domain.lateral, 0.5);
+  EXPECT_GE(s.rounds, 2);
+  ASSERT_FALSE(s.deficits.empty());
+  EXPECT_TRUE(s.ok) << s.note;
+}
+
+}  // namespace
+}  // namespace lm
