@@ -134,7 +134,10 @@ struct PathRun {
 class Optimizer {
  public:
   Optimizer(const OptimizeOptions& opt, Evaluator& ev, Executor& ex, const OptimizeProgressFn& progress)
-      : opt_(opt), ev_(ev), ex_(ex), progress_(progress) {}
+      : opt_(opt), ev_(ev), ex_(ex), progress_(progress) {
+    // Absolute, so stored file paths and remote (Slurm) jobs do not depend on the working directory.
+    if (!opt_.runDir.empty()) opt_.runDir = fs::absolute(opt_.runDir).lexically_normal().string();
+  }
 
   OptimizeResult run() {
     validate();
@@ -645,7 +648,7 @@ class Optimizer {
     progress_(p);
   }
 
-  const OptimizeOptions& opt_;
+  OptimizeOptions opt_;
   Evaluator& ev_;
   Executor& ex_;
   OptimizeProgressFn progress_;
