@@ -43,10 +43,9 @@ pid_t readPid(const std::string& f) {
 struct Cluster {
   std::string dir, conf;
   std::vector<std::string> pidFiles;
-  bool startedMunge = false;
   ~Cluster() {
-    for (const auto& f : pidFiles)
-      if (pid_t p = readPid(f); p > 0) kill(p, SIGTERM);
+    for (auto f = pidFiles.rbegin(); f != pidFiles.rend(); ++f)  // slurmd, slurmctld, then munged
+      if (pid_t p = readPid(*f); p > 0) kill(p, SIGTERM);
   }
 };
 
@@ -66,6 +65,7 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
     sh("chown munge:munge /run/munge; su -s /bin/sh munge -c /usr/sbin/munged || /usr/sbin/munged --force");
     sh("munge -n | unmunge", &rc);
     ASSERT_EQ(rc, 0) << "munged did not start";
+    c.pidFiles.push_back("/run/munge/munged.pid");  // stopped again at the end
   }
   char host[256] = {};
   gethostname(host, sizeof host - 1);
@@ -85,7 +85,8 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
       << "PartitionName=lmtest Nodes=ALL Default=YES MaxTime=INFINITE State=UP\n";
   }
   const std::string env = "SLURM_CONF=" + c.conf + " ";
-  c.pidFiles = {c.dir + "/slurmctld.pid", c.dir + "/slurmd.pid"};
+  c.pidFiles.push_back(c.dir + "/slurmctld.pid");
+  c.pidFiles.push_back(c.dir + "/slurmd.pid");
   ASSERT_EQ((sh(env + "/usr/sbin/slurmctld -c -f " + c.conf, &rc), rc), 0);
   ASSERT_EQ((sh(env + "/usr/sbin/slurmd -f " + c.conf, &rc), rc), 0);
   bool idle = false;
