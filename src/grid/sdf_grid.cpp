@@ -1,9 +1,15 @@
 #include "levelmorph/sdf_grid.h"
 
+#include <omp.h>
+#include <unistd.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <unistd.h>
+#include <cstring>
 #include <string>
 
 #include "levelmorph/error.h"
@@ -13,6 +19,37 @@ namespace lm {
 namespace {
 // 4 GiB of block table is ~ 1e9 blocks, i.e. > 8000^3 voxels: far past what the narrow band could hold.
 constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
+
+// Leaf arrays are large and written in full right after allocation. Where the system offers transparent
+// huge pages on request (Linux, THP "madvise" mode), ask for them: one page fault per 2 MiB instead of per
+// 4 KiB, which on virtual machines is most of the cost of a fresh leaf array. A hint only; failure is fine.
+void adviseHugePages(void* p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+  const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
+  if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#if defined(MADV_POPULATE_WRITE)
+  // Fault the whole range in with one call (Linux >= 5.14) instead of one exception per page.
+  constexpr uintptr_t kPage = 4096;
+  const uintptr_t plo = (uintptr_t(p) + kPage - 1) & ~(kPage - 1), phi = (uintptr_t(p) + bytes) & ~(kPage - 1);
+  if (phi > plo) (void)madvise(reinterpret_cast<void*>(plo), phi - plo, MADV_POPULATE_WRITE);
+#endif
+#else
+  (void)p, (void)bytes;
+#endif
+}
+
+// A leaf array of n blocks (zero-filled; the caller overwrites every block).
+std::vector<Block> newLeafArray(size_t n) {
+  std::vector<Block> v;
+  v.reserve(n);
+  adviseHugePages(v.data(), n * sizeof(Block));
+  v.resize(n);
+  return v;
+}
+
+// Below this many leaves the parallel loops run on the calling thread only.
+constexpr int64_t kParallelLeaves = 4096;
 }  // namespace
 
 size_t physicalMemoryBytes() {
@@ -83,14 +120,18 @@ Coord SdfGrid::blockCoord(int64_t linear) const {
 void SdfGrid::setTile(const Coord& b, bool inside) { top_[size_t(blockLinear(b))] = inside ? kInsideTile : kOutsideTile; }
 
 void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
-  std::vector<Block> leaves(linear.size());
-  for (size_t n = 0; n < linear.size(); ++n) {
-    if (n > 0 && linear[n] <= linear[n - 1]) throw Error("SdfGrid::setLeaves", "block list must be sorted and unique");
-    int32_t old = top_[size_t(linear[n])];
+  for (size_t n = 1; n < linear.size(); ++n)
+    if (linear[n] <= linear[n - 1]) throw Error("SdfGrid::setLeaves", "block list must be sorted and unique");
+  const int64_t count = int64_t(linear.size());
+  std::vector<Block> leaves = newLeafArray(linear.size());
+  const float bg = background_;
+#pragma omp parallel for schedule(static) if (count > kParallelLeaves)
+  for (int64_t n = 0; n < count; ++n) {
+    const int32_t old = top_[size_t(linear[size_t(n)])];
     if (old >= 0) {
-      leaves[n] = leaves_[size_t(old)];
+      leaves[size_t(n)] = leaves_[size_t(old)];
     } else {
-      std::fill(std::begin(leaves[n].v), std::end(leaves[n].v), old == kInsideTile ? -background_ : background_);
+      std::fill(std::begin(leaves[size_t(n)].v), std::end(leaves[size_t(n)].v), old == kInsideTile ? -bg : bg);
     }
   }
   // Leaves that are dropped become tiles of their dominant sign (the sign of their first sample).
@@ -103,23 +144,48 @@ void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
   for (size_t n = 0; n < linear.size(); ++n) top_[size_t(linear[n])] = int32_t(n);
 }
 
+// In place: kept leaves move down (slot order stays sorted), so no new leaf array is allocated unless
+// the dropped ones were a large share of it.
 void SdfGrid::compact() {
-  std::vector<int64_t> keep;
-  keep.reserve(leafLinear_.size());
-  for (size_t s = 0; s < leaves_.size(); ++s) {
-    const float* v = leaves_[s].v;
+  const int64_t count = int64_t(leaves_.size());
+  std::vector<uint8_t> state(static_cast<size_t>(count));  // 0 keep, 1 all Outside, 2 all Inside
+#pragma omp parallel for schedule(static) if (count > kParallelLeaves)
+  for (int64_t s = 0; s < count; ++s) {
+    const float* v = leaves_[size_t(s)].v;
     bool allOut = true, allIn = true;
     for (int n = 0; n < kBlockVoxels; ++n) {
       allOut &= v[n] >= background_;
       allIn &= v[n] <= -background_;
     }
-    if (allOut || allIn) {
-      top_[size_t(leafLinear_[s])] = allIn ? kInsideTile : kOutsideTile;
-    } else {
-      keep.push_back(leafLinear_[s]);
-    }
+    state[size_t(s)] = allIn ? 2 : (allOut ? 1 : 0);
   }
-  if (keep.size() != leafLinear_.size()) setLeaves(keep);
+  if (std::count(state.begin(), state.end(), uint8_t(0)) == count) return;
+  size_t w = 0;
+  for (size_t s = 0; s < size_t(count); ++s) {
+    const int64_t lin = leafLinear_[s];
+    if (state[s] != 0) {
+      top_[size_t(lin)] = state[s] == 2 ? kInsideTile : kOutsideTile;
+      continue;
+    }
+    const int32_t cur = top_[size_t(lin)];
+    if (cur < 0) {
+      // Set to a tile since (setTile): the block stays a leaf, refilled with the tile's value.
+      std::fill(std::begin(leaves_[w].v), std::end(leaves_[w].v), cur == kInsideTile ? -background_ : background_);
+    } else if (w != s) {
+      std::memcpy(leaves_[w].v, leaves_[s].v, sizeof(Block));
+    }
+    leafLinear_[w] = lin;
+    top_[size_t(lin)] = int32_t(w);
+    ++w;
+  }
+  leaves_.resize(w);
+  leafLinear_.resize(w);
+  if (leaves_.capacity() - w > w / 8 + 16) {  // give back a large share of dropped leaves
+    std::vector<Block> fit = newLeafArray(w);
+    std::memcpy(static_cast<void*>(fit.data()), leaves_.data(), w * sizeof(Block));
+    leaves_ = std::move(fit);
+    leafLinear_.shrink_to_fit();
+  }
 }
 
 float SdfGrid::value(const Coord& ijk) const {

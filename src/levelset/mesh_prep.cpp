@@ -81,22 +81,56 @@ void dropDegenerateAndDuplicates(PreparedMesh& pm) {
 struct HalfEdge {
   int32_t lo, hi, tri;
   bool forward;  // the triangle traverses lo -> hi
-  bool operator<(const HalfEdge& o) const { return lo != o.lo ? lo < o.lo : (hi != o.hi ? hi < o.hi : tri < o.tri); }
 };
 
-void orientShells(PreparedMesh& pm) {
-  TriMesh& m = pm.mesh;
+// Half-edges sorted by (lo, hi, tri): generated in triangle order, then a stable LSD radix sort on the
+// vertex pair (no comparison sort over 3 * triangles entries).
+std::vector<HalfEdge> sortedHalfEdges(const TriMesh& m) {
   const size_t nt = m.triangles.size();
-  std::vector<HalfEdge> edges;
+  std::vector<HalfEdge> edges, tmp;
   edges.reserve(nt * 3);
   for (size_t t = 0; t < nt; ++t)
     for (int e = 0; e < 3; ++e) {
       int32_t a = m.triangles[t][size_t(e)], b = m.triangles[t][size_t((e + 1) % 3)];
       edges.push_back({std::min(a, b), std::max(a, b), int32_t(t), a < b});
     }
-  std::sort(edges.begin(), edges.end());
-  // Adjacency over manifold edges: neighbour triangle and whether the two agree in orientation.
-  std::vector<std::vector<std::pair<int32_t, bool>>> adj(nt);
+  int bits = 0;
+  while (bits < 31 && (uint64_t(1) << bits) < uint64_t(m.vertices.size())) ++bits;
+  tmp.resize(edges.size());
+  std::vector<size_t> count;
+  // Digits of hi first, then of lo (least significant first overall).
+  for (int field = 0; field < 2; ++field) {
+    const int passes = (bits + 10) / 11, width = passes > 0 ? (bits + passes - 1) / passes : 0;
+    for (int pass = 0; pass < passes; ++pass) {
+      const int shift = pass * width;
+      const uint32_t mask = (uint32_t(1) << width) - 1;
+      auto digit = [&](const HalfEdge& h) { return size_t((uint32_t(field == 0 ? h.hi : h.lo) >> shift) & mask); };
+      count.assign(size_t(1) << width, 0);
+      for (const auto& h : edges) ++count[digit(h)];
+      size_t sum = 0;
+      for (auto& c : count) {
+        const size_t n = c;
+        c = sum;
+        sum += n;
+      }
+      for (const auto& h : edges) tmp[count[digit(h)]++] = h;
+      edges.swap(tmp);
+    }
+  }
+  return edges;
+}
+
+void orientShells(PreparedMesh& pm) {
+  TriMesh& m = pm.mesh;
+  const size_t nt = m.triangles.size();
+  const std::vector<HalfEdge> edges = sortedHalfEdges(m);
+  // Adjacency over manifold edges: neighbour triangle and whether the two agree in orientation. A
+  // triangle has three edges, so at most three manifold neighbours (kept in the order they are found).
+  struct Adjacent {
+    std::pair<int32_t, bool> n[3];
+    int count = 0;
+  };
+  std::vector<Adjacent> adj(nt);
   for (size_t i = 0; i < edges.size();) {
     size_t j = i;
     while (j < edges.size() && edges[j].lo == edges[i].lo && edges[j].hi == edges[i].hi) ++j;
@@ -105,8 +139,10 @@ void orientShells(PreparedMesh& pm) {
     if (uses > 2) ++pm.nonManifoldEdges;
     if (uses == 2) {
       bool agree = edges[i].forward != edges[i + 1].forward;
-      adj[size_t(edges[i].tri)].push_back({edges[i + 1].tri, agree});
-      adj[size_t(edges[i + 1].tri)].push_back({edges[i].tri, agree});
+      Adjacent& a = adj[size_t(edges[i].tri)];
+      Adjacent& b = adj[size_t(edges[i + 1].tri)];
+      a.n[a.count++] = {edges[i + 1].tri, agree};
+      b.n[b.count++] = {edges[i].tri, agree};
     }
     i = j;
   }
@@ -121,7 +157,9 @@ void orientShells(PreparedMesh& pm) {
     for (size_t q = 0; q < queue.size(); ++q) {
       int32_t t = queue[q];
       (flip[size_t(t)] ? flippedArea : keptArea) += area2(m, m.triangles[size_t(t)]);
-      for (auto [u, agree] : adj[size_t(t)]) {
+      const Adjacent& at = adj[size_t(t)];
+      for (int k = 0; k < at.count; ++k) {
+        const auto [u, agree] = at.n[k];
         if (flip[size_t(u)] >= 0) continue;
         flip[size_t(u)] = int8_t(agree ? flip[size_t(t)] : !flip[size_t(t)]);
         queue.push_back(u);

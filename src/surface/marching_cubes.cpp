@@ -51,6 +51,10 @@ namespace lm {
 
 namespace {
 
+// Fewer units than this are processed on the calling thread: a parallel region costs a wake-up and, on a
+// busy machine, a wait for every thread to be scheduled, more than a few milliseconds of work.
+constexpr int32_t kParallelUnits = 256;
+
 constexpr int kN = kBlockDim + 2;  // samples per axis of a block's neighbourhood: local -1 .. 8
 constexpr int kSy = kN, kSz = kN * kN;
 constexpr int kSamples = kN * kN * kN;
@@ -78,6 +82,13 @@ void adviseHugePages(void* p, size_t bytes) {
   constexpr uintptr_t kHuge = uintptr_t(2) << 20;
   const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
   if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#if defined(MADV_POPULATE_WRITE)
+  // Fault the whole range in with one call (Linux >= 5.14) instead of one exception per page, which is
+  // expensive on virtual machines.
+  constexpr uintptr_t kPage = 4096;
+  const uintptr_t plo = (uintptr_t(p) + kPage - 1) & ~(kPage - 1), phi = (uintptr_t(p) + bytes) & ~(kPage - 1);
+  if (phi > plo) (void)madvise(reinterpret_cast<void*>(plo), phi - plo, MADV_POPULATE_WRITE);
+#endif
 #else
   (void)p, (void)bytes;
 #endif
@@ -105,7 +116,7 @@ class Extractor {
     std::vector<UnitOut> outs(static_cast<size_t>(units));
 
     // Pass 1: count.
-#pragma omp parallel
+#pragma omp parallel if (units >= kParallelUnits)
     {
       Scratch* s = new Scratch;  // ~30 KB per thread
 #pragma omp for schedule(dynamic, 8)
@@ -129,7 +140,7 @@ class Extractor {
 
     std::vector<Arena> arenas(static_cast<size_t>(omp_get_max_threads()));
     std::atomic<bool> broken{false}, outOfMemory{false};
-#pragma omp parallel
+#pragma omp parallel if (units >= kParallelUnits)
     {
       const int tid = omp_get_thread_num();
       Scratch* s = new Scratch;
@@ -203,7 +214,7 @@ class Extractor {
   void findUnits() {
     const int64_t nb = int64_t(g_.blockCount());
     std::vector<uint8_t> isUnit(size_t(nb), 0);
-#pragma omp parallel for schedule(static, 4096)
+#pragma omp parallel for schedule(static, 4096) if (nb > 65536)
     for (int64_t n = 0; n < nb; ++n) {
       const int32_t sl = g_.slotLinear(n);
       if (sl >= 0) {
