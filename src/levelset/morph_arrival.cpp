@@ -66,26 +66,38 @@ double solveU(double u[3], double speed) {
   return best;
 }
 
-struct Lattice {
-  const SdfGrid& g;
-  const ArrivalSolution& sol;
-  Coord dims;
-  // Sample id (position in sol.blocks * 512 + local) of ijk, or -1 outside the solved blocks.
-  int64_t id(const Coord& c) const {
-    if (c.i < 0 || c.j < 0 || c.k < 0 || c.i >= dims.i || c.j >= dims.j || c.k >= dims.k) return -1;
-    const int32_t n = sol.index[size_t(g.blockLinear({c.i >> kBlockLog2, c.j >> kBlockLog2, c.k >> kBlockLog2}))];
-    if (n < 0) return -1;
-    constexpr int m = kBlockDim - 1;
-    return int64_t(n) * kBlockVoxels + localIndex(c.i & m, c.j & m, c.k & m);
+// The solved blocks as one flat array of samples with 6-neighbour steps across block faces.
+struct FlatLattice {
+  std::vector<int32_t> neighbour;   // [blocks * 6] index in sol.blocks of the -x,+x,-y,+y,-z,+z block, or -1
+  std::vector<const float*> fb;     // [blocks] f_B of each block
+  FlatLattice(const SdfGrid& g, const ArrivalSolution& sol, const TargetField& target)
+      : neighbour(sol.blocks.size() * 6, -1), fb(sol.blocks.size()) {
+    const Coord nb = g.blockDims();
+    for (size_t n = 0; n < sol.blocks.size(); ++n) {
+      fb[n] = target.block(sol.blocks[n]);
+      const Coord b = g.blockCoord(sol.blocks[n]);
+      for (int dir = 0; dir < 6; ++dir) {
+        Coord c = b;
+        c[dir / 2] += dir % 2 ? 1 : -1;
+        if (c[dir / 2] >= 0 && c[dir / 2] < nb[dir / 2]) neighbour[n * 6 + size_t(dir)] = sol.index[size_t(g.blockLinear(c))];
+      }
+    }
   }
-  Coord coord(int64_t id) const {
-    const Coord b = g.blockCoord(sol.blocks[size_t(id / kBlockVoxels)]);
-    const int l = int(id % kBlockVoxels);
-    return {b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
+  // The sample next to `id` in direction dir (0..5 = -x,+x,-y,+y,-z,+z), or -1 outside the solved blocks.
+  int64_t step(int64_t id, int dir) const {
+    const int64_t block = id / kBlockVoxels;
+    const int local = int(id % kBlockVoxels);
+    const int axis = dir / 2, shift = 3 * axis;
+    const int c = (local >> shift) & 7;
+    const int d = dir % 2 ? 1 : -1;
+    if (c + d >= 0 && c + d < kBlockDim) return id + d * (1 << shift);
+    const int32_t nbk = neighbour[size_t(block) * 6 + size_t(dir)];
+    if (nbk < 0) return -1;
+    const int wrapped = local + (d > 0 ? -7 : 7) * (1 << shift);
+    return int64_t(nbk) * kBlockVoxels + wrapped;
   }
 };
 
-const Coord kAxis[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
 
 }  // namespace
 
@@ -98,7 +110,6 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   const size_t nb = sol.blocks.size();
   sol.time.resize(nb);
   sol.cls.resize(nb);
-  const Lattice lat{a, sol, a.voxelDims()};
   const double h = a.voxelSize();
 
   // Classify samples, and seed those next to S_A with the time the front needs to get there.
@@ -128,49 +139,58 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
         }
   }
 
-  // Fast marching in order of arrival; ties broken by sample id, so the order is deterministic.
-  using Entry = std::pair<float, int64_t>;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
+  // Fast marching in order of arrival, in U = e^{-T} (largest U first); ties broken by sample id, so
+  // the order is deterministic. Samples are ids blockIndex * 512 + local; `step` moves to a 6-neighbour
+  // through a precomputed table of neighbouring solved blocks.
+  const FlatLattice flat(a, sol, target);
+  std::vector<double> U(nb * kBlockVoxels, 0.0);
   std::vector<uint8_t> done(nb * kBlockVoxels, 0);
-  auto T = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
   auto cls = [&](int64_t id) { return sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)]; };
+  struct Entry {
+    double u;
+    int64_t id;
+    bool operator<(const Entry& o) const { return u != o.u ? u < o.u : id > o.id; }
+  };
+  std::priority_queue<Entry> heap;
   for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id) {
     if (cls(id) == kGrows || cls(id) == kShrinks) ++sol.changing;
-    if (T(id) < kInf) heap.push({T(id), id});
+    const float t0 = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
+    if (t0 < kInf) {
+      U[size_t(id)] = std::exp(-double(t0));
+      heap.push({U[size_t(id)], id});
+    }
   }
   while (!heap.empty()) {
-    const auto [t, id] = heap.top();
+    const Entry e = heap.top();
     heap.pop();
-    if (done[size_t(id)] || t > T(id)) continue;
-    done[size_t(id)] = 1;
-    const Coord c = lat.coord(id);
-    const uint8_t k = cls(id);
-    for (int ax = 0; ax < 3; ++ax)
-      for (int s = -1; s <= 1; s += 2) {
-        const Coord nc = s < 0 ? c - kAxis[ax] : c + kAxis[ax];
-        const int64_t nid = lat.id(nc);
-        if (nid < 0 || done[size_t(nid)] || cls(nid) != k) continue;
-        // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
-        double u[3];
-        for (int bx = 0; bx < 3; ++bx) {
-          float m = kInf;
-          for (int sb = -1; sb <= 1; sb += 2) {
-            const int64_t q = lat.id(sb < 0 ? nc - kAxis[bx] : nc + kAxis[bx]);
-            if (q >= 0 && done[size_t(q)] && cls(q) == k) m = std::min(m, T(q));
-          }
-          u[bx] = m == kInf ? 0.0 : std::exp(-double(m));
-        }
-        const double speed = std::fabs(double(target.at(nc))) / h;  // voxels per unit time
-        const double un = solveU(u, speed);
-        const float cand = un > 0 ? float(-std::log(un)) : kInf;
-        if (cand < T(nid)) {
-          T(nid) = cand;
-          heap.push({cand, nid});
+    if (done[size_t(e.id)] || e.u < U[size_t(e.id)]) continue;
+    done[size_t(e.id)] = 1;
+    const uint8_t k = cls(e.id);
+    for (int dir = 0; dir < 6; ++dir) {
+      const int64_t nid = flat.step(e.id, dir);
+      if (nid < 0 || done[size_t(nid)] || cls(nid) != k) continue;
+      // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
+      double u[3];
+      for (int ax = 0; ax < 3; ++ax) {
+        u[ax] = 0;
+        for (int side = 0; side < 2; ++side) {
+          const int64_t q = flat.step(nid, 2 * ax + side);
+          if (q >= 0 && done[size_t(q)] && cls(q) == k) u[ax] = std::max(u[ax], U[size_t(q)]);
         }
       }
+      const double speed = std::fabs(double(flat.fb[size_t(nid / kBlockVoxels)][nid % kBlockVoxels])) / h;
+      const double un = solveU(u, speed);
+      if (un > U[size_t(nid)]) {
+        U[size_t(nid)] = un;
+        heap.push({un, nid});
+      }
+    }
   }
-  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id)
-    if ((cls(id) == kGrows || cls(id) == kShrinks) && T(id) == kInf) ++sol.unreachable;
+  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id) {
+    const double u = U[size_t(id)];
+    sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels] = u > 0 ? float(-std::log(u)) : kInf;
+    if ((cls(id) == kGrows || cls(id) == kShrinks) && !(u > 0)) ++sol.unreachable;
+  }
   return sol;
 }
 
