@@ -51,7 +51,7 @@ struct OperatorDoc {
 std::span<const OperatorDoc> solidOperators();
 
 // Named fields of the records the bindings build (frame records, mesh info, morph results, evaluations).
-enum class FieldType { Integer, Number, Boolean, String };
+enum class FieldType { Integer, Number, Boolean, String, Table, List };  // Table: name -> number
 struct FieldDoc {
   std::string_view name;
   FieldType type;

@@ -141,7 +141,7 @@ const FieldDoc kMeshInfoFields[] = {
 
 const FieldDoc kEvaluationFields[] = {
   {"ok", F::Boolean, "the evaluation succeeded"},
-  {"objectives", F::Number, "table / dict of objective name -> value"},
+  {"objectives", F::Table, "objective name -> value (Lua table, Python dict)"},
   {"reason", F::String, "why it failed (empty when ok)"},
   {"seconds", F::Number, "wall time"},
   {"work_dir", F::String, "the folder it ran in"},
@@ -151,11 +151,11 @@ const FieldDoc kOptimiseFields[] = {
   {"best_id", F::Integer, "store id of the best shape"},
   {"best", F::Number, "its value of objective 1"},
   {"best_stl", F::String, "its STL"},
-  {"best_objectives", F::Number, "table / dict of all its objective values"},
+  {"best_objectives", F::Table, "all its objective values (Lua table, Python dict)"},
   {"generations", F::Integer, "generations run (main phase and explorations)"},
   {"evaluations", F::Integer, "evaluations run by this call"},
   {"cache_hits", F::Integer, "frames served from the store"},
-  {"pareto", F::Integer, "non-dominated shape ids (two objectives)"},
+  {"pareto", F::List, "non-dominated shape ids (two objectives)"},
   {"stop_reason", F::String, "why it stopped"},
 };
 
@@ -210,6 +210,8 @@ const char* typeName(FieldType t) {
     case F::Number: return "number";
     case F::Boolean: return "boolean";
     case F::String: return "string";
+    case F::Table: return "table of numbers";
+    case F::List: return "list";
   }
   return "";
 }
