@@ -108,15 +108,25 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   }
   // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
   // the frame itself and go on by the same exponential law until its surface is within the tolerance.
+  double previous = std::numeric_limits<double>::infinity();
   for (int tries = 0; tries < 8 && res.converged; ++tries) {
     FrameRecord probe;
     detail::measureFrame(detail::arrivalFrame(ga, target, sol, tEnd), target, probe);
     if (probe.maxDistanceVoxels <= opt.tolerance) break;
-    tEnd += std::log(probe.maxDistanceVoxels / opt.tolerance) + 1e-3;
-    if (tries == 7 || tEnd > opt.maxTime) {
+    // The gap shrinks by e per unit time; where it does not, the lattice cannot resolve the target any
+    // closer (sharp edges and corners): going on would only add time, so say so.
+    if (probe.maxDistanceVoxels > 0.9 * previous || tries == 7 || tEnd > opt.maxTime) {
       res.converged = false;
-      res.note = "the front did not get within the tolerance of the target";
+      char msg[200];
+      std::snprintf(msg, sizeof msg,
+                    "the front stalled %.3g voxels from the target (tolerance %.3g): features of the target finer "
+                    "than the lattice; use a finer --res or a larger --tolerance",
+                    probe.maxDistanceVoxels, opt.tolerance);
+      res.note = msg;
+      break;
     }
+    previous = probe.maxDistanceVoxels;
+    tEnd += std::log(probe.maxDistanceVoxels / opt.tolerance) + 1e-3;
   }
   tEnd = std::min(tEnd, opt.maxTime);
   res.finalTime = tEnd;
