@@ -56,7 +56,7 @@ TEST(OpenFoamSmoke, TinySphereEndToEnd) {
   for (const char* f : {"Allrun", "log.snappyHexMesh", "log.checkMesh", "log.simpleFoam", "evaluation.json",
                         "constant/polyMesh/boundary", "60/U", "postProcessing/forceCoeffs/0/coefficient.dat"})
     EXPECT_TRUE(fs::exists(dir + "/case/" + f)) << f;
-  EXPECT_GE(e.diagnostics.at("wall_deficit"), -0.5);
+  EXPECT_GE(e.diagnostics.at("wall_disturbance"), -0.5);
 }
 
 TEST(OpenFoamSmoke, WrongRegionIsAFailedEvaluation) {
@@ -80,7 +80,7 @@ TEST(OpenFoamSmoke, TimeoutKillsAndFails) {
   fs::create_directories(dir + "/case");
   OpenFoamOptions o = tiny();
   o.iterations = 100000;
-  o.timeoutSeconds = 8;
+  o.timeoutSeconds = 4;
   const Evaluation e = runDragCase(stl, dir + "/case", o);
   EXPECT_FALSE(e.ok());
   EXPECT_NE(e.reason.find("timeout"), std::string::npos) << e.reason;
