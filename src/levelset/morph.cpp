@@ -108,14 +108,15 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   }
   // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
   // the frame itself and go on by the same exponential law until its surface is within the tolerance.
-  double previous = std::numeric_limits<double>::infinity();
+  double previous = std::numeric_limits<double>::infinity(), previousVolume = previous;
   for (int tries = 0; tries < 8 && res.converged; ++tries) {
     FrameRecord probe;
     detail::measureFrame(detail::arrivalFrame(ga, target, sol, tEnd), target, probe);
     if (probe.maxDistanceVoxels <= opt.tolerance) break;
-    // The gap shrinks by e per unit time; where it does not, the lattice cannot resolve the target any
-    // closer (sharp edges and corners): going on would only add time, so say so.
-    if (probe.maxDistanceVoxels > 0.9 * previous || tries == 7 || tEnd > opt.maxTime) {
+    // The gap shrinks by e per unit time; where neither it nor the remaining difference shrinks any
+    // more, the lattice cannot resolve the target closer (sharp edges, corners): say so and stop.
+    const bool stalled = probe.maxDistanceVoxels > 0.9 * previous && probe.symmetricDifference >= previousVolume;
+    if (stalled || tries == 7 || tEnd > opt.maxTime) {
       res.converged = false;
       char msg[200];
       std::snprintf(msg, sizeof msg,
@@ -126,6 +127,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
       break;
     }
     previous = probe.maxDistanceVoxels;
+    previousVolume = probe.symmetricDifference;
     tEnd += std::log(probe.maxDistanceVoxels / opt.tolerance) + 1e-3;
   }
   tEnd = std::min(tEnd, opt.maxTime);
