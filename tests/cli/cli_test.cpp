@@ -30,7 +30,9 @@ void expectOneLineError(const std::string& args, const std::string& mustName, co
   EXPECT_EQ(out.find('\n'), out.size() - 1) << "not one line: " << out;
   EXPECT_EQ(out.rfind("levelmorph: ", 0), 0u) << out;
   EXPECT_NE(out.find(mustName), std::string::npos) << out;
-  if (!mustSay.empty()) EXPECT_NE(out.find(mustSay), std::string::npos) << out;
+  if (!mustSay.empty()) {
+    EXPECT_NE(out.find(mustSay), std::string::npos) << out;
+  }
 }
 
 class Cli : public ::testing::Test {
