@@ -20,11 +20,6 @@ std::string lowerExtension(const std::string& path) {
   return e;
 }
 
-Solid loadSolid(const std::string& input) {
-  if (isSolidSpec(input)) return parseSolidSpec(input);
-  return Solid::mesh(readMesh(input), input);
-}
-
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress) {
   if (!isSolidSpec(input) && lowerExtension(input) == ".vdb") return readVdb(input);
   const Solid s = loadSolid(input);
@@ -73,20 +68,6 @@ void checkOutput(const std::string& path, const std::vector<std::string>& extens
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   if (!dir.empty() && !std::filesystem::is_directory(dir))
     throw Error(path, "cannot write: directory '" + dir.string() + "' does not exist");
-}
-
-void writeGrid(const std::string& path, const SdfGrid& grid) {
-  const std::string e = lowerExtension(path);
-  if (e == ".vdb") return writeVdb(path, grid);
-  if (e == ".vti") return writeVti(path, grid);
-  throw Error(path, "unknown grid format '" + e + "'; use .vdb or .vti");
-}
-
-void writeSurface(const std::string& path, const TriMesh& mesh) {
-  const std::string e = lowerExtension(path);
-  if (e == ".vtp") return writeVtp(path, mesh);
-  if (e == ".stl" || e == ".obj") return writeMesh(path, mesh);
-  throw Error(path, "unknown surface format '" + e + "'; use .stl, .obj or .vtp");
 }
 
 }  // namespace lm::cli

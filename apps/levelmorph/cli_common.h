@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "levelmorph/api.h"
 #include "levelmorph/progress.h"
 #include "levelmorph/rasterise.h"
 #include "levelmorph/sdf_grid.h"
@@ -11,8 +12,11 @@
 
 namespace lm::cli {
 
-// A mesh file (.stl, .obj) or a primitive spec ("sphere:r=0.5").
-Solid loadSolid(const std::string& input);
+// A mesh file (.stl, .obj) or a primitive spec ("sphere:r=0.5"); grids by extension (.vdb, .vti);
+// surfaces by extension (.stl, .obj, .vtp). The same operations the scripting layers offer.
+using api::loadSolid;
+using api::writeGrid;
+using api::writeSurface;
 // A grid from a .vdb file, or rasterised from a mesh file / primitive spec with `lattice`.
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress);
 
@@ -24,10 +28,6 @@ ProgressFn progressPrinter(bool quiet);
 
 // Fails early, before any work, when `path` has none of `extensions` or its folder does not exist.
 void checkOutput(const std::string& path, const std::vector<std::string>& extensions);
-// Writes a grid by extension: .vdb or .vti.
-void writeGrid(const std::string& path, const SdfGrid& grid);
-// Writes a surface by extension: .stl, .obj or .vtp.
-void writeSurface(const std::string& path, const TriMesh& mesh);
 
 std::string lowerExtension(const std::string& path);
 

@@ -42,6 +42,9 @@ struct Block {
 
 // Installed physical memory, in bytes (0 when unknown).
 size_t physicalMemoryBytes();
+// Hint for a large array about to be written in full: transparent huge pages and one pre-fault call
+// where Linux offers them (far fewer page faults on virtual machines). Failure is ignored.
+void adviseHugePages(void* p, size_t bytes);
 // Throws lm::Error(source, ...) when `bytes` would not fit in 80% of physical memory.
 void requireMemory(double bytes, const std::string& source, const std::string& what);
 

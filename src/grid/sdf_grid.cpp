@@ -20,6 +20,19 @@ namespace {
 // 4 GiB of block table is ~ 1e9 blocks, i.e. > 8000^3 voxels: far past what the narrow band could hold.
 constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
 
+// A leaf array of n blocks (zero-filled; the caller overwrites every block).
+std::vector<Block> newLeafArray(size_t n) {
+  std::vector<Block> v;
+  v.reserve(n);
+  adviseHugePages(v.data(), n * sizeof(Block));
+  v.resize(n);
+  return v;
+}
+
+// Below this many leaves the parallel loops run on the calling thread only.
+constexpr int64_t kParallelLeaves = 4096;
+}  // namespace
+
 // Leaf arrays are large and written in full right after allocation. Where the system offers transparent
 // huge pages on request (Linux, THP "madvise" mode), ask for them: one page fault per 2 MiB instead of per
 // 4 KiB, which on virtual machines is most of the cost of a fresh leaf array. A hint only; failure is fine.
@@ -38,19 +51,6 @@ void adviseHugePages(void* p, size_t bytes) {
   (void)p, (void)bytes;
 #endif
 }
-
-// A leaf array of n blocks (zero-filled; the caller overwrites every block).
-std::vector<Block> newLeafArray(size_t n) {
-  std::vector<Block> v;
-  v.reserve(n);
-  adviseHugePages(v.data(), n * sizeof(Block));
-  v.resize(n);
-  return v;
-}
-
-// Below this many leaves the parallel loops run on the calling thread only.
-constexpr int64_t kParallelLeaves = 4096;
-}  // namespace
 
 size_t physicalMemoryBytes() {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);

@@ -74,25 +74,6 @@ struct UnitOut {
   size_t k0 = 0, nk = 0, r0 = 0, nr = 0;  // key and reference ranges in the arena (pass 2)
 };
 
-// The output arrays are large and about to be written in full: ask for transparent huge pages where the
-// system offers them on request (Linux, THP "madvise" mode), which spares one page fault per 4 KiB.
-// Purely a performance hint; failure is ignored.
-void adviseHugePages(void* p, size_t bytes) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr uintptr_t kHuge = uintptr_t(2) << 20;
-  const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
-  if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
-#if defined(MADV_POPULATE_WRITE)
-  // Fault the whole range in with one call (Linux >= 5.14) instead of one exception per page, which is
-  // expensive on virtual machines.
-  constexpr uintptr_t kPage = 4096;
-  const uintptr_t plo = (uintptr_t(p) + kPage - 1) & ~(kPage - 1), phi = (uintptr_t(p) + bytes) & ~(kPage - 1);
-  if (phi > plo) (void)madvise(reinterpret_cast<void*>(plo), phi - plo, MADV_POPULATE_WRITE);
-#endif
-#else
-  (void)p, (void)bytes;
-#endif
-}
 
 struct Scratch {
   float val[kSamples];
