@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #include "levelmorph/error.h"
 #include "levelmorph/mesh_io.h"
@@ -68,6 +69,28 @@ void checkOutput(const std::string& path, const std::vector<std::string>& extens
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
   if (!dir.empty() && !std::filesystem::is_directory(dir))
     throw Error(path, "cannot write: directory '" + dir.string() + "' does not exist");
+}
+
+// "tx,ty,tz[,rx,ry,rz[,s]]": scale, then rotation (degrees, about x, y, z), then translation.
+Similarity parsePlacement(const std::string& text, const std::string& option) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      throw Error(option, "'" + tok + "' is not a number; expected tx,ty,tz[,rx,ry,rz[,scale]]");
+    }
+  }
+  if (v.size() != 3 && v.size() != 6 && v.size() != 7)
+    throw Error(option, "expected 3, 6 or 7 numbers (tx,ty,tz[,rx,ry,rz[,scale]]), got " + std::to_string(v.size()));
+  if (v.size() == 7 && !(v[6] > 0)) throw Error(option, "scale must be positive");
+  Similarity s = Similarity::scaling(v.size() == 7 ? v[6] : 1.0);
+  if (v.size() >= 6) s = s.then(Similarity::rotationDeg({v[3], v[4], v[5]}));
+  return s.then(Similarity::translation({v[0], v[1], v[2]}));
 }
 
 }  // namespace lm::cli

@@ -31,6 +31,10 @@ void checkOutput(const std::string& path, const std::vector<std::string>& extens
 
 std::string lowerExtension(const std::string& path);
 
+// A placement "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation.
+// `option` names the flag in errors.
+Similarity parsePlacement(const std::string& text, const std::string& option);
+
 void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);
 void addInfo(CLI::App& app);

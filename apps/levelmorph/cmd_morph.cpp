@@ -8,32 +8,6 @@
 
 namespace lm::cli {
 
-namespace {
-
-// "tx,ty,tz[,rx,ry,rz[,s]]": scale, then rotation (degrees, about x, y, z), then translation.
-Similarity parsePlacement(const std::string& text, const std::string& option) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(tok, &used));
-      if (used != tok.size()) throw std::invalid_argument(tok);
-    } catch (const std::exception&) {
-      throw Error(option, "'" + tok + "' is not a number; expected tx,ty,tz[,rx,ry,rz[,scale]]");
-    }
-  }
-  if (v.size() != 3 && v.size() != 6 && v.size() != 7)
-    throw Error(option, "expected 3, 6 or 7 numbers (tx,ty,tz[,rx,ry,rz[,scale]]), got " + std::to_string(v.size()));
-  if (v.size() == 7 && !(v[6] > 0)) throw Error(option, "scale must be positive");
-  Similarity s = Similarity::scaling(v.size() == 7 ? v[6] : 1.0);
-  if (v.size() >= 6) s = s.then(Similarity::rotationDeg({v[3], v[4], v[5]}));
-  return s.then(Similarity::translation({v[0], v[1], v[2]}));
-}
-
-}  // namespace
-
 void addMorph(CLI::App& app) {
   auto* cmd = app.add_subcommand("morph", "morph solid A into solid B (Breen-Whitaker level-set morphing)");
   struct Args {

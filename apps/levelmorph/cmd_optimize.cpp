@@ -83,28 +83,6 @@ std::string solverArgs(const SolverArgs& s, const std::vector<std::string>& obje
   return o.str();
 }
 
-// "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation (as morph).
-Similarity parsePlace(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(tok, &used));
-      if (used != tok.size()) throw std::invalid_argument(tok);
-    } catch (const std::exception&) {
-      throw Error("--place", "'" + tok + "' is not a number; expected N:tx,ty,tz[,rx,ry,rz[,scale]]");
-    }
-  }
-  if (v.size() != 3 && v.size() != 6 && v.size() != 7)
-    throw Error("--place", "expected 3, 6 or 7 numbers after N:, got " + std::to_string(v.size()));
-  if (v.size() == 7 && !(v[6] > 0)) throw Error("--place", "scale must be positive");
-  Similarity s = Similarity::scaling(v.size() == 7 ? v[6] : 1.0);
-  if (v.size() >= 6) s = s.then(Similarity::rotationDeg({v[3], v[4], v[5]}));
-  return s.then(Similarity::translation({v[0], v[1], v[2]}));
-}
-
 std::pair<std::string, bool> parseObjective(const std::string& text) {
   const auto c = text.rfind(':');
   if (c == std::string::npos) return {text, false};
@@ -305,7 +283,7 @@ void addOptimize(CLI::App& app) {
     for (size_t i = 0; i < x->parents.size(); ++i) {
       ParentSpec ps{x->parents[i], loadSolid(x->parents[i])};
       if (!place[i].empty()) {
-        ps.solid = ps.solid.transformed(parsePlace(place[i]));
+        ps.solid = ps.solid.transformed(parsePlacement(place[i], "--place"));
         ps.source += " @ " + place[i];
       }
       opt.parents.push_back(ps);
