@@ -93,4 +93,36 @@ Similarity parsePlacement(const std::string& text, const std::string& option) {
   return s.then(Similarity::translation({v[0], v[1], v[2]}));
 }
 
+void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset) {
+  std::string names;
+  for (const auto& n : meshPresetNames()) names += (names.empty() ? "" : ", ") + n;
+  cmd.add_option("--mesh", preset,
+                 "openfoam: mesh preset (" + names +
+                     "); default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells)")
+      ->check(CLI::IsMember(meshPresetNames()));
+  cmd.add_option("--background-cells", of.backgroundCells, "openfoam: blockMesh cells across the body (default 2)")
+      ->check(CLI::Range(2.0, 1000.0));
+  cmd.add_option("--surface-level", of.surfaceLevel, "openfoam: snappyHexMesh level at the body (default 3: L/16)")
+      ->check(CLI::Range(0, 10));
+  cmd.add_option("--wake-level", of.wakeLevel, "openfoam: refinement level in the wake box (default 2)")
+      ->check(CLI::Range(0, 10));
+  cmd.add_option("--layers", of.layers, "openfoam: boundary layers on the body (default 3)")->check(CLI::Range(0, 50));
+  cmd.add_option("--upstream", of.domain.upstream, "openfoam: inlet distance in body sizes (default 3.5)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--downstream", of.domain.downstream, "openfoam: outlet distance in body sizes (default 7.5)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--lateral", of.domain.lateral, "openfoam: side-wall distance in body sizes (default 2.5)")
+      ->check(CLI::PositiveNumber);
+}
+
+void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset) {
+  if (preset.empty()) return;
+  OpenFoamOptions p = of;
+  applyMeshPreset(p, preset);
+  if (!cmd.count("--background-cells")) of.backgroundCells = p.backgroundCells;
+  if (!cmd.count("--surface-level")) of.surfaceLevel = p.surfaceLevel;
+  if (!cmd.count("--wake-level")) of.wakeLevel = p.wakeLevel;
+  if (!cmd.count("--layers")) of.layers = p.layers;
+}
+
 }  // namespace lm::cli

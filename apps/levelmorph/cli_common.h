@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "levelmorph/api.h"
+#include "levelmorph/openfoam.h"
 #include "levelmorph/progress.h"
 #include "levelmorph/rasterise.h"
 #include "levelmorph/sdf_grid.h"
@@ -34,6 +35,12 @@ std::string lowerExtension(const std::string& path);
 // A placement "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation.
 // `option` names the flag in errors.
 Similarity parsePlacement(const std::string& text, const std::string& option);
+
+// OpenFOAM mesh and domain options on a subcommand: --mesh PRESET (default, coarse), --background-cells,
+// --surface-level, --wake-level, --layers, --upstream, --downstream, --lateral.
+void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset);
+// After parsing: the preset's values for each mesh option not given on the command line.
+void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset);
 
 void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);

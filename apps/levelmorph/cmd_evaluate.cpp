@@ -69,6 +69,7 @@ void addEvaluate(CLI::App& app) {
       "objectives of a shape (STL) or of every frame of a morph folder: OpenFOAM drag, geometric, or a command");
   struct Args {
     std::string shape, solver = "openfoam", flowCase = "drag", output, objective = "volume", reference, command;
+    std::string meshPreset;
     OpenFoamOptions of;
     int every = 1, resolution = 128;
     double timeout = 0;
@@ -97,17 +98,7 @@ void addEvaluate(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--ref-length", x->of.refLength, "reference length for Re (default: larger of the y, z extents)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--upstream", x->of.domain.upstream, "inlet distance in body sizes (default 3.5)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--downstream", x->of.domain.downstream, "outlet distance in body sizes (default 7.5)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--lateral", x->of.domain.lateral, "side-wall distance in body sizes (default 2.5)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--surface-level", x->of.surfaceLevel, "snappyHexMesh level at the body (default 3: L/16)")
-      ->check(CLI::Range(0, 10));
-  cmd->add_option("--wake-level", x->of.wakeLevel, "refinement level in the wake box (default 2)")
-      ->check(CLI::Range(0, 10));
-  cmd->add_option("--layers", x->of.layers, "boundary layers on the body (default 3)")->check(CLI::Range(0, 50));
+  addFlowMeshOptions(*cmd, x->of, x->meshPreset);
   cmd->add_flag("--size-domain", x->sizeDomain,
                 "morph folders: first simulate the first and last frames and widen the domain until the wake "
                 "does not reach the side walls (the paper's procedure)");
@@ -129,6 +120,7 @@ void addEvaluate(CLI::App& app) {
   cmd->callback([x, cmd] {
     std::unique_ptr<Evaluator> ev;
     if (x->timeout > 0) x->of.timeoutSeconds = x->timeout;
+    applyFlowMeshOptions(*cmd, x->of, x->meshPreset);
     if (x->solver == "openfoam") {
       requireOpenFoam(x->of);
       ev = std::make_unique<OpenFoamDragEvaluator>(x->of);

@@ -76,8 +76,9 @@ std::string solverArgs(const SolverArgs& s, const std::vector<std::string>& obje
   if (s.timeout > 0) o << " --timeout " << s.timeout;
   if (s.solver == "openfoam") {
     o << " --re " << s.of.re << " --iterations " << s.of.iterations << " --average " << s.of.averageWindow
-      << " --surface-level " << s.of.surfaceLevel << " --wake-level " << s.of.wakeLevel << " --layers "
-      << s.of.layers << " --np " << s.of.np;
+      << " --background-cells " << s.of.backgroundCells << " --surface-level " << s.of.surfaceLevel
+      << " --wake-level " << s.of.wakeLevel << " --layers " << s.of.layers << " --upstream " << s.of.domain.upstream
+      << " --downstream " << s.of.domain.downstream << " --lateral " << s.of.domain.lateral << " --np " << s.of.np;
     if (s.of.laminar) o << " --laminar";
   }
   return o.str();
@@ -143,7 +144,7 @@ void addOptimize(CLI::App& app) {
       "micro-genetic algorithm over morphs of parent shapes (the paper's A, B, C), resumable from RUN/store.sqlite");
   struct Args {
     std::vector<std::string> parents, objectives, places;
-    std::string output, exportCsv, executor = "local", engine = "arrival";
+    std::string output, exportCsv, executor = "local", engine = "arrival", meshPreset;
     std::string slurmPartition, slurmAccount, slurmTime = "01:00:00", slurmMem, slurmExtra;
     std::vector<std::string> evalOne;
     SolverArgs solver;
@@ -175,11 +176,7 @@ void addOptimize(CLI::App& app) {
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--average", x->solver.of.averageWindow, "openfoam: Cd averaged over the last N iterations")
       ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--surface-level", x->solver.of.surfaceLevel, "openfoam: snappyHexMesh level at the body")
-      ->check(CLI::Range(0, 10));
-  cmd->add_option("--wake-level", x->solver.of.wakeLevel, "openfoam: refinement level of the wake")
-      ->check(CLI::Range(0, 10));
-  cmd->add_option("--layers", x->solver.of.layers, "openfoam: boundary layers")->check(CLI::Range(0, 50));
+  addFlowMeshOptions(*cmd, x->solver.of, x->meshPreset);
   cmd->add_option("--np", x->solver.of.np, "openfoam: MPI ranks per evaluation")->check(CLI::Range(1, 4096));
 
   addLatticeOptions(*cmd, x->opt.morph.lattice);
@@ -224,6 +221,7 @@ void addOptimize(CLI::App& app) {
   cmd->add_flag("-q,--quiet", x->quiet, "no progress line");
 
   cmd->callback([x, cmd] {
+    applyFlowMeshOptions(*cmd, x->solver.of, x->meshPreset);
     std::vector<std::string> names;
     std::vector<ObjectiveSpec> objs;
     for (const auto& o : x->objectives) {

@@ -64,6 +64,16 @@ struct OpenFoamOptions {
   std::string foamDir = "/usr/share/openfoam";  // WM_PROJECT_DIR (Debian's package)
 };
 
+// Named mesh settings, for a quick choice of resolution (the individual options still override them):
+//   "default": the validated mesh (background L/2, surface level 3 = L/16, wake level 2, 3 layers; 17-23k
+//              cells for a unit sphere or cube, docs/FLOW.md);
+//   "coarse":  surface level 2 (L/8), wake level 1, 2 layers: 6-8k cells, 8-10 s per k-omega SST run of 300
+//              iterations on one core; Cd within a few per cent of the default mesh on a sphere and a cube.
+// Only the mesh fields (backgroundCells, surfaceLevel, wakeLevel, layers) are set. Throws lm::Error naming
+// the known presets for another name.
+void applyMeshPreset(OpenFoamOptions& opt, const std::string& name);
+std::vector<std::string> meshPresetNames();
+
 // What the case is built from: the body's bounds and the numbers derived from them.
 struct CasePlan {
   BBox body, domain;

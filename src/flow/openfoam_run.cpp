@@ -396,7 +396,32 @@ OpenFoamDragEvaluator::OpenFoamDragEvaluator(OpenFoamOptions opt) : opt_(std::mo
 std::string OpenFoamDragEvaluator::name() const {
   char re[32];
   std::snprintf(re, sizeof re, "%g", opt_.re);
-  return std::string("openfoam:drag:re=") + re + (opt_.laminar ? ":laminar" : ":kOmegaSST");
+  // The settings that change the number, so a run store refuses to mix meshes or solver settings.
+  char rest[160];
+  std::snprintf(rest, sizeof rest, ":mesh=%g/%d/%d/%d:domain=%g/%g/%g:it=%d", opt_.backgroundCells, opt_.surfaceLevel,
+                opt_.wakeLevel, opt_.layers, opt_.domain.upstream, opt_.domain.downstream, opt_.domain.lateral,
+                opt_.iterations);
+  return std::string("openfoam:drag:re=") + re + (opt_.laminar ? ":laminar" : ":kOmegaSST") + rest;
+}
+
+std::vector<std::string> meshPresetNames() { return {"default", "coarse"}; }
+
+void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
+  const OpenFoamOptions d;
+  opt.backgroundCells = d.backgroundCells;
+  if (name == "default") {
+    opt.surfaceLevel = d.surfaceLevel;
+    opt.wakeLevel = d.wakeLevel;
+    opt.layers = d.layers;
+  } else if (name == "coarse") {
+    opt.surfaceLevel = 2;
+    opt.wakeLevel = 1;
+    opt.layers = 2;
+  } else {
+    std::string list;
+    for (const auto& n : meshPresetNames()) list += (list.empty() ? "" : ", ") + n;
+    throw Error("--mesh", "'" + name + "': unknown mesh preset (known: " + list + ")");
+  }
 }
 
 Evaluation OpenFoamDragEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {

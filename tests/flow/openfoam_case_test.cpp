@@ -69,6 +69,37 @@ TEST(PlanCase, BadInputsAreErrors) {
   EXPECT_THROW(planCase(test::boxMesh({0, 0, 0}, {1, 1, 1}), o), Error);
 }
 
+TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
+  OpenFoamOptions o;
+  o.re = 123;
+  o.iterations = 300;
+  applyMeshPreset(o, "coarse");
+  EXPECT_EQ(o.surfaceLevel, 2);
+  EXPECT_EQ(o.wakeLevel, 1);
+  EXPECT_EQ(o.layers, 2);
+  EXPECT_DOUBLE_EQ(o.backgroundCells, 2);
+  EXPECT_DOUBLE_EQ(o.re, 123);  // physics and solver untouched
+  EXPECT_EQ(o.iterations, 300);
+  const std::string coarse = OpenFoamDragEvaluator(o).name();
+  applyMeshPreset(o, "default");
+  const OpenFoamOptions d;
+  EXPECT_EQ(o.surfaceLevel, d.surfaceLevel);
+  EXPECT_EQ(o.wakeLevel, d.wakeLevel);
+  EXPECT_EQ(o.layers, d.layers);
+  // The evaluator's name carries the mesh, so a run store refuses to mix the two.
+  EXPECT_NE(OpenFoamDragEvaluator(o).name(), coarse);
+  EXPECT_NE(coarse.find("mesh=2/2/1/2"), std::string::npos) << coarse;
+  EXPECT_THROW(applyMeshPreset(o, "fine-ish"), Error);
+  // The coarse surface level is written into snappyHexMeshDict.
+  applyMeshPreset(o, "coarse");
+  const TriMesh b = test::boxMesh({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  const std::string dir = test::tempDir("of_mesh_preset");
+  writeCase(dir, b, o, planCase(b, o));
+  const std::string snappy = test::slurp(dir + "/system/snappyHexMeshDict");
+  EXPECT_NE(snappy.find("level (2 2)"), std::string::npos);
+  EXPECT_NE(snappy.find("nSurfaceLayers 2;"), std::string::npos);
+}
+
 TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
   const std::string dir = test::tempDir("flow_case") + "/case";
   const TriMesh body = test::uvSphere(0.5, {0, 0, 0}, 4000);
