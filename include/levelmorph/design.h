@@ -36,6 +36,10 @@ struct EvalJob {
   std::string stl;      // the shape
   std::string workDir;  // fresh, created by the executor
   uint64_t seed = 0;
+  // The executor job of an earlier optimizer process that the store still had running for this shape (set
+  // on resume). The Slurm executor waits for that job when squeue still lists it, or takes its result.json
+  // when it finished with one, instead of submitting the evaluation again; otherwise it submits anew.
+  std::string previousJobId = {};
 };
 
 // Runs evaluations. submit() returns at once; the future is ready when the evaluation finished. An

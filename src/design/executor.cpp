@@ -185,8 +185,30 @@ class SlurmExecutor final : public Executor {
     t->promise.set_value(e);
   }
 
+  // A job an earlier optimizer process submitted (the store still had it running): wait for it while Slurm
+  // lists it queued or running, take its result when it finished with one. False: submit again.
+  bool reattach(const std::shared_ptr<Task>& t) {
+    const std::string& id = t->job.previousJobId;
+    std::string out;
+    std::map<std::string, slurm::JobState> states;
+    if (run_(opt_.squeue + " -h -o '%i %T' -j " + id, &out) == 0) states = slurm::parseSqueue(out);
+    const auto s = states.find(id);
+    const bool live =
+        s != states.end() && (s->second == slurm::JobState::Queued || s->second == slurm::JobState::Running);
+    std::error_code ec;
+    if (!live && !fs::exists(fs::path(t->job.workDir) / "result.json", ec)) return false;
+    if (t->started) t->started(t->job, id);
+    Live l{t, id, std::chrono::steady_clock::now(), 0};
+    if (live)
+      live_.push_back(l);
+    else
+      finish(l, slurm::JobState::Completed);
+    return true;
+  }
+
   void launch(const std::shared_ptr<Task>& t) {
     try {
+      if (!t->job.previousJobId.empty() && reattach(t)) return;
       prepareDir(t->job.workDir);
       const std::string script = (fs::path(t->job.workDir) / "job.sh").string();
       {

@@ -345,6 +345,9 @@ class Optimizer {
       job.stl = l.stl;
       job.workDir = (fs::path(opt_.runDir) / "evals" / std::to_string(rec.id)).string();
       job.seed = mixSeed(opt_.seed, std::stoull(hash, nullptr, 16));
+      // Pending with a job id: it was running when an earlier process stopped (resetRunning); the executor
+      // may still find that job (Slurm) rather than submitting it again.
+      if (rec.status == ShapeStatus::Pending) job.previousJobId = rec.jobId;
       EvalStore* st = store_.get();
       std::atomic<int64_t>* doneCount = &doneCount_;
       inflight_[rec.id] = ex_.submit(

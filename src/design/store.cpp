@@ -272,8 +272,12 @@ std::vector<ShapeRecord> EvalStore::shapes() const {
 
 void EvalStore::markRunning(int64_t id, const std::string& workDir, const std::string& jobId) {
   std::lock_guard lock(mu_);
-  Stmt q(db_, "UPDATE shapes SET status='running', work_dir=?, job_id=?, started=?, attempts=attempts+1 WHERE id=?");
-  q.bind(1, workDir).bind(2, jobId).bind(3, nowSeconds()).bind(4, id);
+  // Re-attaching to the same executor job (a resumed run waiting for a Slurm job still running) is not a
+  // new attempt.
+  Stmt q(db_,
+         "UPDATE shapes SET status='running', work_dir=?, started=?,"
+         " attempts=attempts+CASE WHEN ?<>'' AND job_id=? THEN 0 ELSE 1 END, job_id=? WHERE id=?");
+  q.bind(1, workDir).bind(2, nowSeconds()).bind(3, jobId).bind(4, jobId).bind(5, jobId).bind(6, id);
   q.step();
 }
 

@@ -182,5 +182,76 @@ TEST(Slurm, ExecutorSubmitsPollsAndReadsResults) {
   EXPECT_NE(ss.str().find("#SBATCH --output=" + (fs::path(dir) / "evals/1/slurm.log").string()), std::string::npos);
 }
 
+// Resuming a run whose Slurm jobs outlived the optimizer: a job still queued or running is waited for, a
+// finished one with a result is read, and only a job that left nothing is submitted again.
+TEST(Slurm, ResumeReattachesToJobsInsteadOfResubmitting) {
+  const std::string dir = test::tempDir("slurm_reattach");
+  const std::string evalScript = (fs::path(dir) / "eval.sh").string();
+  {
+    std::ofstream o(evalScript);
+    o << "#!/bin/sh\nprintf '{\"status\":\"done\",\"objectives\":{\"v\":3}}' > \"$2/result.json\"\n";
+  }
+  std::ofstream((fs::path(dir) / "s.stl").string()) << "x";
+  auto writeResult = [&](int64_t id, double v) {
+    fs::create_directories(fs::path(dir) / "evals" / std::to_string(id));
+    std::ofstream((fs::path(dir) / "evals" / std::to_string(id) / "result.json").string())
+        << "{\"status\":\"done\",\"objectives\":{\"v\":" << v << "}}";
+  };
+  auto fake = std::make_shared<FakeSlurm>();
+  fake->final["77"] = "COMPLETED|0:0";  // 77: still queued (PENDING, RUNNING, then gone), writes v = 1
+  writeResult(1, 1);                   // (its result is there when it leaves squeue)
+  fake->polls["78"] = 5;                // 78: already gone from squeue, its result is there (v = 2)
+  writeResult(2, 2);
+  fake->polls["79"] = 5;                // 79: gone, nothing written (killed): submitted again, v = 3
+  SlurmOptions so;
+  so.command = "sh " + evalScript;
+  so.pollSeconds = 0.01;
+  auto ex = makeSlurmExecutor(so, [fake](const std::string& c, std::string* out) { return fake->run(c, out); });
+  std::mutex mu;
+  std::map<int64_t, std::string> started;
+  std::vector<std::shared_future<Evaluation>> f;
+  const char* previous[] = {"77", "78", "79"};
+  for (int64_t id = 1; id <= 3; ++id) {
+    EvalJob j{id, (fs::path(dir) / "s.stl").string(), (fs::path(dir) / "evals" / std::to_string(id)).string(), 0};
+    j.previousJobId = previous[id - 1];
+    f.push_back(ex->submit(
+        j, [&](const EvalJob& jj, const std::string& jobId) { std::lock_guard l(mu); started[jj.shapeId] = jobId; },
+        {}));
+  }
+  for (int k = 0; k < 3; ++k) {
+    const Evaluation e = f[size_t(k)].get();
+    ASSERT_TRUE(e.ok()) << e.reason;
+    EXPECT_EQ(e.objectives.at("v"), k + 1);
+  }
+  EXPECT_EQ(started.at(1), "77");
+  EXPECT_EQ(started.at(2), "78");
+  EXPECT_EQ(started.at(3), "500");  // the only new submission
+  int sbatch = 0;
+  for (const auto& c : fake->commands) sbatch += c.rfind("sbatch ", 0) == 0;
+  EXPECT_EQ(sbatch, 1);
+}
+
+// Marking a shape running again under the same job id (re-attaching) is not a new attempt.
+TEST(Slurm, ReattachIsNotANewAttempt) {
+  const std::string dir = test::tempDir("slurm_attempts");
+  EvalStore st(dir + "/store.sqlite");
+  Lineage l;
+  l.generation = 1;
+  l.phase = "ga";
+  l.path = "A->B";
+  bool inserted = false;
+  const ShapeRecord r = st.findOrInsert("00000000000000ab", l, &inserted);
+  EXPECT_TRUE(inserted);
+  st.markRunning(r.id, dir + "/evals/1", "77");
+  EXPECT_EQ(st.resetRunning(), 1);
+  EXPECT_EQ(st.get(r.id)->jobId, "77");  // kept, so a resumed run can look for it
+  st.markRunning(r.id, dir + "/evals/1", "77");
+  EXPECT_EQ(st.get(r.id)->attempts, 1);
+  st.resetRunning();
+  st.markRunning(r.id, dir + "/evals/1", "501");
+  EXPECT_EQ(st.get(r.id)->attempts, 2);
+  EXPECT_EQ(st.get(r.id)->jobId, "501");
+}
+
 }  // namespace
 }  // namespace lm
