@@ -25,6 +25,9 @@ function(lm_test_dir dir)
       target_link_libraries(${exe} PRIVATE ${lm_links_${dir}} GTest::gtest_main)
       target_compile_definitions(${exe} PRIVATE LM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                  LM_CLI="$<TARGET_FILE:levelmorph>")
+      if(dir STREQUAL "levelset")  # white-box tests of the engines' internals
+        target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/src/levelset)
+      endif()
       if(dir STREQUAL "cli")
         add_dependencies(${exe} levelmorph)
       endif()

@@ -69,6 +69,8 @@ struct MorphResult {
   int steps = 0;               // PDE steps (0 for the arrival engine)
   double voxelSize = 0;
   std::string note;            // why it did not converge, if it did not
+  // Wall seconds per stage ("rasterise", "solve", "probe", "frames" incl. the sink), for benchmarks.
+  std::vector<std::pair<std::string, double>> seconds;
 };
 
 // Called once per frame, in order, with the frame's grid and its record filled except for the surface

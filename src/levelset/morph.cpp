@@ -2,6 +2,7 @@
 #include "levelmorph/morph.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -15,6 +16,13 @@
 namespace lm {
 
 namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point& start) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = std::chrono::duration<double>(now - start).count();
+  start = now;
+  return s;
+}
 
 void validate(const MorphOptions& opt) {
   if (opt.frames < 2) throw Error("--frames", "need at least 2 frames (the source and the target)");
@@ -69,10 +77,26 @@ std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const std::
   return t;
 }
 
+// The arrival frame at time t with its measures; the frame goes to *out if given.
+FrameRecord measureArrivalFrame(const SdfGrid& ga, TargetField& target, const detail::ArrivalSolution& sol, double t,
+                                SdfGrid* out) {
+  detail::FrameCounts counts;
+  SdfGrid frame = detail::arrivalFrame(ga, target, sol, t, &counts);
+  const double h = ga.voxelSize();
+  FrameRecord rec;
+  rec.symmetricDifference = double(counts.differ) * h * h * h;
+  rec.similarity = counts.weighted * h * h * h;
+  rec.maxDistanceVoxels = detail::crossingDistance(frame, target, detail::crossingBlocks(frame));
+  if (out) *out = std::move(frame);
+  return rec;
+}
+
 MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
                        const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
+  auto clock = std::chrono::steady_clock::now();
   const detail::ArrivalSolution sol = detail::solveArrival(ga, target, region);
+  res.seconds.push_back({"solve", secondsSince(clock)});
   if (report) report("morph", 0.3);
   const double h = ga.voxelSize(), tol = opt.tolerance * h;
   // Converged once the front is within the tolerance of S_B everywhere. Beyond a sample x the front
@@ -110,8 +134,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   // the frame itself and go on by the same exponential law until its surface is within the tolerance.
   double previous = std::numeric_limits<double>::infinity(), previousVolume = previous;
   for (int tries = 0; tries < 8 && res.converged; ++tries) {
-    FrameRecord probe;
-    detail::measureFrame(detail::arrivalFrame(ga, target, sol, tEnd), target, probe);
+    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, nullptr);
     if (probe.maxDistanceVoxels <= opt.tolerance) break;
     // The gap shrinks by e per unit time; where neither it nor the remaining difference shrinks any
     // more, the lattice cannot resolve the target closer (sharp edges, corners): say so and stop.
@@ -132,19 +155,28 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   }
   tEnd = std::min(tEnd, opt.maxTime);
   res.finalTime = tEnd;
+  res.seconds.push_back({"probe", secondsSince(clock)});
   const std::vector<double> ts = opt.frameTimes.empty() ? frameTimes(opt, tEnd, times) : opt.frameTimes;
+  double sinkSeconds = 0;
   for (size_t n = 0; n < ts.size(); ++n) {
     // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;
     // sinks that need a distance field away from it (OpenVDB output, new parents) re-initialise.
-    SdfGrid frame = n == 0 ? ga : detail::arrivalFrame(ga, target, sol, ts[n]);
+    SdfGrid frame = ga;
     FrameRecord rec;
+    if (n == 0)
+      detail::measureFrame(frame, target, rec);
+    else
+      rec = measureArrivalFrame(ga, target, sol, ts[n], &frame);
     rec.index = int(n);
     rec.time = ts[n];
-    detail::measureFrame(frame, target, rec);
+    auto sinkStart = std::chrono::steady_clock::now();
     if (sink) sink(frame, rec);
+    sinkSeconds += secondsSince(sinkStart);
     res.frames.push_back(rec);
     if (report) report("morph", 0.3 + 0.7 * double(n + 1) / double(ts.size()));
   }
+  res.seconds.push_back({"frames", secondsSince(clock) - sinkSeconds});
+  res.seconds.push_back({"sink", sinkSeconds});
   return res;
 }
 
@@ -214,6 +246,7 @@ MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region
 MorphResult morph(const Solid& a, const Solid& b, const MorphOptions& opt, const FrameSink& sink,
                   const ProgressFn& progress) {
   validate(opt);
+  auto clock = std::chrono::steady_clock::now();
   BBox box = a.bounds();
   box.add(b.bounds());
   const SdfGrid lattice = makeLattice(box, opt.lattice);
@@ -225,12 +258,14 @@ MorphResult morph(const Solid& a, const Solid& b, const MorphOptions& opt, const
     region = lattice;
     rasteriseSolid(*opt.region, *region);
   }
+  const double rasterised = secondsSince(clock);
   if (progress) progress("morph", 0.05);
   if (!overlap(ga, target.grid())) noOverlap(a, b);
   MorphResult res = opt.engine == MorphEngine::Arrival
                         ? runArrival(ga, target, region ? &*region : nullptr, opt, sink, progress)
                         : runPde(ga, target, region ? &*region : nullptr, opt, sink, progress);
   res.voxelSize = ga.voxelSize();
+  res.seconds.insert(res.seconds.begin(), {"rasterise", rasterised});
   return res;
 }
 

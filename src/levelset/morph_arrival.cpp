@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
 
+#include "bucket_queue.h"
 #include "levelmorph/block_halo.h"
 
 namespace lm::detail {
@@ -99,6 +99,48 @@ struct FlatLattice {
 };
 
 
+// Fast marching of the samples of class k, seeded where u (= e^{-T}, in sol.time) is positive, in order
+// of arrival. The bucket width is the least time the front needs to cross one sample at the class's
+// highest speed (|grad T| >= 1 / (F sqrt 3) for the Godunov update in three axes), so a sample's
+// update hardly ever depends on another of its bucket. Reads and writes only samples of class k.
+void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& done, uint8_t k, double h) {
+  auto U = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
+  auto cls = [&](int64_t id) { return sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)]; };
+  auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id / kBlockVoxels)][id % kBlockVoxels])) / h; };
+  const int64_t count = int64_t(sol.time.size()) * kBlockVoxels;
+  double fastest = 0;
+  for (int64_t id = 0; id < count; ++id)
+    if (cls(id) == k) fastest = std::max(fastest, speed(id));
+  if (fastest == 0) return;
+  BucketQueue queue(std::log1p(1 / (fastest * std::sqrt(3.0))));
+  for (int64_t id = 0; id < count; ++id)
+    if (cls(id) == k && U(id) > 0) queue.push(id, -std::log(double(U(id))));
+  int64_t id;
+  while (queue.pop(id)) {
+    if (done[size_t(id)]) continue;  // an earlier entry of this sample was accepted
+    done[size_t(id)] = 1;
+    for (int dir = 0; dir < 6; ++dir) {
+      const int64_t nid = flat.step(id, dir);
+      if (nid < 0 || cls(nid) != k || done[size_t(nid)]) continue;
+      // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
+      double u[3];
+      for (int ax = 0; ax < 3; ++ax) {
+        u[ax] = 0;
+        for (int side = 0; side < 2; ++side) {
+          const int64_t q = flat.step(nid, 2 * ax + side);
+          if (q >= 0 && cls(q) == k && done[size_t(q)]) u[ax] = std::max(u[ax], double(U(q)));
+        }
+      }
+      const double un = solveU(u, speed(nid));
+      if (float(un) > U(nid)) {
+        U(nid) = float(un);
+        queue.push(nid, -std::log(un));
+      }
+    }
+  }
+}
+
+
 }  // namespace
 
 ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
@@ -139,95 +181,156 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
         }
   }
 
-  // Fast marching in order of arrival, in U = e^{-T} (largest U first); ties broken by sample id, so
-  // the order is deterministic. Samples are ids blockIndex * 512 + local; `step` moves to a 6-neighbour
-  // through a precomputed table of neighbouring solved blocks.
+  // Fast marching in order of arrival, in U = e^{-T}, with the times held in sol.time (as U while
+  // marching). The growing and the shrinking samples never meet (the front does not cross S_B), so the
+  // two classes march independently, in parallel. Each march is sequential and pops in a fixed order,
+  // so the result does not depend on the thread count.
   const FlatLattice flat(a, sol, target);
-  std::vector<double> U(nb * kBlockVoxels, 0.0);
-  std::vector<uint8_t> done(nb * kBlockVoxels, 0);
-  auto cls = [&](int64_t id) { return sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)]; };
-  struct Entry {
-    double u;
-    int64_t id;
-    bool operator<(const Entry& o) const { return u != o.u ? u < o.u : id > o.id; }
-  };
-  std::priority_queue<Entry> heap;
-  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id) {
-    if (cls(id) == kGrows || cls(id) == kShrinks) ++sol.changing;
-    const float t0 = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
-    if (t0 < kInf) {
-      U[size_t(id)] = std::exp(-double(t0));
-      heap.push({U[size_t(id)], id});
+  const int64_t count = int64_t(nb) * kBlockVoxels;
+  std::vector<uint8_t> done(size_t(count), 0);
+  for (int64_t id = 0; id < count; ++id) {
+    float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
+    v = v < kInf ? std::exp(-v) : 0.0f;
+  }
+  const uint8_t classes[2] = {kGrows, kShrinks};
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int c = 0; c < 2; ++c) march(flat, sol, done, classes[c], h);
+  for (int64_t id = 0; id < count; ++id) {
+    float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
+    const uint8_t k = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
+    if (k == kGrows || k == kShrinks) {
+      ++sol.changing;
+      if (!(v > 0)) ++sol.unreachable;
     }
+    v = v > 0 ? -std::log(v) : kInf;
   }
-  while (!heap.empty()) {
-    const Entry e = heap.top();
-    heap.pop();
-    if (done[size_t(e.id)] || e.u < U[size_t(e.id)]) continue;
-    done[size_t(e.id)] = 1;
-    const uint8_t k = cls(e.id);
-    for (int dir = 0; dir < 6; ++dir) {
-      const int64_t nid = flat.step(e.id, dir);
-      if (nid < 0 || done[size_t(nid)] || cls(nid) != k) continue;
-      // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
-      double u[3];
-      for (int ax = 0; ax < 3; ++ax) {
-        u[ax] = 0;
-        for (int side = 0; side < 2; ++side) {
-          const int64_t q = flat.step(nid, 2 * ax + side);
-          if (q >= 0 && done[size_t(q)] && cls(q) == k) u[ax] = std::max(u[ax], U[size_t(q)]);
-        }
-      }
-      const double speed = std::fabs(double(flat.fb[size_t(nid / kBlockVoxels)][nid % kBlockVoxels])) / h;
-      const double un = solveU(u, speed);
-      if (un > U[size_t(nid)]) {
-        U[size_t(nid)] = un;
-        heap.push({un, nid});
-      }
-    }
-  }
-  for (int64_t id = 0; id < int64_t(nb * kBlockVoxels); ++id) {
-    const double u = U[size_t(id)];
-    sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels] = u > 0 ? float(-std::log(u)) : kInf;
-    if ((cls(id) == kGrows || cls(id) == kShrinks) && !(u > 0)) ++sol.unreachable;
-  }
+  cutBlocks(a, target, sol);
   return sol;
 }
 
-SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t) {
-  SdfGrid f = a;
-  std::vector<int64_t> leaves = sol.blocks;
-  for (size_t s = 0; s < a.leafCount(); ++s) leaves.push_back(a.leafLinear(int32_t(s)));
-  std::sort(leaves.begin(), leaves.end());
-  leaves.erase(std::unique(leaves.begin(), leaves.end()), leaves.end());
-  f.setLeaves(leaves);
-  const float bg = f.background();
+namespace {
+
+// The value of sample s of block n in the frame at time t, given A's value there.
+float frameValue(uint8_t k, float T, float vA, float fb, double t, float bg) {
+  if (k == kFixed) {
+    // A n B <= frame <= A u B, so where A and B agree the frame's distance is bounded by theirs:
+    // take the union's distance outside and the intersection's inside. Next to S_B this is what
+    // lets the frame's surface close onto the target instead of staying pinned to S_A's values.
+    return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
+  }
+  if (k == kFrozen || T == kInf) return vA;  // keeps A's value
+  // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
+  // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
+  // from the front at time t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
+  const double togo = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb));
+  return float(std::clamp(k == kGrows ? togo : -togo, -double(bg), double(bg)));
+}
+
+// When the whole block is a tile (every value at +bg or at -bg) and its samples on each side of S_B,
+// from the closed forms of frameValue: a growing sample sits at +bg until T - ln(1 + bg/F) and at -bg
+// from T - ln(1 - bg/F) on (F = |f_B| > bg); a shrinking one the other way round. The windows are
+// shrunk by a margin so rounding can only make a block be computed that then compacts to the tile.
+BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float* T, const float* fb) {
+  constexpr float kMargin = 1e-4f;
+  const float bg = a.background();
+  BlockCut c;
+  bool canOut = true, canIn = true;
+  const int32_t slot = a.slot(b);
+  for (int s = 0; s < kBlockVoxels; ++s) {
+    const double f = std::fabs(double(fb[s]));
+    if (fb[s] < 0) {
+      ++c.inB;
+      c.wInB += f;
+    } else {
+      ++c.outB;
+      c.wOutB += f;
+    }
+    const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
+    if (cls[s] == kFixed || cls[s] == kFrozen || T[s] == kInf) {
+      const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, bg);
+      canOut &= v >= bg;
+      canIn &= v <= -bg;
+      continue;
+    }
+    const float before = float(double(T[s]) - std::log1p(bg / f)) - kMargin;
+    const float after = f > bg ? float(double(T[s]) - std::log1p(-bg / f)) + kMargin : kInf;
+    if (cls[s] == kGrows) {
+      c.outHi = std::min(c.outHi, before);
+      c.inLo = std::max(c.inLo, after);
+    } else {
+      c.inHi = std::min(c.inHi, before);
+      c.outLo = std::max(c.outLo, after);
+    }
+  }
+  if (!canOut) c.outLo = kInf;
+  if (!canIn) c.inLo = kInf;
+  return c;
+}
+
+}  // namespace
+
+void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol) {
+  sol.cut.resize(sol.blocks.size());
 #pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < int64_t(sol.blocks.size()); ++n) {
+  for (int64_t n = 0; n < int64_t(sol.blocks.size()); ++n)
+    sol.cut[size_t(n)] = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), sol.cls[size_t(n)].data(),
+                               sol.time[size_t(n)].v, target.block(sol.blocks[size_t(n)]));
+}
+
+SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
+                     FrameCounts* counts) {
+  // Per solved block: 1 outside tile, 2 inside tile, 0 computed.
+  const size_t nb = sol.blocks.size();
+  std::vector<uint8_t> tile(nb, 0);
+  for (size_t n = 0; n < nb; ++n) {
+    const BlockCut& c = sol.cut[n];
+    tile[n] = c.outLo <= t && t <= c.outHi ? 1 : (c.inLo <= t && t <= c.inHi ? 2 : 0);
+  }
+  std::vector<int64_t> leaves;
+  for (size_t s = 0; s < a.leafCount(); ++s)
+    if (sol.index[size_t(a.leafLinear(int32_t(s)))] < 0) leaves.push_back(a.leafLinear(int32_t(s)));
+  for (size_t n = 0; n < nb; ++n)
+    if (tile[n] == 0) leaves.push_back(sol.blocks[n]);
+  std::sort(leaves.begin(), leaves.end());
+  SdfGrid f = a;
+  f.setLeaves(leaves);  // computed blocks start from A's values
+  for (size_t n = 0; n < nb; ++n)
+    if (tile[n] != 0) f.setTile(f.blockCoord(sol.blocks[n]), tile[n] == 2);
+  const float bg = f.background();
+  std::vector<int64_t> differ(nb, 0);
+  std::vector<double> weighted(nb, 0.0);
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int64_t n = 0; n < int64_t(nb); ++n) {
+    const BlockCut& c = sol.cut[size_t(n)];
+    if (tile[size_t(n)] != 0) {  // everything on the tile's side differs from B on the other
+      differ[size_t(n)] = tile[size_t(n)] == 1 ? c.inB : c.outB;
+      weighted[size_t(n)] = tile[size_t(n)] == 1 ? c.wInB : c.wOutB;
+      continue;
+    }
     const int64_t l = sol.blocks[size_t(n)];
     float* v = f.leaf(f.slotLinear(l)).v;
     const float* fb = target.block(l);
+    const uint8_t* k = sol.cls[size_t(n)].data();
+    const float* T = sol.time[size_t(n)].v;
+    int64_t diff = 0;
+    double wsum = 0;
     for (int s = 0; s < kBlockVoxels; ++s) {
-      const uint8_t k = sol.cls[size_t(n)][size_t(s)];
-      const float T = sol.time[size_t(n)].v[s];
-      if (k == kFixed) {
-        // A n B <= frame <= A u B, so where A and B agree the frame's distance is bounded by theirs:
-        // take the union's distance outside and the intersection's inside. Next to S_B this is what
-        // lets the frame's surface close onto the target instead of staying pinned to S_A's values.
-        v[s] = v[s] < 0 ? std::max(v[s], fb[s]) : std::min(v[s], fb[s]);
-        v[s] = std::clamp(v[s], -bg, bg);
-        continue;
-      }
-      if (k == kFrozen || T == kInf) continue;  // keeps A's value
-      // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
-      // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
-      // from the front at time t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
-      const double togo = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb[s]));
-      const double d = k == kGrows ? togo : -togo;
-      v[s] = float(std::clamp(d, -double(bg), double(bg)));
+      v[s] = frameValue(k[s], T[s], v[s], fb[s], t, bg);
+      const bool d = (v[s] < 0) != (fb[s] < 0);
+      diff += d;
+      wsum += d ? std::fabs(double(fb[s])) : 0.0;
+    }
+    differ[size_t(n)] = diff;
+    weighted[size_t(n)] = wsum;
+  }
+  if (counts) {  // summed in block order: the same for any thread count
+    *counts = {};
+    for (size_t n = 0; n < nb; ++n) {
+      counts->differ += differ[n];
+      counts->weighted += weighted[n];
     }
   }
-  f.compact();  // most of the changing region lies beyond the band of this frame
+  f.compact();  // blocks of the changing region beyond this frame's band
   return f;
 }
 

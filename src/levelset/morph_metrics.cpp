@@ -30,9 +30,16 @@ bool tileOnly(const SdfGrid& g, const Coord& b) {
 }
 }  // namespace
 
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
-  const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
-  // The crossings of the frame may reach one sample into a neighbouring block.
+// Blocks whose samples or +x/+y/+z edges can hold a zero crossing of g.
+std::vector<int64_t> crossingBlocks(const SdfGrid& g) {
+  std::vector<int64_t> out;
+  for (int64_t l = 0; l < int64_t(g.blockCount()); ++l)
+    if (!tileOnly(g, g.blockCoord(l))) out.push_back(l);
+  return out;
+}
+
+double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks) {
+  // The crossings on a block's +x/+y/+z edges reach one sample into the next block.
   std::vector<int64_t> need = blocks;
   const Coord nb = frame.blockDims();
   for (int64_t l : blocks) {
@@ -47,40 +54,18 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
   need.erase(std::unique(need.begin(), need.end()), need.end());
   target.ensure(need);
   const double h = frame.voxelSize();
-  // Per-block partial results, summed in block order afterwards: the report is then identical for any
-  // thread count.
-  std::vector<int64_t> differ(blocks.size(), 0);
-  std::vector<double> weighted(blocks.size(), 0.0), worst(blocks.size(), 0.0);
   const Coord dims = frame.voxelDims();
+  std::vector<double> worst(blocks.size(), 0.0);  // per block, reduced in order: thread-count independent
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(blocks.size()); ++n) {
     const Coord b = frame.blockCoord(blocks[size_t(n)]);
+    if (tileOnly(frame, b)) continue;
     const float* fb = target.block(blocks[size_t(n)]);
-    if (tileOnly(frame, b)) {  // no crossing can touch this block's +x/+y/+z edges: count signs only
-      const bool in = frame.slot(b) == SdfGrid::kInsideTile;
-      int64_t diff = 0;
-      double wsum = 0;
-      for (int l = 0; l < kBlockVoxels; ++l) {
-        const bool d = in != (fb[l] < 0);
-        diff += d;
-        wsum += d ? std::fabs(double(fb[l])) : 0.0;
-      }
-      differ[size_t(n)] = diff;
-      weighted[size_t(n)] = wsum;
-      continue;
-    }
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
     gatherHalo<1>(frame, b, [&](int32_t t) { return frame.leaf(t).v; }, frame.background(), -frame.background(), p);
-    int64_t diff = 0;
-    double wsum = 0, far = 0;
-    for (int l = 0; l < kBlockVoxels; ++l) {
-      const float v = p[padIndex<1>(l & 7, (l >> 3) & 7, l >> 6)];
-      const bool d = (v < 0) != (fb[l] < 0);
-      diff += d;
-      wsum += d ? std::fabs(double(fb[l])) : 0.0;
-    }
     // Zero crossings on the +x, +y, +z lattice edges of each sample (the marching-cubes vertices).
     const int step[3] = {1, kPadded<1>, kPadded<1> * kPadded<1>};
+    double far = 0;
     for (int z = 0; z < kBlockDim; ++z)
       for (int y = 0; y < kBlockDim; ++y)
         for (int x = 0; x < kBlockDim; ++x) {
@@ -97,20 +82,47 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
             far = std::max(far, std::fabs(fx) / h);
           }
         }
-    differ[size_t(n)] = diff;
-    weighted[size_t(n)] = wsum;
     worst[size_t(n)] = far;
   }
+  double far = 0;
+  for (double w : worst) far = std::max(far, w);
+  return far;
+}
+
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
+  const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
+  target.ensure(blocks);
+  // Per-block partial results, summed in block order afterwards: the report is then identical for any
+  // thread count.
+  std::vector<int64_t> differ(blocks.size(), 0);
+  std::vector<double> weighted(blocks.size(), 0.0);
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < int64_t(blocks.size()); ++n) {
+    const int32_t slot = frame.slotLinear(blocks[size_t(n)]);
+    const float* fb = target.block(blocks[size_t(n)]);
+    const float* v = slot >= 0 ? frame.leaf(slot).v : nullptr;
+    const bool tileInside = slot == SdfGrid::kInsideTile;
+    int64_t diff = 0;
+    double wsum = 0;
+    for (int l = 0; l < kBlockVoxels; ++l) {
+      const bool in = v ? v[l] < 0 : tileInside;
+      const bool d = in != (fb[l] < 0);
+      diff += d;
+      wsum += d ? std::fabs(double(fb[l])) : 0.0;
+    }
+    differ[size_t(n)] = diff;
+    weighted[size_t(n)] = wsum;
+  }
   int64_t count = 0;
-  double sum = 0, far = 0;
+  double sum = 0;
   for (size_t n = 0; n < blocks.size(); ++n) {
     count += differ[n];
     sum += weighted[n];
-    far = std::max(far, worst[n]);
   }
+  const double h = frame.voxelSize();
   rec.symmetricDifference = double(count) * h * h * h;
   rec.similarity = sum * h * h * h;
-  rec.maxDistanceVoxels = far;
+  rec.maxDistanceVoxels = crossingDistance(frame, target, crossingBlocks(frame));
 }
 
 }  // namespace lm::detail

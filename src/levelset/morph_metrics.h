@@ -10,6 +10,13 @@ namespace lm::detail {
 // over the zero crossings of the frame on lattice edges, which are the marching-cubes vertices).
 void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record);
 
+// Max |f_B| over the zero crossings of `frame` on lattice edges that start in `blocks`, in voxels.
+double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks);
+
+// Blocks whose samples or +x/+y/+z lattice edges can hold a zero crossing (leaves, and tiles next to a
+// leaf or a tile of the other sign).
+std::vector<int64_t> crossingBlocks(const SdfGrid& g);
+
 // Blocks where frame and target may differ (leaves of either, or tiles of different sign).
 std::vector<int64_t> differingBlocks(const SdfGrid& frame, const SdfGrid& target);
 

@@ -40,6 +40,7 @@ nlohmann::json summary(const MorphResult& r, const MorphOptions& opt, const Morp
   j["final_time"] = r.finalTime;
   j["steps"] = r.steps;
   if (!r.note.empty()) j["note"] = r.note;
+  for (const auto& [stage, sec] : r.seconds) j["seconds"][stage] = sec;
   j["frames"] = nlohmann::json::array();
   for (const FrameRecord& f : r.frames)
     j["frames"].push_back({{"index", f.index},

@@ -1,0 +1,65 @@
+// White-box test of the arrival engine's frame cut: blocks taken as whole tiles without visiting their
+// samples must hold exactly what the per-sample formula gives, and the frame's counts must equal a
+// brute-force count of the samples that differ from the target.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "levelmorph/rasterise.h"
+#include "morph_arrival.h"
+
+namespace lm::detail {
+namespace {
+
+// The frame formula, written out again independently of arrivalFrame (docs/ALGORITHMS.md).
+float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
+  if (k == kFixed) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
+  if (k == kFrozen || std::isinf(T)) return vA;
+  const double gap = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb));
+  return float(std::clamp(k == kGrows ? gap : -gap, -double(bg), double(bg)));
+}
+
+// Thick growing and shrinking regions, so that many blocks are whole tiles for some frames.
+void checkFrames(const Solid& a, const Solid& b) {
+  BBox box = a.bounds();
+  box.add(b.bounds());
+  LatticeOptions lo;
+  lo.resolution = 48;
+  const SdfGrid lattice = makeLattice(box, lo);
+  SdfGrid ga = lattice;
+  rasteriseSolid(a, ga);
+  TargetField target(b, lattice);
+  const ArrivalSolution sol = solveArrival(ga, target, nullptr);
+  const float bg = ga.background();
+  int tiled = 0;
+  for (double t = 0; t < 8; t += 0.3) {  // dense, so that some block's tile window opens or closes near a frame
+    FrameCounts counts;
+    const SdfGrid f = arrivalFrame(ga, target, sol, t, &counts);
+    int64_t differ = 0;
+    double weighted = 0;
+    for (size_t n = 0; n < sol.blocks.size(); ++n) {
+      const Coord bc = ga.blockCoord(sol.blocks[n]);
+      const float* fb = target.block(sol.blocks[n]);
+      tiled += f.slot(bc) < 0 && target.grid().slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
+      for (int s = 0; s < kBlockVoxels; ++s) {
+        const Coord g{bc.i * kBlockDim + (s & 7), bc.j * kBlockDim + ((s >> 3) & 7), bc.k * kBlockDim + (s >> 6)};
+        const float want = expected(sol.cls[n][size_t(s)], sol.time[n].v[s], ga.value(g), fb[s], t, bg);
+        // Exact: a tile must stand for values that are all at the clamp, a leaf holds the formula.
+        ASSERT_EQ(f.value(g), want) << "t=" << t << " block " << sol.blocks[n] << " sample " << s;
+        const bool d = (want < 0) != (fb[s] < 0);
+        differ += d;
+        weighted += d ? std::fabs(double(fb[s])) : 0.0;
+      }
+    }
+    EXPECT_EQ(counts.differ, differ) << "t=" << t;
+    EXPECT_NEAR(counts.weighted, weighted, 1e-9 * weighted) << "t=" << t;  // summation order only
+  }
+  EXPECT_GT(tiled, 0);  // the test exercised the tile windows
+}
+
+TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) { checkFrames(Solid::sphere(0.15), Solid::cube(0.8)); }
+
+TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) { checkFrames(Solid::sphere(0.5), Solid::cube(0.25)); }
+
+}  // namespace
+}  // namespace lm::detail
