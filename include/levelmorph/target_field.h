@@ -35,6 +35,8 @@ class TargetField {
   // The 512 values of an ensure()d block, or nullptr.
   const float* block(int64_t linear) const { return cache_[size_t(linear)] ? cache_[size_t(linear)]->v : nullptr; }
   size_t cachedBlocks() const;
+  // max |f_B| over an ensure()d block (a bound for pruning searches).
+  float blockMaxAbs(int64_t linear) const { return maxAbs_[size_t(linear)]; }
 
  private:
   void computeBlock(int64_t linear, float* out) const;
@@ -43,6 +45,7 @@ class TargetField {
   SdfGrid grid_;
   TriangleBvh bvh_;  // meshes only
   std::vector<std::unique_ptr<Block>> cache_;
+  std::vector<float> maxAbs_;  // per block, once cached
 };
 
 }  // namespace lm

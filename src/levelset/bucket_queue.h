@@ -17,10 +17,14 @@ class BucketQueue {
  public:
   explicit BucketQueue(double width) : inv_(1 / width), ring_(kRing) {}
 
+  // The bucket of time t: a sample already queued at t0 need not be queued again at t < t0 while
+  // bucket(t) == bucket(t0), since its entry is popped in that bucket anyway.
+  double bucket(double t) const { return std::floor(t * inv_); }
+
   // Queues `id` at time t (t >= the time of the last pop, up to rounding: earlier times join the
   // current bucket).
   void push(int64_t id, double t) {
-    const double b = std::floor(t * inv_);
+    const double b = bucket(t);
     const int64_t bucket = b < double(cursor_) ? cursor_ : (b > 4e18 ? int64_t(4e18) : int64_t(b));
     if (bucket - cursor_ >= kRing) {
       overflow_.push({bucket, id});

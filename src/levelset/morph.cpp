@@ -104,13 +104,14 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   // at T(x) + ln(|f_B(x)| / tol); the latest such time over the samples is the end of the morph.
   double tEnd = 0;
   size_t stuck = 0;
-  std::vector<float> times;
+  std::vector<float> times;  // sorted arrival times, for frames in equal steps of |T xor B| only
+  const bool wantTimes = opt.frameTimes.empty() && opt.spacing == FrameSpacing::Volume;
   for (size_t n = 0; n < sol.blocks.size(); ++n) {
     const float* fb = target.block(sol.blocks[n]);
     for (int s = 0; s < kBlockVoxels; ++s) {
       if (sol.cls[n][size_t(s)] != detail::kGrows && sol.cls[n][size_t(s)] != detail::kShrinks) continue;
       const float T = sol.time[n].v[s];
-      times.push_back(T);
+      if (wantTimes) times.push_back(T);
       const double dist = std::fabs(double(fb[s]));
       if (dist < tol) continue;
       if (T == std::numeric_limits<float>::infinity())

@@ -132,9 +132,12 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& 
         }
       }
       const double un = solveU(u, speed(nid));
-      if (float(un) > U(nid)) {
+      const float before = U(nid);
+      if (float(un) > before) {
         U(nid) = float(un);
-        queue.push(nid, -std::log(un));
+        // The pop reads U, so an entry is needed only where the earlier time moves to an earlier bucket.
+        const double t = -std::log(un);
+        if (before == 0 || queue.bucket(t) < queue.bucket(-std::log(double(before)))) queue.push(nid, t);
       }
     }
   }
@@ -286,16 +289,23 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     const BlockCut& c = sol.cut[n];
     tile[n] = c.outLo <= t && t <= c.outHi ? 1 : (c.inLo <= t && t <= c.inHi ? 2 : 0);
   }
+  // Built from A's block table, so that only the frame's own leaves are allocated and written once.
+  SdfGrid f(a.origin(), a.voxelSize(), a.blockDims(), a.bandwidth());
   std::vector<int64_t> leaves;
-  for (size_t s = 0; s < a.leafCount(); ++s)
-    if (sol.index[size_t(a.leafLinear(int32_t(s)))] < 0) leaves.push_back(a.leafLinear(int32_t(s)));
-  for (size_t n = 0; n < nb; ++n)
-    if (tile[n] == 0) leaves.push_back(sol.blocks[n]);
-  std::sort(leaves.begin(), leaves.end());
-  SdfGrid f = a;
-  f.setLeaves(leaves);  // computed blocks start from A's values
-  for (size_t n = 0; n < nb; ++n)
-    if (tile[n] != 0) f.setTile(f.blockCoord(sol.blocks[n]), tile[n] == 2);
+  for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
+    const int32_t n = sol.index[size_t(l)], slot = a.slotLinear(l);
+    const uint8_t kind = n >= 0 ? tile[size_t(n)] : (slot >= 0 ? 0 : (slot == SdfGrid::kInsideTile ? 2 : 1));
+    if (kind == 0)
+      leaves.push_back(l);
+    else if (kind == 2)
+      f.setTile(f.blockCoord(l), true);
+  }
+  f.setLeaves(leaves);
+#pragma omp parallel for schedule(static)
+  for (int64_t s = 0; s < int64_t(leaves.size()); ++s) {  // A's leaves outside the changing region
+    const int32_t from = a.slotLinear(leaves[size_t(s)]);
+    if (from >= 0 && sol.index[size_t(leaves[size_t(s)])] < 0) f.leaf(int32_t(s)) = a.leaf(from);
+  }
   const float bg = f.background();
   std::vector<int64_t> differ(nb, 0);
   std::vector<double> weighted(nb, 0.0);
@@ -309,6 +319,11 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     }
     const int64_t l = sol.blocks[size_t(n)];
     float* v = f.leaf(f.slotLinear(l)).v;
+    const int32_t from = a.slotLinear(l);
+    if (from >= 0)
+      std::copy(a.leaf(from).v, a.leaf(from).v + kBlockVoxels, v);
+    else
+      std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -f.background() : f.background());
     const float* fb = target.block(l);
     const uint8_t* k = sol.cls[size_t(n)].data();
     const float* T = sol.time[size_t(n)].v;

@@ -36,7 +36,8 @@ bool meshOnly(const Solid& s) {
 }  // namespace
 
 TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
-    : solid_(target), analytic_(target.analytic()), grid_(lattice), cache_(lattice.blockCount()) {
+    : solid_(target), analytic_(target.analytic()), grid_(lattice), cache_(lattice.blockCount()),
+      maxAbs_(lattice.blockCount(), 0.0f) {
   rasteriseSolid(target, grid_);
   if (!analytic_) {
     if (!meshOnly(target))
@@ -88,7 +89,11 @@ void TargetField::ensure(const std::vector<int64_t>& blocks) {
 #pragma omp parallel for schedule(dynamic, 4)
   for (int64_t n = 0; n < int64_t(todo.size()); ++n) {
     fresh[size_t(n)] = std::make_unique<Block>();
-    computeBlock(todo[size_t(n)], fresh[size_t(n)]->v);
+    float* v = fresh[size_t(n)]->v;
+    computeBlock(todo[size_t(n)], v);
+    float m = 0;
+    for (int s = 0; s < kBlockVoxels; ++s) m = std::max(m, std::fabs(v[s]));
+    maxAbs_[size_t(todo[size_t(n)])] = m;
   }
   for (size_t n = 0; n < todo.size(); ++n) cache_[size_t(todo[n])] = std::move(fresh[n]);
 }

@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <omp.h>
 #include <nlohmann/json.hpp>
 
 #include "levelmorph/atomic_file.h"
@@ -104,32 +106,54 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
   fs::remove_all(partial, ec);
   fs::create_directories(partial / "frames", ec);
   if (ec) throw Error(out.dir, "cannot create the output folder: " + ec.message());
+  // While the worker below runs, the frames are cut with one OpenMP thread fewer, so that the two never
+  // compete for a core (a descheduled thread stalls every barrier of the team).
+  const int threads = omp_get_max_threads();
   try {
+    // Each frame's surface is analysed and written by a worker while the next frame is cut (one frame
+    // in flight, so at most two meshes are held); its statistics join the record once it is done.
+    std::vector<std::pair<int, MeshStats>> stats;
+    std::future<std::pair<int, MeshStats>> pending;
+    auto collect = [&] {
+      if (pending.valid()) stats.push_back(pending.get());  // rethrows a failed write
+      omp_set_num_threads(threads);
+    };
     MorphResult res = morph(
         a, b, opt,
         [&](const SdfGrid& frame, FrameRecord& rec) {
-          const TriMesh m = extractSurface(frame);
-          const MeshStats s = analyse(m);
-          rec.volume = s.volume;
-          rec.area = s.area;
-          rec.genus = s.genus;
-          rec.watertight = s.watertight();
+          TriMesh m = extractSurface(frame);
           const fs::path f = partial / "frames";
-          if (out.stl) writeStl((f / frameName(rec.index, "stl")).string(), m);
-          if (out.vtp) writeVtp((f / frameName(rec.index, "vtp")).string(), m);
           if (out.vdb) {
             SdfGrid g = frame;
             reinitialise(g);
             writeVdb((f / frameName(rec.index, "vdb")).string(), g);
           }
+          collect();
+          pending = std::async(std::launch::async, [&out, f, index = rec.index, m = std::move(m)] {
+            const MeshStats s = analyse(m);
+            if (out.stl) writeStl((f / frameName(index, "stl")).string(), m);
+            if (out.vtp) writeVtp((f / frameName(index, "vtp")).string(), m);
+            return std::pair<int, MeshStats>(index, s);
+          });
+          omp_set_num_threads(std::max(1, threads - 1));
         },
         progress);
+    collect();
+    for (const auto& [index, s] : stats)
+      for (FrameRecord& rec : res.frames)
+        if (rec.index == index) {
+          rec.volume = s.volume;
+          rec.area = s.area;
+          rec.genus = s.genus;
+          rec.watertight = s.watertight();
+        }
     writeText((partial / "summary.json").string(), summary(res, opt, out).dump(2) + "\n");
     writeText((partial / "summary.csv").string(), csv(res));
     if (out.vtp) writeText((partial / "morph.pvd").string(), pvd(res));
     publish(partial, dir);
     return res;
   } catch (...) {
+    omp_set_num_threads(threads);
     fs::remove_all(partial, ec);
     throw;
   }
