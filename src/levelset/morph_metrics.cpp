@@ -29,31 +29,97 @@ bool tileOnly(const SdfGrid& g, const Coord& b) {
   }
   return true;
 }
+// One block's samples as a dense pointer, or a tile's constant value.
+struct BlockView {
+  const float* v = nullptr;
+  float tile = 0;
+  bool inDomain = false;
+  float at(int l) const { return v ? v[l] : tile; }
+};
+
+BlockView viewOf(const SdfGrid& g, const Coord& b) {
+  BlockView w;
+  const Coord nb = g.blockDims();
+  if (b.i >= nb.i || b.j >= nb.j || b.k >= nb.k) return w;
+  w.inDomain = true;
+  const int32_t s = g.slot(b);
+  if (s >= 0)
+    w.v = g.leaf(s).v;
+  else
+    w.tile = s == SdfGrid::kInsideTile ? -g.background() : g.background();
+  return w;
+}
+
+// Inside bits (value < 0) of the 8 samples of row (y, z), bit x.
+uint32_t rowMask(const BlockView& w, int y, int z) {
+  if (!w.v) return w.tile < 0 ? 0xFFu : 0u;
+  const float* r = w.v + localIndex(0, y, z);
+  uint32_t m = 0;
+  for (int x = 0; x < kBlockDim; ++x) m |= uint32_t(r[x] < 0) << x;
+  return m;
+}
+
 // Max |f_B| (world units) over the zero crossings on the +x, +y, +z lattice edges of the samples of
-// one block (the marching-cubes vertices), interpolated linearly along the edge.
+// one block (the marching-cubes vertices), interpolated linearly along the edge. Sign changes are found
+// with 8-bit row masks, so only the crossing edges are visited.
 double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, int64_t linear, const Coord& dims) {
   const Coord b = frame.blockCoord(linear);
   if (tileOnly(frame, b)) return 0;
+  const BlockView own = viewOf(frame, b);
+  BlockView next[3];
+  const float* fbNext[3] = {nullptr, nullptr, nullptr};
+  for (int a = 0; a < 3; ++a) {
+    Coord n = b;
+    n[a] += 1;
+    next[a] = viewOf(frame, n);
+    if (next[a].inDomain) fbNext[a] = target.block(frame.blockLinear(n));
+  }
   const float* fb = target.block(linear);
-  float p[kPadded<1> * kPadded<1> * kPadded<1>];
-  gatherHalo<1>(frame, b, [&](int32_t t) { return frame.leaf(t).v; }, frame.background(), -frame.background(), p);
-  const int step[3] = {1, kPadded<1>, kPadded<1> * kPadded<1>};
+  const Coord base{b.i * kBlockDim, b.j * kBlockDim, b.k * kBlockDim};
   double far = 0;
+  // The crossing on the edge from local sample l (value v, f_B fv) to a sample with value w and f_B fw.
+  auto cross = [&](float v, float w, float fv, float fw) {
+    const double theta = double(v) / (double(v) - double(w));
+    far = std::max(far, std::fabs((1 - theta) * fv + theta * fw));
+  };
+  // Whether the sample one step along axis a from local coordinate c lies in the domain.
+  auto inside = [&](int a, int c) { return base[a] + c + 1 < dims[a]; };
+  uint32_t rows[kBlockDim][kBlockDim];  // [z][y]
   for (int z = 0; z < kBlockDim; ++z)
-    for (int y = 0; y < kBlockDim; ++y)
-      for (int x = 0; x < kBlockDim; ++x) {
-        const int c = padIndex<1>(x, y, z);
-        const float v = p[c];
-        for (int a = 0; a < 3; ++a) {
-          const float w = p[c + step[a]];
-          if ((v < 0) == (w < 0)) continue;
-          Coord d{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
-          d[a] += 1;
-          if (d[a] >= dims[a]) continue;
-          const double theta = double(v) / (double(v) - double(w));
-          far = std::max(far, std::fabs((1 - theta) * fb[localIndex(x, y, z)] + theta * target.at(d)));
-        }
+    for (int y = 0; y < kBlockDim; ++y) rows[z][y] = rowMask(own, y, z);
+  for (int z = 0; z < kBlockDim; ++z)
+    for (int y = 0; y < kBlockDim; ++y) {
+      const uint32_t m = rows[z][y];
+      // x edges: within the row, then into the +x block.
+      uint32_t xs = (m ^ (m >> 1)) & 0x7Fu;
+      if (next[0].inDomain && inside(0, kBlockDim - 1) && (((m >> 7) ^ rowMask(next[0], y, z)) & 1u)) xs |= 0x80u;
+      // y edges: to the next row, or to the +y block's first row.
+      const uint32_t my = y + 1 < kBlockDim ? rows[z][y + 1] : (next[1].inDomain ? rowMask(next[1], 0, z) : m);
+      const uint32_t ys = y + 1 < kBlockDim || inside(1, y) ? m ^ my : 0u;
+      const uint32_t mz = z + 1 < kBlockDim ? rows[z + 1][y] : (next[2].inDomain ? rowMask(next[2], y, 0) : m);
+      const uint32_t zs = z + 1 < kBlockDim || inside(2, z) ? m ^ mz : 0u;
+      for (uint32_t bits = xs; bits; bits &= bits - 1) {
+        const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
+        if (x + 1 < kBlockDim)
+          cross(own.at(l), own.at(l + 1), fb[l], fb[l + 1]);
+        else
+          cross(own.at(l), next[0].at(localIndex(0, y, z)), fb[l], fbNext[0][localIndex(0, y, z)]);
       }
+      for (uint32_t bits = ys; bits; bits &= bits - 1) {
+        const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
+        if (y + 1 < kBlockDim)
+          cross(own.at(l), own.at(l + kBlockDim), fb[l], fb[l + kBlockDim]);
+        else
+          cross(own.at(l), next[1].at(localIndex(x, 0, z)), fb[l], fbNext[1][localIndex(x, 0, z)]);
+      }
+      for (uint32_t bits = zs; bits; bits &= bits - 1) {
+        const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
+        if (z + 1 < kBlockDim)
+          cross(own.at(l), own.at(l + kBlockDim * kBlockDim), fb[l], fb[l + kBlockDim * kBlockDim]);
+        else
+          cross(own.at(l), next[2].at(localIndex(x, y, 0)), fb[l], fbNext[2][localIndex(x, y, 0)]);
+      }
+    }
   return far;
 }
 
