@@ -7,6 +7,7 @@
 #include <bit>
 #include <charconv>
 #include <cstring>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -102,33 +103,35 @@ void writeOccupancy(std::ostream& out, const SdfGrid& g) {
 void writeVtp(const std::string& path, const TriMesh& mesh) {
   io::checkMeshForWrite(path, mesh);
   const uint64_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
-  const uint64_t pointBytes = nv * 3 * sizeof(float), idBytes = nt * 3 * sizeof(int64_t), offBytes = nt * sizeof(int64_t);
+  // Int32 cell arrays (ParaView reads either width): half the bytes of Int64 for any mesh under 2^31
+  // indices, which marching cubes never comes near.
+  if (3 * nt > uint64_t(std::numeric_limits<int32_t>::max()))
+    throw Error(path, "cannot write: more than 2^31 triangle corners for a .vtp");
+  const uint64_t pointBytes = nv * 3 * sizeof(float), idBytes = nt * 3 * sizeof(int32_t), offBytes = nt * sizeof(int32_t);
   const uint64_t connOffset = 8 + pointBytes, offOffset = connOffset + 8 + idBytes;
   std::string xml = std::string(kFileHead) + "PolyData" + kFileAttrs + "  <PolyData>\n" +
                     "    <Piece NumberOfPoints=\"" + std::to_string(nv) +
                     "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" +
                     std::to_string(nt) + "\">\n      <Points>\n" +
                     appendedArray("        ", "Float32", "Points", 3, 0) + "      </Points>\n      <Polys>\n" +
-                    appendedArray("        ", "Int64", "connectivity", 1, connOffset) +
-                    appendedArray("        ", "Int64", "offsets", 1, offOffset) +
+                    appendedArray("        ", "Int32", "connectivity", 1, connOffset) +
+                    appendedArray("        ", "Int32", "offsets", 1, offOffset) +
                     "      </Polys>\n    </Piece>\n  </PolyData>\n" + kAppendedHead;
   writeStreamAtomically(path, [&](std::ostream& out) {
     out << xml;
+    // Whole arrays per stream call: a call per vertex or cell costs more than the data.
+    std::vector<float> points(3 * nv);
+    for (size_t v = 0; v < nv; ++v)
+      for (int k = 0; k < 3; ++k) points[3 * v + size_t(k)] = float(mesh.vertices[v][k]);
     writeCount(out, pointBytes);
-    for (const Vec3& v : mesh.vertices) {
-      const float p[3] = {float(v.x), float(v.y), float(v.z)};
-      writeBytes(out, p, sizeof p);
-    }
+    writeBytes(out, points.data(), pointBytes);
+    static_assert(sizeof(mesh.triangles[0]) == 3 * sizeof(int32_t));
     writeCount(out, idBytes);
-    for (const auto& t : mesh.triangles) {
-      const int64_t ids[3] = {t[0], t[1], t[2]};
-      writeBytes(out, ids, sizeof ids);
-    }
+    writeBytes(out, mesh.triangles.data(), idBytes);
+    std::vector<int32_t> offsets(nt);
+    for (size_t n = 0; n < nt; ++n) offsets[n] = int32_t(3 * (n + 1));  // the end of each cell in connectivity
     writeCount(out, offBytes);
-    for (uint64_t n = 1; n <= nt; ++n) {
-      const int64_t end = int64_t(3 * n);  // offsets are the end of each cell in connectivity
-      writeBytes(out, &end, sizeof end);
-    }
+    writeBytes(out, offsets.data(), offBytes);
     out << kAppendedTail;
   });
 }

@@ -91,13 +91,13 @@ TEST(Vtk, PolyDataHeaderAndPayload) {
   EXPECT_EQ(f.attr("Piece", "NumberOfPoints"), "8");
   EXPECT_EQ(f.attr("Piece", "NumberOfPolys"), "12");
   EXPECT_EQ(f.attr("AppendedData", "encoding"), "raw");
-  expectContiguous(f, {{"Points", 8 * 3 * 4}, {"connectivity", 12 * 3 * 8}, {"offsets", 12 * 8}});
+  expectContiguous(f, {{"Points", 8 * 3 * 4}, {"connectivity", 12 * 3 * 4}, {"offsets", 12 * 4}});
   // Exact: the box corners are representable in float32.
   for (size_t v = 0; v < 8; ++v)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(f.at<float>(f.offset("Points"), v * 3 + k), float(box.vertices[v][k]));
   for (size_t t = 0; t < 12; ++t) {
-    for (int c = 0; c < 3; ++c) EXPECT_EQ(f.at<int64_t>(f.offset("connectivity"), t * 3 + c), box.triangles[t][c]);
-    EXPECT_EQ(f.at<int64_t>(f.offset("offsets"), t), int64_t(3 * (t + 1)));
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(f.at<int32_t>(f.offset("connectivity"), t * 3 + c), box.triangles[t][c]);
+    EXPECT_EQ(f.at<int32_t>(f.offset("offsets"), t), int32_t(3 * (t + 1)));
   }
 }
 
