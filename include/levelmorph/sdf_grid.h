@@ -18,6 +18,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include "levelmorph/vec.h"
@@ -39,6 +41,29 @@ enum class Occupancy : uint8_t { Vacant, Occupied, Cut };
 struct Block {
   float v[kBlockVoxels];
 };
+
+// An allocator whose value-less construct() leaves the object default-initialised, i.e. a Block's
+// samples unwritten: leaf arrays are always filled right after they are sized, and zeroing hundreds of
+// megabytes first is pure cost (and page faults).
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  UninitialisedAllocator() = default;
+  template <class U>
+  UninitialisedAllocator(const UninitialisedAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using LeafArray = std::vector<Block, UninitialisedAllocator<Block>>;
 
 // Installed physical memory, in bytes (0 when unknown).
 size_t physicalMemoryBytes();
@@ -120,7 +145,7 @@ class SdfGrid {
   float background_ = kDefaultBandwidth;
   Coord blocks_{0, 0, 0};
   std::vector<int32_t> top_;        // [blockCount] slot or tile code
-  std::vector<Block> leaves_;       // [leafCount]
+  LeafArray leaves_;                // [leafCount]
   std::vector<int64_t> leafLinear_; // [leafCount] block linear index of each leaf, ascending
 };
 

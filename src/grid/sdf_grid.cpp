@@ -21,8 +21,8 @@ namespace {
 constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
 
 // A leaf array of n blocks (zero-filled; the caller overwrites every block).
-std::vector<Block> newLeafArray(size_t n) {
-  std::vector<Block> v;
+LeafArray newLeafArray(size_t n) {
+  LeafArray v;
   v.reserve(n);
   adviseHugePages(v.data(), n * sizeof(Block));
   v.resize(n);
@@ -123,7 +123,7 @@ void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
   for (size_t n = 1; n < linear.size(); ++n)
     if (linear[n] <= linear[n - 1]) throw Error("SdfGrid::setLeaves", "block list must be sorted and unique");
   const int64_t count = int64_t(linear.size());
-  std::vector<Block> leaves = newLeafArray(linear.size());
+  LeafArray leaves = newLeafArray(linear.size());
   const float bg = background_;
 #pragma omp parallel for schedule(static) if (count > kParallelLeaves)
   for (int64_t n = 0; n < count; ++n) {
@@ -181,7 +181,7 @@ void SdfGrid::compact() {
   leaves_.resize(w);
   leafLinear_.resize(w);
   if (leaves_.capacity() - w > w / 8 + 16) {  // give back a large share of dropped leaves
-    std::vector<Block> fit = newLeafArray(w);
+    LeafArray fit = newLeafArray(w);
     std::memcpy(static_cast<void*>(fit.data()), leaves_.data(), w * sizeof(Block));
     leaves_ = std::move(fit);
     leafLinear_.shrink_to_fit();
