@@ -5,7 +5,7 @@ LevelSetMorphing on the same case run by bench_morph_openvdb in this same script
 without any frame written, so the ratio understates our lead).
 
 Prints medians over the repetitions of wall and CPU seconds, peak RSS, files written and our stage
-times (summary.json "seconds"); then time(N) growth exponents and the ratios to OpenVDB.
+times (timing.json); then time(N) growth exponents and the ratios to OpenVDB.
 
 usage: bench/morph_frames.py [--build DIR] [--sizes 100,200,400] [--reps 3] [--openvdb 100,200 | --openvdb none]
 """
@@ -42,8 +42,9 @@ def ours(lm, n, reps, work):
         shutil.rmtree(out, ignore_errors=True)
         wall, cpu, rss, _ = run_child([lm, "morph", "sphere:r=0.5", "box:size=0.8", "--res", str(n), "-q", "-o", out])
         summary = json.load(open(os.path.join(out, "summary.json")))
+        stages = json.load(open(os.path.join(out, "timing.json")))
         size = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(out) for f in fs)
-        rows.append({"wall": wall, "cpu": cpu, "rss": rss, "mb": size / 2**20, "stages": summary["seconds"],
+        rows.append({"wall": wall, "cpu": cpu, "rss": rss, "mb": size / 2**20, "stages": stages,
                      "frames": len(summary["frames"]), "dist": summary["frames"][-1]["max_distance_to_target_voxels"]})
         shutil.rmtree(out, ignore_errors=True)
     med = {k: statistics.median(r[k] for r in rows) for k in ("wall", "cpu", "rss", "mb", "dist")}

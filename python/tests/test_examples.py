@@ -41,6 +41,8 @@ def test_lua_and_python_write_identical_frames(source, cli, tmp_path):
     assert files == tree(py_out)
     stl = [f for f in files if f.suffix == ".stl"]
     assert len(stl) == 9 and pathlib.Path("frames.csv") in files
-    different = [str(f) for f in files if not filecmp.cmp(lua_out / f, py_out / f, shallow=False)]
+    # Every output but the wall-clock stage times (timing.json) is byte-identical.
+    different = [str(f) for f in files
+                 if f.name != "timing.json" and not filecmp.cmp(lua_out / f, py_out / f, shallow=False)]
     assert not different, f"Lua and Python wrote different bytes: {different}"
 

@@ -361,6 +361,14 @@ class Optimizer {
     return {rec.id, l.frame, l.time, l.stl, cached};
   }
 
+  // A frame that is an already known shape: recorded as an occurrence served from the store.
+  FrameRef aliasFrame(const Lineage& l, int64_t shapeId) {
+    store_->addOccurrence({shapeId, l, true});
+    ++res_.cacheHits;
+    ++cacheHits_;
+    return {shapeId, l.frame, l.time, l.stl, true};
+  }
+
   void waitAll() {
     for (auto& [id, f] : inflight_) {
       while (f.wait_for(std::chrono::milliseconds(250)) != std::future_status::ready) report("evaluate");
@@ -419,7 +427,10 @@ class Optimizer {
       l.parentB = dstLabel;
       l.mutation = p.mutation;
       l.stl = frameStl(p.dir, fi);
-      p.frames.push_back(submitFrame(l));
+      // Frame 0 is the source itself, put back on the lattice: a shape already evaluated stands for it
+      // (re-meshing the same shape would only add mesh noise, and a "new best" that is a parent's copy).
+      p.frames.push_back(fi == 0 && src.shapeId && known_.count(src.shapeId) ? aliasFrame(l, src.shapeId)
+                                                                            : submitFrame(l));
       p.times.push_back(t);
       report("morph " + p.label);
     }

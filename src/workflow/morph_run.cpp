@@ -42,7 +42,6 @@ nlohmann::json summary(const MorphResult& r, const MorphOptions& opt, const Morp
   j["final_time"] = r.finalTime;
   j["steps"] = r.steps;
   if (!r.note.empty()) j["note"] = r.note;
-  for (const auto& [stage, sec] : r.seconds) j["seconds"][stage] = sec;
   j["frames"] = nlohmann::json::array();
   for (const FrameRecord& f : r.frames)
     j["frames"].push_back({{"index", f.index},
@@ -149,6 +148,10 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
         }
     writeText((partial / "summary.json").string(), summary(res, opt, out).dump(2) + "\n");
     writeText((partial / "summary.csv").string(), csv(res));
+    // Stage times apart from the summary, which stays identical from run to run.
+    nlohmann::json timing = nlohmann::json::object();
+    for (const auto& [stage, sec] : res.seconds) timing[stage] = sec;
+    writeText((partial / "timing.json").string(), timing.dump(2) + "\n");
     if (out.vtp) writeText((partial / "morph.pvd").string(), pvd(res));
     publish(partial, dir);
     return res;
