@@ -7,6 +7,7 @@
 #include "morph_arrival.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 
@@ -102,33 +103,39 @@ struct FlatLattice {
 // Fast marching of the samples of class k, seeded where u (= e^{-T}, in sol.time) is positive, in order
 // of arrival. The bucket width is the least time the front needs to cross one sample at the class's
 // highest speed (|grad T| >= 1 / (F sqrt 3) for the Godunov update in three axes), so a sample's
-// update hardly ever depends on another of its bucket. Reads and writes only samples of class k.
-void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& done, uint8_t k, double h) {
+// update hardly ever depends on another of its bucket. `state` holds each sample's class with bit
+// kAccepted once the march of its class accepts it: one byte per neighbour test. The marches of the two
+// classes share it and write only their own samples' bytes (relaxed atomics: a march reads the other
+// class's bytes only to see that they are not its own).
+constexpr uint8_t kAccepted = 4;
+
+void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& state, uint8_t k, double h) {
   auto U = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
-  auto cls = [&](int64_t id) { return sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)]; };
+  auto st = [&](int64_t id) { return std::atomic_ref<uint8_t>(state[size_t(id)]).load(std::memory_order_relaxed); };
   auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id / kBlockVoxels)][id % kBlockVoxels])) / h; };
   const int64_t count = int64_t(sol.time.size()) * kBlockVoxels;
+  const uint8_t accepted = uint8_t(k | kAccepted);
   double fastest = 0;
   for (int64_t id = 0; id < count; ++id)
-    if (cls(id) == k) fastest = std::max(fastest, speed(id));
+    if (st(id) == k) fastest = std::max(fastest, speed(id));
   if (fastest == 0) return;
   BucketQueue queue(std::log1p(1 / (fastest * std::sqrt(3.0))));
   for (int64_t id = 0; id < count; ++id)
-    if (cls(id) == k && U(id) > 0) queue.push(id, -std::log(double(U(id))));
+    if (st(id) == k && U(id) > 0) queue.push(id, -std::log(double(U(id))));
   int64_t id;
   while (queue.pop(id)) {
-    if (done[size_t(id)]) continue;  // an earlier entry of this sample was accepted
-    done[size_t(id)] = 1;
+    if (st(id) != k) continue;  // an earlier entry of this sample was accepted
+    std::atomic_ref<uint8_t>(state[size_t(id)]).store(accepted, std::memory_order_relaxed);
     for (int dir = 0; dir < 6; ++dir) {
       const int64_t nid = flat.step(id, dir);
-      if (nid < 0 || cls(nid) != k || done[size_t(nid)]) continue;
+      if (nid < 0 || st(nid) != k) continue;  // outside, another class, or accepted
       // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
       double u[3];
       for (int ax = 0; ax < 3; ++ax) {
         u[ax] = 0;
         for (int side = 0; side < 2; ++side) {
           const int64_t q = flat.step(nid, 2 * ax + side);
-          if (q >= 0 && cls(q) == k && done[size_t(q)]) u[ax] = std::max(u[ax], double(U(q)));
+          if (q >= 0 && st(q) == accepted) u[ax] = std::max(u[ax], double(U(q)));
         }
       }
       const double un = solveU(u, speed(nid));
@@ -190,14 +197,15 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   // so the result does not depend on the thread count.
   const FlatLattice flat(a, sol, target);
   const int64_t count = int64_t(nb) * kBlockVoxels;
-  std::vector<uint8_t> done(size_t(count), 0);
+  std::vector<uint8_t> state(static_cast<size_t>(count));
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
     v = v < kInf ? std::exp(-v) : 0.0f;
+    state[size_t(id)] = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
   }
   const uint8_t classes[2] = {kGrows, kShrinks};
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int c = 0; c < 2; ++c) march(flat, sol, done, classes[c], h);
+  for (int c = 0; c < 2; ++c) march(flat, sol, state, classes[c], h);
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
     const uint8_t k = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
