@@ -67,6 +67,7 @@ std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const std::
   const int k = opt.frames;
   std::vector<double> t(static_cast<size_t>(k));
   for (int n = 0; n < k; ++n) t[size_t(n)] = tEnd * n / (k - 1);
+  t.back() = tEnd;  // exactly: the last probe of the convergence check is this frame
   if (opt.spacing == FrameSpacing::Time || sortedTimes.empty()) return t;
   // remaining(t) = #{T > t}; the n-th frame removes n/(k-1) of what changes by tEnd.
   const auto changed = size_t(std::upper_bound(sortedTimes.begin(), sortedTimes.end(), float(tEnd)) - sortedTimes.begin());
@@ -134,8 +135,14 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
   // the frame itself and go on by the same exponential law until its surface is within the tolerance.
   double previous = std::numeric_limits<double>::infinity(), previousVolume = previous;
+  // The last probe is the last frame when it passes: kept so that it is not cut twice.
+  SdfGrid lastProbe;
+  FrameRecord lastRecord;
+  double lastTime = -1;
   for (int tries = 0; tries < 8 && res.converged; ++tries) {
-    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, nullptr);
+    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, &lastProbe);
+    lastRecord = probe;
+    lastTime = tEnd;
     if (probe.maxDistanceVoxels <= opt.tolerance) break;
     // The gap shrinks by e per unit time; where neither it nor the remaining difference shrinks any
     // more, the lattice cannot resolve the target closer (sharp edges, corners): say so and stop.
@@ -162,12 +169,17 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   for (size_t n = 0; n < ts.size(); ++n) {
     // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;
     // sinks that need a distance field away from it (OpenVDB output, new parents) re-initialise.
-    SdfGrid frame = ga;
+    SdfGrid frame;
     FrameRecord rec;
-    if (n == 0)
+    if (n == 0) {
+      frame = ga;
       detail::measureFrame(frame, target, rec);
-    else
+    } else if (n + 1 == ts.size() && ts[n] == lastTime) {
+      frame = std::move(lastProbe);
+      rec = lastRecord;
+    } else {
       rec = measureArrivalFrame(ga, target, sol, ts[n], &frame);
+    }
     rec.index = int(n);
     rec.time = ts[n];
     auto sinkStart = std::chrono::steady_clock::now();

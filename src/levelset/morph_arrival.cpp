@@ -233,8 +233,9 @@ float frameValue(uint8_t k, float T, float vA, float fb, double t, float bg) {
   // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
   // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
   // from the front at time t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
-  const double togo = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb));
-  return float(std::clamp(k == kGrows ? togo : -togo, -double(bg), double(bg)));
+  // In float: the result is stored as float, and expm1f is the per-sample cost of every frame.
+  const float togo = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
+  return std::clamp(k == kGrows ? togo : -togo, -bg, bg);
 }
 
 // When the whole block is a tile (every value at +bg or at -bg) and its samples on each side of S_B,

@@ -15,8 +15,8 @@ namespace {
 float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
   if (k == kFixed) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
   if (k == kFrozen || std::isinf(T)) return vA;
-  const double gap = std::expm1(std::min(double(T) - t, 30.0)) * std::fabs(double(fb));
-  return float(std::clamp(k == kGrows ? gap : -gap, -double(bg), double(bg)));
+  const float gap = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
+  return std::clamp(k == kGrows ? gap : -gap, -bg, bg);
 }
 
 // Thick growing and shrinking regions, so that many blocks are whole tiles for some frames.
