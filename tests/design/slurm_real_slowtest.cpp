@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -114,6 +115,42 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
     EXPECT_EQ(sa[i].objectives, sb[i].objectives);
     EXPECT_TRUE(fs::exists(fs::path(sb[i].workDir) / "slurm.log"));
   }
+
+  // Resume against the real queue: kill -9 the optimiser while its jobs wait in Slurm (each held 4 s by
+  // --begin), run it again, and every job that was queued at the kill must be the one its shape finishes
+  // with (re-attached, not submitted again).
+  const std::string resumeArgs = "optimize -o " + c.dir + "/resume --executor slurm --slurm-poll 0.3" + args +
+                                 " --slurm-extra '#SBATCH --begin=now+4'";
+  const pid_t pid = pid_t(std::stol(sh("cd " + c.dir + " && (" + env + LM_CLI + " " + resumeArgs +
+                                       " > first.log 2>&1 & echo $!)")));
+  // Kill once the queue has stopped growing (every submission of the generation stored), well inside
+  // the 4 s hold, so that no sbatch is cut between submitting and recording its job id.
+  std::string queued;
+  for (int i = 0, stable = 0; i < 300 && stable < 8; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const std::string now = sh(env + "squeue -h -o %i");
+    stable = !now.empty() && now == queued ? stable + 1 : 0;
+    queued = now;
+  }
+  ASSERT_FALSE(queued.empty()) << sh("cat " + c.dir + "/first.log");
+  kill(pid, SIGKILL);
+  queued = sh(env + "squeue -h -o %i");
+  setenv("SLURM_CONF", c.conf.c_str(), 1);
+  ASSERT_EQ(test::runCli(resumeArgs, &out), 0) << out;
+  unsetenv("SLURM_CONF");
+  EvalStore r(c.dir + "/resume/store.sqlite");
+  const auto sr = r.shapes();
+  ASSERT_EQ(sr.size(), sa.size());
+  std::set<std::string> finalJobs;
+  for (size_t i = 0; i < sr.size(); ++i) {
+    EXPECT_EQ(sr[i].status, ShapeStatus::Done) << sr[i].reason;
+    EXPECT_EQ(sr[i].objectives, sa[i].objectives);
+    finalJobs.insert(sr[i].jobId);
+  }
+  std::istringstream ids(queued);
+  int reattached = 0;
+  for (std::string id; ids >> id; ++reattached) EXPECT_TRUE(finalJobs.count(id)) << "job " << id << " was submitted again";
+  EXPECT_GT(reattached, 0) << "no job was queued at the kill: the test did not exercise re-attaching";
 }
 
 }  // namespace
