@@ -279,14 +279,60 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
   return c;
 }
 
+// Block n of the frame at time t into v (512 values), with its samples that differ from B and their
+// summed |f_B|.
+void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, size_t n, double t, float* v,
+                 int64_t& differ, double& weighted) {
+  const int64_t l = sol.blocks[n];
+  const int32_t from = a.slotLinear(l);
+  const float bg = a.background();
+  if (from >= 0)
+    std::copy(a.leaf(from).v, a.leaf(from).v + kBlockVoxels, v);
+  else
+    std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -bg : bg);
+  const float* fb = target.block(l);
+  const uint8_t* k = sol.cls[n].data();
+  const float* T = sol.time[n].v;
+  differ = 0;
+  weighted = 0;
+  for (int s = 0; s < kBlockVoxels; ++s) {
+    v[s] = frameValue(k[s], T[s], v[s], fb[s], t, bg);
+    const bool d = (v[s] < 0) != (fb[s] < 0);
+    differ += d;
+    weighted += d ? std::fabs(double(fb[s])) : 0.0;
+  }
+}
+
 }  // namespace
 
 void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol) {
-  sol.cut.resize(sol.blocks.size());
+  const int64_t nb = int64_t(sol.blocks.size());
+  sol.cut.resize(size_t(nb));
+  std::vector<uint8_t> constant(size_t(nb), 0);
 #pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < int64_t(sol.blocks.size()); ++n)
-    sol.cut[size_t(n)] = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), sol.cls[size_t(n)].data(),
-                               sol.time[size_t(n)].v, target.block(sol.blocks[size_t(n)]));
+  for (int64_t n = 0; n < nb; ++n) {
+    const uint8_t* k = sol.cls[size_t(n)].data();
+    const float* T = sol.time[size_t(n)].v;
+    BlockCut& c = sol.cut[size_t(n)];
+    c = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), k, T, target.block(sol.blocks[size_t(n)]));
+    bool still = true;  // no sample changes side: the block is the same in every frame
+    for (int s = 0; s < kBlockVoxels && still; ++s) still = !((k[s] == kGrows || k[s] == kShrinks) && T[s] != kInf);
+    const bool alwaysTile = (c.outLo == -kInf && c.outHi == kInf) || (c.inLo == -kInf && c.inHi == kInf);
+    constant[size_t(n)] = still && !alwaysTile;
+  }
+  // Such blocks near S_A or S_B are computed once here and copied into every frame.
+  sol.constSlot.assign(size_t(nb), -1);
+  int32_t slots = 0;
+  for (int64_t n = 0; n < nb; ++n)
+    if (constant[size_t(n)]) sol.constSlot[size_t(n)] = slots++;
+  sol.constValues.resize(size_t(slots));
+  sol.constDiffer.resize(size_t(slots));
+  sol.constWeighted.resize(size_t(slots));
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < nb; ++n)
+    if (const int32_t c = sol.constSlot[size_t(n)]; c >= 0)
+      blockValues(a, target, sol, size_t(n), 0.0, sol.constValues[size_t(c)].v, sol.constDiffer[size_t(c)],
+                  sol.constWeighted[size_t(c)]);
 }
 
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
@@ -315,7 +361,6 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     const int32_t from = a.slotLinear(leaves[size_t(s)]);
     if (from >= 0 && sol.index[size_t(leaves[size_t(s)])] < 0) f.leaf(int32_t(s)) = a.leaf(from);
   }
-  const float bg = f.background();
   std::vector<int64_t> differ(nb, 0);
   std::vector<double> weighted(nb, 0.0);
 #pragma omp parallel for schedule(dynamic, 16)
@@ -326,26 +371,14 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
       weighted[size_t(n)] = tile[size_t(n)] == 1 ? c.wInB : c.wOutB;
       continue;
     }
-    const int64_t l = sol.blocks[size_t(n)];
-    float* v = f.leaf(f.slotLinear(l)).v;
-    const int32_t from = a.slotLinear(l);
-    if (from >= 0)
-      std::copy(a.leaf(from).v, a.leaf(from).v + kBlockVoxels, v);
-    else
-      std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -f.background() : f.background());
-    const float* fb = target.block(l);
-    const uint8_t* k = sol.cls[size_t(n)].data();
-    const float* T = sol.time[size_t(n)].v;
-    int64_t diff = 0;
-    double wsum = 0;
-    for (int s = 0; s < kBlockVoxels; ++s) {
-      v[s] = frameValue(k[s], T[s], v[s], fb[s], t, bg);
-      const bool d = (v[s] < 0) != (fb[s] < 0);
-      diff += d;
-      wsum += d ? std::fabs(double(fb[s])) : 0.0;
+    float* v = f.leaf(f.slotLinear(sol.blocks[size_t(n)])).v;
+    if (const int32_t cs = sol.constSlot[size_t(n)]; cs >= 0) {
+      std::copy(sol.constValues[size_t(cs)].v, sol.constValues[size_t(cs)].v + kBlockVoxels, v);
+      differ[size_t(n)] = sol.constDiffer[size_t(cs)];
+      weighted[size_t(n)] = sol.constWeighted[size_t(cs)];
+      continue;
     }
-    differ[size_t(n)] = diff;
-    weighted[size_t(n)] = wsum;
+    blockValues(a, target, sol, size_t(n), t, v, differ[size_t(n)], weighted[size_t(n)]);
   }
   if (counts) {  // summed in block order: the same for any thread count
     *counts = {};

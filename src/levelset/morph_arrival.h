@@ -29,6 +29,11 @@ struct ArrivalSolution {
   std::vector<Block> time;                           // arrival time per sample; +inf: never (or fixed)
   std::vector<std::array<uint8_t, kBlockVoxels>> cls;  // SampleClass per sample
   std::vector<BlockCut> cut;                         // per block
+  // Blocks whose samples never change side and that are not whole tiles: their values, computed once.
+  std::vector<int32_t> constSlot;                    // per block: index below, or -1
+  std::vector<Block> constValues;
+  std::vector<int64_t> constDiffer;
+  std::vector<double> constWeighted;
   size_t changing = 0, unreachable = 0;              // samples of B xor A, and those the front never reaches
 };
 

@@ -1,5 +1,6 @@
 #include "levelmorph/morph_run.h"
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -120,6 +121,8 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
     MorphResult res = morph(
         a, b, opt,
         [&](const SdfGrid& frame, FrameRecord& rec) {
+          // The previous frame's worker is usually done by now: then the extraction gets every thread.
+          if (pending.valid() && pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) collect();
           TriMesh m = extractSurface(frame);
           const fs::path f = partial / "frames";
           if (out.vdb) {
