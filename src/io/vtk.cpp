@@ -30,7 +30,9 @@ std::string num(double v) {
   return std::string(buf, end);
 }
 
-void writeBytes(std::ostream& out, const void* p, size_t n) { out.write(static_cast<const char*>(p), std::streamsize(n)); }
+void writeBytes(std::ostream& out, const void* p, size_t n) {
+  out.write(static_cast<const char*>(p), std::streamsize(n));
+}
 void writeCount(std::ostream& out, uint64_t bytes) { writeBytes(out, &bytes, sizeof bytes); }
 
 constexpr const char* kFileHead = "<?xml version=\"1.0\"?>\n<VTKFile type=\"";
@@ -107,16 +109,16 @@ void writeVtp(const std::string& path, const TriMesh& mesh) {
   // indices, which marching cubes never comes near.
   if (3 * nt > uint64_t(std::numeric_limits<int32_t>::max()))
     throw Error(path, "cannot write: more than 2^31 triangle corners for a .vtp");
-  const uint64_t pointBytes = nv * 3 * sizeof(float), idBytes = nt * 3 * sizeof(int32_t), offBytes = nt * sizeof(int32_t);
+  const uint64_t pointBytes = nv * 3 * sizeof(float), idBytes = nt * 3 * sizeof(int32_t),
+                 offBytes = nt * sizeof(int32_t);
   const uint64_t connOffset = 8 + pointBytes, offOffset = connOffset + 8 + idBytes;
-  std::string xml = std::string(kFileHead) + "PolyData" + kFileAttrs + "  <PolyData>\n" +
-                    "    <Piece NumberOfPoints=\"" + std::to_string(nv) +
-                    "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" +
-                    std::to_string(nt) + "\">\n      <Points>\n" +
-                    appendedArray("        ", "Float32", "Points", 3, 0) + "      </Points>\n      <Polys>\n" +
-                    appendedArray("        ", "Int32", "connectivity", 1, connOffset) +
-                    appendedArray("        ", "Int32", "offsets", 1, offOffset) +
-                    "      </Polys>\n    </Piece>\n  </PolyData>\n" + kAppendedHead;
+  std::string xml =
+      std::string(kFileHead) + "PolyData" + kFileAttrs + "  <PolyData>\n" + "    <Piece NumberOfPoints=\"" +
+      std::to_string(nv) + "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" +
+      std::to_string(nt) + "\">\n      <Points>\n" + appendedArray("        ", "Float32", "Points", 3, 0) +
+      "      </Points>\n      <Polys>\n" + appendedArray("        ", "Int32", "connectivity", 1, connOffset) +
+      appendedArray("        ", "Int32", "offsets", 1, offOffset) + "      </Polys>\n    </Piece>\n  </PolyData>\n" +
+      kAppendedHead;
   writeStreamAtomically(path, [&](std::ostream& out) {
     out << xml;
     // Whole arrays per stream call: a call per vertex or cell costs more than the data.
@@ -142,13 +144,13 @@ void writeVti(const std::string& path, const SdfGrid& grid) {
   const uint64_t points = uint64_t(d.i) * uint64_t(d.j) * uint64_t(d.k);
   const uint64_t cells = uint64_t(d.i - 1) * uint64_t(d.j - 1) * uint64_t(d.k - 1);
   const uint64_t sdfBytes = points * sizeof(float);
-  const std::string extent = "0 " + std::to_string(d.i - 1) + " 0 " + std::to_string(d.j - 1) + " 0 " +
-                             std::to_string(d.k - 1);
+  const std::string extent =
+      "0 " + std::to_string(d.i - 1) + " 0 " + std::to_string(d.j - 1) + " 0 " + std::to_string(d.k - 1);
   const Vec3& o = grid.origin();
   const std::string h = num(grid.voxelSize());
   std::string xml = std::string(kFileHead) + "ImageData" + kFileAttrs + "  <ImageData WholeExtent=\"" + extent +
-                    "\" Origin=\"" + num(o.x) + " " + num(o.y) + " " + num(o.z) + "\" Spacing=\"" + h + " " + h +
-                    " " + h + "\">\n    <Piece Extent=\"" + extent + "\">\n      <PointData Scalars=\"sdf\">\n" +
+                    "\" Origin=\"" + num(o.x) + " " + num(o.y) + " " + num(o.z) + "\" Spacing=\"" + h + " " + h + " " +
+                    h + "\">\n    <Piece Extent=\"" + extent + "\">\n      <PointData Scalars=\"sdf\">\n" +
                     appendedArray("        ", "Float32", "sdf", 1, 0) +
                     "      </PointData>\n      <CellData Scalars=\"occupancy\">\n" +
                     appendedArray("        ", "UInt8", "occupancy", 1, 8 + sdfBytes) +

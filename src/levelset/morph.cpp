@@ -70,7 +70,8 @@ std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const std::
   t.back() = tEnd;  // exactly: the last probe of the convergence check is this frame
   if (opt.spacing == FrameSpacing::Time || sortedTimes.empty()) return t;
   // remaining(t) = #{T > t}; the n-th frame removes n/(k-1) of what changes by tEnd.
-  const auto changed = size_t(std::upper_bound(sortedTimes.begin(), sortedTimes.end(), float(tEnd)) - sortedTimes.begin());
+  const auto changed =
+      size_t(std::upper_bound(sortedTimes.begin(), sortedTimes.end(), float(tEnd)) - sortedTimes.begin());
   for (int n = 1; n < k - 1; ++n) {
     const size_t idx = std::min(changed, size_t(std::ceil(double(changed) * n / (k - 1))));
     t[size_t(n)] = idx == 0 ? 0.0 : std::min(tEnd, double(sortedTimes[idx - 1]));
@@ -126,8 +127,8 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   if (stuck > 0) {
     char msg[200];
     std::snprintf(msg, sizeof msg,
-                  "%zu samples (%.4g volume) of the target cannot be reached from the source through the target",
-                  stuck, double(stuck) * h * h * h);
+                  "%zu samples (%.4g volume) of the target cannot be reached from the source through the target", stuck,
+                  double(stuck) * h * h * h);
     res.note = msg;
   } else if (tEnd > opt.maxTime) {
     res.note = "stopped at the time limit before reaching the target";

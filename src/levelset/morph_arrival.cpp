@@ -36,7 +36,8 @@ std::vector<int64_t> changingBlocks(const SdfGrid& a, const SdfGrid& b) {
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           const Coord n{c.i + dx, c.j + dy, c.k + dz};
-          if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k) mark[size_t(a.blockLinear(n))] |= 2;
+          if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k)
+            mark[size_t(a.blockLinear(n))] |= 2;
         }
   }
   std::vector<int64_t> out;
@@ -69,8 +70,8 @@ double solveU(double u[3], double speed) {
 
 // The solved blocks as one flat array of samples with 6-neighbour steps across block faces.
 struct FlatLattice {
-  std::vector<int32_t> neighbour;   // [blocks * 6] index in sol.blocks of the -x,+x,-y,+y,-z,+z block, or -1
-  std::vector<const float*> fb;     // [blocks] f_B of each block
+  std::vector<int32_t> neighbour;  // [blocks * 6] index in sol.blocks of the -x,+x,-y,+y,-z,+z block, or -1
+  std::vector<const float*> fb;    // [blocks] f_B of each block
   FlatLattice(const SdfGrid& g, const ArrivalSolution& sol, const TargetField& target)
       : neighbour(sol.blocks.size() * 6, -1), fb(sol.blocks.size()) {
     const Coord nb = g.blockDims();
@@ -80,7 +81,8 @@ struct FlatLattice {
       for (int dir = 0; dir < 6; ++dir) {
         Coord c = b;
         c[dir / 2] += dir % 2 ? 1 : -1;
-        if (c[dir / 2] >= 0 && c[dir / 2] < nb[dir / 2]) neighbour[n * 6 + size_t(dir)] = sol.index[size_t(g.blockLinear(c))];
+        if (c[dir / 2] >= 0 && c[dir / 2] < nb[dir / 2])
+          neighbour[n * 6 + size_t(dir)] = sol.index[size_t(g.blockLinear(c))];
       }
     }
   }
@@ -98,7 +100,6 @@ struct FlatLattice {
     return int64_t(nbk) * kBlockVoxels + wrapped;
   }
 };
-
 
 // Fast marching of the samples of class k, seeded where u (= e^{-T}, in sol.time) is positive, in order
 // of arrival. The bucket width is the least time the front needs to cross one sample at the class's
@@ -150,26 +151,16 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& 
   }
 }
 
-
-}  // namespace
-
-ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
-  ArrivalSolution sol;
-  sol.blocks = changingBlocks(a, target.grid());
-  target.ensure(sol.blocks);
-  sol.index.assign(a.blockCount(), -1);
-  for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
+// Classifies the samples of the solved blocks, and seeds those next to S_A with the time the front needs
+// to get there (sol.time: +inf elsewhere).
+void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region, ArrivalSolution& sol) {
   const size_t nb = sol.blocks.size();
-  sol.time.resize(nb);
-  sol.cls.resize(nb);
-  const double h = a.voxelSize();
-
-  // Classify samples, and seed those next to S_A with the time the front needs to get there.
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
-    gatherHalo<1>(a, b, [&](int32_t t) { return a.leaf(t).v; }, a.background(), -a.background(), p, Edge::Clamp);
+    gatherHalo<1>(
+        a, b, [&](int32_t t) { return a.leaf(t).v; }, a.background(), -a.background(), p, Edge::Clamp);
     const float* fbBlock = target.block(sol.blocks[size_t(n)]);
     for (int z = 0; z < kBlockDim; ++z)
       for (int y = 0; y < kBlockDim; ++y)
@@ -190,6 +181,21 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
           if (nextToSA) sol.time[size_t(n)].v[l] = float(std::log1p(std::fabs(fa) / std::fabs(fb)));
         }
   }
+}
+
+}  // namespace
+
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
+  ArrivalSolution sol;
+  sol.blocks = changingBlocks(a, target.grid());
+  target.ensure(sol.blocks);
+  sol.index.assign(a.blockCount(), -1);
+  for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
+  const size_t nb = sol.blocks.size();
+  sol.time.resize(nb);
+  sol.cls.resize(nb);
+  const double h = a.voxelSize();
+  classify(a, target, region, sol);
 
   // Fast marching in order of arrival, in U = e^{-T}, with the times held in sol.time (as U while
   // marching). The growing and the shrinking samples never meet (the front does not cross S_B), so the

@@ -24,17 +24,17 @@ struct BlockCut {
 };
 
 struct ArrivalSolution {
-  std::vector<int64_t> blocks;                       // blocks where A and B may differ (+ 1-block margin), sorted
-  std::vector<int32_t> index;                        // [grid blockCount] position in `blocks`, or -1
-  std::vector<Block> time;                           // arrival time per sample; +inf: never (or fixed)
+  std::vector<int64_t> blocks;                         // blocks where A and B may differ (+ 1-block margin), sorted
+  std::vector<int32_t> index;                          // [grid blockCount] position in `blocks`, or -1
+  std::vector<Block> time;                             // arrival time per sample; +inf: never (or fixed)
   std::vector<std::array<uint8_t, kBlockVoxels>> cls;  // SampleClass per sample
-  std::vector<BlockCut> cut;                         // per block
+  std::vector<BlockCut> cut;                           // per block
   // Blocks whose samples never change side and that are not whole tiles: their values, computed once.
-  std::vector<int32_t> constSlot;                    // per block: index below, or -1
+  std::vector<int32_t> constSlot;  // per block: index below, or -1
   std::vector<Block> constValues;
   std::vector<int64_t> constDiffer;
   std::vector<double> constWeighted;
-  size_t changing = 0, unreachable = 0;              // samples of B xor A, and those the front never reaches
+  size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
 };
 
 // The symmetric difference of a frame and B, by samples, and M (sum of |f_B| over them).

@@ -36,13 +36,17 @@ bool meshOnly(const Solid& s) {
 }  // namespace
 
 TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
-    : solid_(target), analytic_(target.analytic()), grid_(lattice), cache_(lattice.blockCount()),
+    : solid_(target),
+      analytic_(target.analytic()),
+      grid_(lattice),
+      cache_(lattice.blockCount()),
       maxAbs_(lattice.blockCount(), 0.0f) {
   rasteriseSolid(target, grid_);
   if (!analytic_) {
     if (!meshOnly(target))
-      throw Error("target", "CSG that mixes meshes and primitives is not supported as a morph target yet; "
-                            "extract it to an STL first (levelmorph extract) and morph to that");
+      throw Error("target",
+                  "CSG that mixes meshes and primitives is not supported as a morph target yet; "
+                  "extract it to an STL first (levelmorph extract) and morph to that");
     TriMesh all;
     collectMeshes(target, Similarity{}, all);
     bvh_ = TriangleBvh(all);

@@ -1,11 +1,12 @@
 #include "levelmorph/morph_run.h"
 
+#include <omp.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <future>
-#include <omp.h>
 #include <nlohmann/json.hpp>
 
 #include "levelmorph/atomic_file.h"
@@ -74,7 +75,9 @@ std::string csv(const MorphResult& r) {
 }
 
 std::string pvd(const MorphResult& r) {
-  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <Collection>\n";
+  std::string s =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n  "
+      "<Collection>\n";
   char line[160];
   for (const FrameRecord& f : r.frames) {
     std::snprintf(line, sizeof line, "    <DataSet timestep=\"%d\" part=\"0\" file=\"frames/%s\"/>\n", f.index,

@@ -57,9 +57,13 @@ void checkFrames(const Solid& a, const Solid& b) {
   EXPECT_GT(tiled, 0);  // the test exercised the tile windows
 }
 
-TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) { checkFrames(Solid::sphere(0.15), Solid::cube(0.8)); }
+TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) {
+  checkFrames(Solid::sphere(0.15), Solid::cube(0.8));
+}
 
-TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) { checkFrames(Solid::sphere(0.5), Solid::cube(0.25)); }
+TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) {
+  checkFrames(Solid::sphere(0.5), Solid::cube(0.25));
+}
 
 }  // namespace
 }  // namespace lm::detail

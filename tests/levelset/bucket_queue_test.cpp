@@ -1,22 +1,22 @@
 // The fast-marching bucket queue: bucket order, first in first out within a bucket, times far beyond
 // the directly held buckets, and pushes into the bucket being popped.
+#include "bucket_queue.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
-
-#include "bucket_queue.h"
 
 namespace lm::detail {
 namespace {
 
 TEST(BucketQueue, PopsInBucketOrderAndFifoWithinABucket) {
   BucketQueue q(0.5);
-  q.push(1, 1.2);   // bucket 2
-  q.push(2, 0.1);   // bucket 0
-  q.push(3, 1.4);   // bucket 2, after id 1
-  q.push(4, 0.6);   // bucket 1
-  q.push(5, 1e4);   // far beyond the ring: waits in the overflow heap
+  q.push(1, 1.2);  // bucket 2
+  q.push(2, 0.1);  // bucket 0
+  q.push(3, 1.4);  // bucket 2, after id 1
+  q.push(4, 0.6);  // bucket 1
+  q.push(5, 1e4);  // far beyond the ring: waits in the overflow heap
   q.push(6, 1e4 + 0.2);
   std::vector<int64_t> got;
   int64_t id;
