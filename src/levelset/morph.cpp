@@ -88,7 +88,7 @@ FrameRecord measureArrivalFrame(const SdfGrid& ga, TargetField& target, const de
   FrameRecord rec;
   rec.symmetricDifference = double(counts.differ) * h * h * h;
   rec.similarity = counts.weighted * h * h * h;
-  rec.maxDistanceVoxels = detail::crossingDistance(frame, target, detail::crossingBlocks(frame));
+  rec.maxDistanceVoxels = detail::crossingDistance(frame, target, detail::crossingBlocks(frame), sol.region);
   if (out) *out = std::move(frame);
   return rec;
 }
@@ -174,7 +174,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     FrameRecord rec;
     if (n == 0) {
       frame = ga;
-      detail::measureFrame(frame, target, rec);
+      detail::measureFrame(frame, target, rec, region);
     } else if (n + 1 == ts.size() && ts[n] == lastTime) {
       frame = std::move(lastProbe);
       rec = lastRecord;
@@ -205,7 +205,7 @@ MorphResult runPdeAt(const SdfGrid& ga, TargetField& target, const SdfGrid* regi
     FrameRecord rec;
     rec.index = int(n);
     rec.time = run.time();
-    detail::measureFrame(frame, target, rec);
+    detail::measureFrame(frame, target, rec, region);
     if (sink) sink(frame, rec);
     res.frames.push_back(rec);
     if (report) report("morph", 0.5 + 0.5 * double(n + 1) / double(ts.size()));
@@ -227,7 +227,7 @@ MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region
   std::vector<std::pair<double, double>> history;  // (time, symmetric difference)
   auto remaining = [&](const SdfGrid& phi) {
     FrameRecord r;
-    detail::measureFrame(phi, target, r);
+    detail::measureFrame(phi, target, r, region);
     return r.symmetricDifference;
   };
   history.push_back({0.0, remaining(ga)});

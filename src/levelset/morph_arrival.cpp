@@ -187,6 +187,7 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
 
 ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
   ArrivalSolution sol;
+  sol.region = region;
   sol.blocks = changingBlocks(a, target.grid());
   target.ensure(sol.blocks);
   sol.index.assign(a.blockCount(), -1);
@@ -227,13 +228,24 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
 
 namespace {
 
+// Whether sample s of block b counts in the measures: inside the region, or everywhere without one.
+bool inRegion(const SdfGrid* region, const Coord& b, int s) {
+  if (!region) return true;
+  const int32_t slot = region->slot(b);
+  return slot >= 0 ? region->leaf(slot).v[s] < 0 : slot == SdfGrid::kInsideTile;
+}
+
 // The value of sample s of block n in the frame at time t, given A's value there.
-float frameValue(uint8_t k, float T, float vA, float fb, double t, float bg) {
+float frameValue(uint8_t k, float T, float vA, float fb, double t, float decay, float bg) {
   if (k == kFixed) {
-    // A n B <= frame <= A u B, so where A and B agree the frame's distance is bounded by theirs:
-    // take the union's distance outside and the intersection's inside. Next to S_B this is what
-    // lets the frame's surface close onto the target instead of staying pinned to S_A's values.
-    return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
+    // A n B <= frame <= A u B, so where A and B agree the frame starts from their bound: the union's
+    // distance outside, the intersection's inside (u). Between such a sample and S_B the frame's surface
+    // may run through a sliver of A xor B thinner than a voxel, with no sample to carry an arrival time;
+    // by the same exponential law its gap to S_B shrinks as e^{-t}, so the distance is
+    // f_B + (u - f_B) e^{-t}: u at t = 0, f_B (the target's own value) as the morph converges.
+    const float u = vA < 0 ? std::max(vA, fb) : std::min(vA, fb);
+    const float v = std::clamp(fb + (u - fb) * decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
+    return std::clamp(v, -bg, bg);
   }
   if (k == kFrozen || T == kInf) return vA;  // keeps A's value
   // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
@@ -248,7 +260,8 @@ float frameValue(uint8_t k, float T, float vA, float fb, double t, float bg) {
 // from the closed forms of frameValue: a growing sample sits at +bg until T - ln(1 + bg/F) and at -bg
 // from T - ln(1 - bg/F) on (F = |f_B| > bg); a shrinking one the other way round. The windows are
 // shrunk by a margin so rounding can only make a block be computed that then compacts to the tile.
-BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float* T, const float* fb) {
+BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float* T, const float* fb,
+               const SdfGrid* region) {
   constexpr float kMargin = 1e-4f;
   const float bg = a.background();
   BlockCut c;
@@ -256,7 +269,8 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
   const int32_t slot = a.slot(b);
   for (int s = 0; s < kBlockVoxels; ++s) {
     const double f = std::fabs(double(fb[s]));
-    if (fb[s] < 0) {
+    if (!inRegion(region, b, s)) {
+    } else if (fb[s] < 0) {
       ++c.inB;
       c.wInB += f;
     } else {
@@ -265,7 +279,7 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
     }
     const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
     if (cls[s] == kFixed || cls[s] == kFrozen || T[s] == kInf) {
-      const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, bg);
+      const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, 1.0f, bg);  // the bound at t = 0 (u)
       canOut &= v >= bg;
       canIn &= v <= -bg;
       continue;
@@ -299,11 +313,13 @@ void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolut
   const float* fb = target.block(l);
   const uint8_t* k = sol.cls[n].data();
   const float* T = sol.time[n].v;
+  const Coord bc = a.blockCoord(l);
+  const float decay = float(std::exp(-t));
   differ = 0;
   weighted = 0;
   for (int s = 0; s < kBlockVoxels; ++s) {
-    v[s] = frameValue(k[s], T[s], v[s], fb[s], t, bg);
-    const bool d = (v[s] < 0) != (fb[s] < 0);
+    v[s] = frameValue(k[s], T[s], v[s], fb[s], t, decay, bg);
+    const bool d = (v[s] < 0) != (fb[s] < 0) && inRegion(sol.region, bc, s);
     differ += d;
     weighted += d ? std::fabs(double(fb[s])) : 0.0;
   }
@@ -320,9 +336,22 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol
     const uint8_t* k = sol.cls[size_t(n)].data();
     const float* T = sol.time[size_t(n)].v;
     BlockCut& c = sol.cut[size_t(n)];
-    c = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), k, T, target.block(sol.blocks[size_t(n)]));
-    bool still = true;  // no sample changes side: the block is the same in every frame
-    for (int s = 0; s < kBlockVoxels && still; ++s) still = !((k[s] == kGrows || k[s] == kShrinks) && T[s] != kInf);
+    c = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), k, T, target.block(sol.blocks[size_t(n)]), sol.region);
+    // The block is the same in every frame when no sample changes side and every fixed sample already
+    // holds f_B (its bound u equals f_B up to the band's clamp).
+    const int32_t slot = a.slot(a.blockCoord(sol.blocks[size_t(n)]));
+    const float* fb = target.block(sol.blocks[size_t(n)]);
+    const float bg = a.background();
+    bool still = true;
+    for (int s = 0; s < kBlockVoxels && still; ++s) {
+      if (k[s] == kFixed) {
+        const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
+        const float u = vA < 0 ? std::max(vA, fb[s]) : std::min(vA, fb[s]);
+        still = std::clamp(u, -bg, bg) == std::clamp(fb[s], -bg, bg);
+      } else {
+        still = !((k[s] == kGrows || k[s] == kShrinks) && T[s] != kInf);
+      }
+    }
     const bool alwaysTile = (c.outLo == -kInf && c.outHi == kInf) || (c.inLo == -kInf && c.inHi == kInf);
     constant[size_t(n)] = still && !alwaysTile;
   }

@@ -62,16 +62,23 @@ uint32_t rowMask(const BlockView& w, int y, int z) {
 // Max |f_B| (world units) over the zero crossings on the +x, +y, +z lattice edges of the samples of
 // one block (the marching-cubes vertices), interpolated linearly along the edge. Sign changes are found
 // with 8-bit row masks, so only the crossing edges are visited.
-double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, int64_t linear, const Coord& dims) {
+double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, int64_t linear, const Coord& dims,
+                             const SdfGrid* region) {
   const Coord b = frame.blockCoord(linear);
   if (tileOnly(frame, b)) return 0;
+  if (region && region->slot(b) == SdfGrid::kOutsideTile) return 0;
+  // Region views (everything inside without a region): an edge counts when both its ends are inside,
+  // since a surface of A lying on the region's boundary is kept by design, however far from B.
+  const BlockView all{nullptr, -1.0f, true};
+  const BlockView reg = region ? viewOf(*region, b) : all;
   const BlockView own = viewOf(frame, b);
-  BlockView next[3];
+  BlockView next[3], regNext[3];
   const float* fbNext[3] = {nullptr, nullptr, nullptr};
   for (int a = 0; a < 3; ++a) {
     Coord n = b;
     n[a] += 1;
     next[a] = viewOf(frame, n);
+    regNext[a] = region ? viewOf(*region, n) : all;
     if (next[a].inDomain) fbNext[a] = target.block(frame.blockLinear(n));
   }
   const float* fb = target.block(linear);
@@ -98,6 +105,11 @@ double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, in
       const uint32_t ys = y + 1 < kBlockDim || inside(1, y) ? m ^ my : 0u;
       const uint32_t mz = z + 1 < kBlockDim ? rows[z + 1][y] : (next[2].inDomain ? rowMask(next[2], y, 0) : m);
       const uint32_t zs = z + 1 < kBlockDim || inside(2, z) ? m ^ mz : 0u;
+      const uint32_t r = rowMask(reg, y, z);
+      const uint32_t rx = r & ((r >> 1) | (rowMask(regNext[0], y, z) << 7));
+      const uint32_t ry = r & (y + 1 < kBlockDim ? rowMask(reg, y + 1, z) : rowMask(regNext[1], 0, z));
+      const uint32_t rz = r & (z + 1 < kBlockDim ? rowMask(reg, y, z + 1) : rowMask(regNext[2], y, 0));
+      xs &= rx;
       for (uint32_t bits = xs; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (x + 1 < kBlockDim)
@@ -105,14 +117,14 @@ double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, in
         else
           cross(own.at(l), next[0].at(localIndex(0, y, z)), fb[l], fbNext[0][localIndex(0, y, z)]);
       }
-      for (uint32_t bits = ys; bits; bits &= bits - 1) {
+      for (uint32_t bits = ys & ry; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (y + 1 < kBlockDim)
           cross(own.at(l), own.at(l + kBlockDim), fb[l], fb[l + kBlockDim]);
         else
           cross(own.at(l), next[1].at(localIndex(x, 0, z)), fb[l], fbNext[1][localIndex(x, 0, z)]);
       }
-      for (uint32_t bits = zs; bits; bits &= bits - 1) {
+      for (uint32_t bits = zs & rz; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (z + 1 < kBlockDim)
           cross(own.at(l), own.at(l + kBlockDim * kBlockDim), fb[l], fb[l + kBlockDim * kBlockDim]);
@@ -133,7 +145,8 @@ std::vector<int64_t> crossingBlocks(const SdfGrid& g) {
   return out;
 }
 
-double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks) {
+double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks,
+                        const SdfGrid* region) {
   // The crossings on a block's +x/+y/+z edges reach one sample into the next block.
   std::vector<int64_t> need = blocks;
   const Coord nb = frame.blockDims();
@@ -175,7 +188,7 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
     const size_t n = size_t(order[size_t(o)]);
     double cur = best.load(std::memory_order_relaxed);
     if (double(bound[n]) / h <= cur) continue;
-    const double d = blockCrossingDistance(frame, target, blocks[n], dims) / h;
+    const double d = blockCrossingDistance(frame, target, blocks[n], dims, region) / h;
     while (d > cur && !best.compare_exchange_weak(cur, d, std::memory_order_relaxed)) {
     }
   }
@@ -183,7 +196,7 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
   return far;
 }
 
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region) {
   const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
   target.ensure(blocks);
   // Per-block partial results, summed in block order afterwards: the report is then identical for any
@@ -196,11 +209,12 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
     const float* fb = target.block(blocks[size_t(n)]);
     const float* v = slot >= 0 ? frame.leaf(slot).v : nullptr;
     const bool tileInside = slot == SdfGrid::kInsideTile;
+    const BlockView inRegion = region ? viewOf(*region, frame.blockCoord(blocks[size_t(n)])) : BlockView{nullptr, -1.0f, true};
     int64_t diff = 0;
     double wsum = 0;
     for (int l = 0; l < kBlockVoxels; ++l) {
       const bool in = v ? v[l] < 0 : tileInside;
-      const bool d = in != (fb[l] < 0);
+      const bool d = in != (fb[l] < 0) && inRegion.at(l) < 0;
       diff += d;
       wsum += d ? std::fabs(double(fb[l])) : 0.0;
     }
@@ -216,7 +230,7 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec) {
   const double h = frame.voxelSize();
   rec.symmetricDifference = double(count) * h * h * h;
   rec.similarity = sum * h * h * h;
-  rec.maxDistanceVoxels = crossingDistance(frame, target, crossingBlocks(frame));
+  rec.maxDistanceVoxels = crossingDistance(frame, target, crossingBlocks(frame), region);
 }
 
 }  // namespace lm::detail

@@ -8,10 +8,12 @@ namespace lm::detail {
 // Fills record.symmetricDifference (|T xor B| by sample count * h^3), record.similarity
 // (M = integral over T xor B of |f_B|, see docs/ALGORITHMS.md) and record.maxDistanceVoxels (max |f_B|
 // over the zero crossings of the frame on lattice edges, which are the marching-cubes vertices).
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record);
+// With a region (same lattice), only samples inside it count: the rest of A is kept by design.
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record, const SdfGrid* region = nullptr);
 
 // Max |f_B| over the zero crossings of `frame` on lattice edges that start in `blocks`, in voxels.
-double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks);
+double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks,
+                        const SdfGrid* region = nullptr);
 
 // Blocks whose samples or +x/+y/+z lattice edges can hold a zero crossing (leaves, and tiles next to a
 // leaf or a tile of the other sign).

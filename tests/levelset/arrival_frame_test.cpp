@@ -13,7 +13,11 @@ namespace {
 
 // The frame formula, written out again independently of arrivalFrame (docs/ALGORITHMS.md).
 float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
-  if (k == kFixed) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
+  if (k == kFixed) {
+    const float u = vA < 0 ? std::max(vA, fb) : std::min(vA, fb);
+    const float v = std::clamp(fb + (u - fb) * float(std::exp(-t)), std::min(u, fb), std::max(u, fb));
+    return std::clamp(v, -bg, bg);
+  }
   if (k == kFrozen || std::isinf(T)) return vA;
   const float gap = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
   return std::clamp(k == kGrows ? gap : -gap, -bg, bg);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_check.h"
@@ -69,6 +70,74 @@ TEST(MorphCases, RegionRestrictedMorphKeepsTheRestOfA) {
   EXPECT_GT(checked, 10000u);
   EXPECT_EQ(keptWrong, 0u) << "outside the region the frame must stay A";
   EXPECT_EQ(movedWrong, 0u) << "inside the region the frame must become B";
+}
+
+// The seed's two region cases, with a target that is only the new part (as a designer's STL of it would
+// be): the region keeps everything else of A. Checked on samples clear of every surface by 2 voxels: inside
+// the region the last frame is B, outside it every frame is A.
+void expectRegionMorph(const Solid& a, const Solid& b, const Solid& region, int resolution, double tolerance = 0.5) {
+  MorphOptions opt;
+  opt.frames = 3;
+  opt.lattice.resolution = resolution;
+  opt.tolerance = tolerance;
+  opt.region = region;
+  std::vector<SdfGrid> g;
+  MorphResult r;
+  frames(a, b, opt, &g, &r);
+  EXPECT_TRUE(r.converged) << r.note;
+  const double h = g.back().voxelSize();
+  size_t kept = 0, keptWrong = 0, moved = 0, movedWrong = 0;
+  const Coord d = g.back().voxelDims();
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j)
+      for (int i = 0; i < d.i; ++i) {
+        const Vec3 p = g.back().worldOf(Coord{i, j, k});
+        const double da = a.distance(p), db = b.distance(p), dr = region.distance(p);
+        if (std::fabs(da) < 2 * h || std::fabs(db) < 2 * h || std::fabs(dr) < 2 * h) continue;
+        if (dr > 0) {
+          ++kept;
+          for (const SdfGrid& f : g) keptWrong += (f.value({i, j, k}) < 0) != (da < 0);
+        } else {
+          ++moved;
+          movedWrong += (g.back().value({i, j, k}) < 0) != (db < 0);
+        }
+      }
+  EXPECT_GT(kept, 1000u);
+  EXPECT_GT(moved, 100u);
+  EXPECT_EQ(keptWrong, 0u) << "outside the region every frame must stay A";
+  EXPECT_EQ(movedWrong, 0u) << "inside the region the last frame must be B";
+}
+
+// Figure 15: a film-cooling hole between a plenum and the mainstream, inclined at 35 degrees; its exit
+// half (the upper half of the plate) turns from round to square of the same area, a shaped-hole exit,
+// while the round metering section, the plenum and the mainstream stay.
+TEST(MorphCases, CoolingHoleExitMorphsInsideThePlate) {
+  const double r = 0.05, len = 0.5, tilt = 55;  // axis 35 degrees off the plate
+  const Solid mainstream = Solid::box({0.9, 0.3, 0.2}).translated({0.15, 0, 0.25});
+  const Solid plenum = Solid::box({0.6, 0.3, 0.2}).translated({-0.1, 0, -0.15});
+  const Solid round = Solid::cylinder(r, len).rotatedDeg({0, tilt, 0}).translated({0, 0, 0.05});
+  const double side = r * std::sqrt(std::numbers::pi);
+  const Solid square = Solid::box({side, side, len}).rotatedDeg({0, tilt, 0}).translated({0, 0, 0.05});
+  const Solid exitHalf = Solid::box({0.5, 0.24, 0.1}).translated({0, 0, 0.1});  // z in [0.05, 0.15]
+  // The square's four edges run at 35 degrees to the lattice; the front closes on such an inclined right
+  // angle to 0.50-0.51 voxel and no closer (reported as stalled at 0.501 with the default 0.5), so the
+  // test asks for 0.6 voxel.
+  expectRegionMorph(mainstream | plenum | round, square, exitHalf, 140, 0.6);
+}
+
+// Pin fins: round pins across a passage become diamonds; the walls are not in the target, and the region
+// (the gap between the walls) keeps them.
+TEST(MorphCases, PinFinsMorphInsideAFixedPassage) {
+  const Solid walls = Solid::box({1.0, 0.5, 0.05}).translated({0, 0, -0.175}) |
+                      Solid::box({1.0, 0.5, 0.05}).translated({0, 0, 0.175});
+  Solid round = Solid::cylinder(0.07, 0.34).translated({-0.25, 0, 0});
+  Solid diamond = Solid::box({0.124, 0.124, 0.34}).rotatedDeg({0, 0, 45}).translated({-0.25, 0, 0});
+  for (double x : {0.0, 0.25}) {
+    round = round | Solid::cylinder(0.07, 0.34).translated({x, 0, 0});
+    diamond = diamond | Solid::box({0.124, 0.124, 0.34}).rotatedDeg({0, 0, 45}).translated({x, 0, 0});
+  }
+  const Solid gap = Solid::box({1.0, 0.5, 0.3});
+  expectRegionMorph(walls | round, diamond, gap, 120);
 }
 
 // Figure 7: the relative position changes the whole path, so the placement must be honoured.
