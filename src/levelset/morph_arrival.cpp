@@ -108,7 +108,7 @@ struct FlatLattice {
 // kAccepted once the march of its class accepts it: one byte per neighbour test. The marches of the two
 // classes share it and write only their own samples' bytes (relaxed atomics: a march reads the other
 // class's bytes only to see that they are not its own).
-constexpr uint8_t kAccepted = 4;
+constexpr uint8_t kAccepted = 8;
 
 void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& state, uint8_t k, double h) {
   auto U = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
@@ -183,6 +183,40 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
   }
 }
 
+// Marks fixed samples with a frozen 6-neighbour as pinned (see SampleClass). Outside the solved blocks
+// A and B agree, so no neighbour there is frozen.
+void pinNextToFrozen(const SdfGrid& a, ArrivalSolution& sol) {
+  const size_t nb = sol.blocks.size();
+  std::vector<uint8_t> pin(nb * kBlockVoxels, 0);
+  const Coord dims = a.blockDims();
+#pragma omp parallel for schedule(static)
+  for (int64_t n = 0; n < int64_t(nb); ++n) {
+    const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
+    for (int l = 0; l < kBlockVoxels; ++l) {
+      if (sol.cls[size_t(n)][size_t(l)] != kFixed) continue;
+      const int c[3] = {l & 7, (l >> 3) & 7, l >> 6};
+      for (int dir = 0; dir < 6 && !pin[size_t(n) * kBlockVoxels + size_t(l)]; ++dir) {
+        const int axis = dir / 2, d = dir % 2 ? 1 : -1;
+        int q[3] = {c[0], c[1], c[2]};
+        q[axis] += d;
+        int32_t m = int32_t(n);
+        if (q[axis] < 0 || q[axis] >= kBlockDim) {
+          Coord nbk = b;
+          nbk[axis] += d;
+          if (nbk[axis] < 0 || nbk[axis] >= dims[axis]) continue;
+          m = sol.index[size_t(a.blockLinear(nbk))];
+          if (m < 0) continue;
+          q[axis] = (q[axis] + kBlockDim) % kBlockDim;
+        }
+        pin[size_t(n) * kBlockVoxels + size_t(l)] = sol.cls[size_t(m)][size_t(localIndex(q[0], q[1], q[2]))] == kFrozen;
+      }
+    }
+  }
+  for (size_t n = 0; n < nb; ++n)
+    for (int l = 0; l < kBlockVoxels; ++l)
+      if (pin[n * kBlockVoxels + size_t(l)]) sol.cls[n][size_t(l)] = kPinned;
+}
+
 }  // namespace
 
 ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
@@ -197,6 +231,7 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   sol.cls.resize(nb);
   const double h = a.voxelSize();
   classify(a, target, region, sol);
+  pinNextToFrozen(a, sol);
 
   // Fast marching in order of arrival, in U = e^{-T}, with the times held in sol.time (as U while
   // marching). The growing and the shrinking samples never meet (the front does not cross S_B), so the
@@ -247,6 +282,7 @@ float frameValue(uint8_t k, float T, float vA, float fb, double t, float decay, 
     const float v = std::clamp(fb + (u - fb) * decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
     return std::clamp(v, -bg, bg);
   }
+  if (k == kPinned) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
   if (k == kFrozen || T == kInf) return vA;  // keeps A's value
   // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
   // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
@@ -278,7 +314,7 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
       c.wOutB += f;
     }
     const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
-    if (cls[s] == kFixed || cls[s] == kFrozen || T[s] == kInf) {
+    if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || T[s] == kInf) {
       const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, 1.0f, bg);  // the bound at t = 0 (u)
       canOut &= v >= bg;
       canIn &= v <= -bg;
@@ -344,7 +380,9 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol
     const float bg = a.background();
     bool still = true;
     for (int s = 0; s < kBlockVoxels && still; ++s) {
-      if (k[s] == kFixed) {
+      if (k[s] == kPinned) {
+        still = true;
+      } else if (k[s] == kFixed) {
         const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
         const float u = vA < 0 ? std::max(vA, fb[s]) : std::min(vA, fb[s]);
         still = std::clamp(u, -bg, bg) == std::clamp(fb[s], -bg, bg);

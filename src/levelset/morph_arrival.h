@@ -11,7 +11,9 @@ namespace lm::detail {
 
 // Which side a sample starts on and which way it changes. Fixed: A and B agree there. Frozen: they
 // disagree, but the sample lies outside the morph region (or exactly on S_B), so it keeps A's side.
-enum SampleClass : uint8_t { kFixed = 0, kGrows = 1, kShrinks = 2, kFrozen = 3 };
+// Pinned: a fixed sample next to a frozen one: the surface between them is A's, kept, so the sample keeps
+// its bound instead of relaxing towards f_B.
+enum SampleClass : uint8_t { kFixed = 0, kGrows = 1, kShrinks = 2, kFrozen = 3, kPinned = 4 };
 
 // What frames need to know of a solved block without visiting its samples: the frame times at which
 // it is wholly an outside or an inside tile ([lo, hi], empty when lo > hi), and its samples on each

@@ -18,6 +18,7 @@ float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
     const float v = std::clamp(fb + (u - fb) * float(std::exp(-t)), std::min(u, fb), std::max(u, fb));
     return std::clamp(v, -bg, bg);
   }
+  if (k == kPinned) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
   if (k == kFrozen || std::isinf(T)) return vA;
   const float gap = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
   return std::clamp(k == kGrows ? gap : -gap, -bg, bg);

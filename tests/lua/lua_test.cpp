@@ -339,6 +339,29 @@ TEST(LuaExamples, TriadOfMorphPaths) {
   }
 }
 
+// The seed's region cases as scripts. The exit shapes and the pins keep their cross-section area, so the
+// domain's volume may move only by the lattice's rendering of the new edges: 0.5 % at these resolutions.
+TEST(LuaExamples, CoolingHoleExitsSquareAndTriangle) {
+  for (const char* exit : {"square", "triangle"}) {
+    SCOPED_TRACE(exit);
+    const std::string dir = lm::test::tempDir(std::string("lua_cooling_") + exit);
+    const json r = lm::lua::runFile(kRoot + "/examples/lua/cooling_hole.lua", {dir, exit, "100", "4"});
+    EXPECT_TRUE(r["converged"].get<bool>());
+    EXPECT_EQ(r["frames"], 4);
+    const double v0 = r["first_volume"], v1 = r["last_volume"];
+    EXPECT_NEAR(v1, v0, 0.005 * v0);
+    EXPECT_TRUE(fs::exists(dir + "/frames/frame_003.stl"));
+  }
+}
+
+TEST(LuaExamples, PinFinsInAFixedPassage) {
+  const std::string dir = lm::test::tempDir("lua_pin_fins");
+  const json r = lm::lua::runFile(kRoot + "/examples/lua/pin_fins.lua", {dir, "120", "4"});
+  EXPECT_TRUE(r["converged"].get<bool>());
+  const double v0 = r["first_volume"], v1 = r["last_volume"];
+  EXPECT_NEAR(v1, v0, 0.005 * v0);
+}
+
 TEST(LuaOptimise, LuaObjectiveFromWorkerThreadsAndBuiltIns) {
   const std::string dir = lm::test::tempDir("lua_opt");
   const json r = lm::lua::runString(R"(
