@@ -400,8 +400,9 @@ class Optimizer {
     report("morph " + p.label);
     MorphOptions mo = opt_.morph;
     std::vector<std::pair<int, double>> frames;  // index, time
+    bool converged = false;
     try {
-      frames = morphFrames(a, bm, mo, p.dir, srcLabel, dstLabel);
+      frames = morphFrames(a, bm, mo, p.dir, srcLabel, dstLabel, &converged);
     } catch (const Error& e) {
       if (p.mutation.empty()) {
         p.note = "morph failed: " + e.problem();
@@ -409,7 +410,7 @@ class Optimizer {
         p.note = "mutation rejected (" + e.problem() + "); morphed without it";
         p.mutation.clear();
         try {
-          frames = morphFrames(a, b, mo, p.dir, srcLabel, dstLabel);
+          frames = morphFrames(a, b, mo, p.dir, srcLabel, dstLabel, &converged);
         } catch (const Error& e2) {
           p.note = "morph failed: " + e2.problem();
         }
@@ -427,10 +428,12 @@ class Optimizer {
       l.parentB = dstLabel;
       l.mutation = p.mutation;
       l.stl = frameStl(p.dir, fi);
-      // Frame 0 is the source itself, put back on the lattice: a shape already evaluated stands for it
-      // (re-meshing the same shape would only add mesh noise, and a "new best" that is a parent's copy).
-      p.frames.push_back(fi == 0 && src.shapeId && known_.count(src.shapeId) ? aliasFrame(l, src.shapeId)
-                                                                            : submitFrame(l));
+      // Frame 0 is the source put back on the lattice, and the last frame of a converged morph to an
+      // unmoved target is the target to within the tolerance: a shape already evaluated stands for each
+      // (re-meshing the same shape only adds mesh noise, and a "new best" that is a parent's copy).
+      const bool last = fi == frames.back().first && converged && p.mutation.empty();
+      const int64_t same = fi == 0 ? src.shapeId : (last ? dst.shapeId : 0);
+      p.frames.push_back(same && known_.count(same) ? aliasFrame(l, same) : submitFrame(l));
       p.times.push_back(t);
       report("morph " + p.label);
     }
@@ -469,7 +472,7 @@ class Optimizer {
   // Morphs into `dir` unless a finished folder is there (morphs are deterministic), and lists the frames.
   std::vector<std::pair<int, double>> morphFrames(const Solid& a, const Solid& b, const MorphOptions& mo,
                                                   const std::string& dir, const std::string& an,
-                                                  const std::string& bn) {
+                                                  const std::string& bn, bool* converged) {
     const fs::path summary = fs::path(dir) / "summary.json";
     if (!fs::exists(summary)) {
       MorphOutput out;
@@ -484,6 +487,7 @@ class Optimizer {
     if (!j.is_object() || !j.contains("frames")) throw Error(summary.string(), "unreadable morph summary");
     std::vector<std::pair<int, double>> v;
     for (const auto& f : j["frames"]) v.push_back({f.at("index").get<int>(), f.at("time").get<double>()});
+    *converged = j.value("converged", false);
     return v;
   }
 
@@ -511,7 +515,8 @@ class Optimizer {
       try {
         std::string m;
         const Solid bm = p.mutation.empty() ? b : mutatedTarget(gen, phase, p.index, b, &m);
-        frames = morphFrames(a, bm, mo, dir, p.source, p.target);
+        bool converged = false;  // only fresh interior frames are taken from a refinement
+        frames = morphFrames(a, bm, mo, dir, p.source, p.target, &converged);
       } catch (const Error& e) {
         p.note = "refinement failed: " + e.problem();
         break;

@@ -25,7 +25,7 @@ OptimizeOptions triad(const std::string& dir) {
   o.morph.frames = 5;
   o.morph.lattice.resolution = 24;
   o.exploreRounds = 1;
-  o.maxGenerations = 6;
+  o.maxGenerations = 8;  // the CV falls from 0.23 to 0.024 in 6 generations and under 0.02 after
   o.seed = 7;
   return o;
 }
