@@ -23,9 +23,9 @@ end
 -- What the morph must give: all frames, closed genus-0 surfaces, volume from the sphere's to the cube's.
 local pi = math.pi
 assert(#frames == nframes, "expected " .. nframes .. " frames, got " .. #frames)
--- The morph ends once its surface is within half a voxel of the cube, so only samples within that
--- tolerance may still differ: the difference shrinks a hundredfold.
-assert(frames[#frames].symmetric_difference < 0.01 * frames[1].symmetric_difference, "the last frame is not the cube")
+-- The morph ends once its surface is within half a voxel of the cube, so only samples in that half-voxel
+-- shell around the cube's 3.84 of area may still differ.
+assert(frames[#frames].symmetric_difference < 3.84 * 0.5 * frames.voxel_size, "the last frame is not the cube")
 for _, f in ipairs(frames) do
   assert(f.genus == 0 and f.watertight, "frame " .. f.index .. " is not a closed sphere-like surface")
 end

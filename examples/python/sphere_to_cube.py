@@ -28,8 +28,9 @@ def main(argv):
 
     assert len(frames) == nframes, f"expected {nframes} frames, got {len(frames)}"
     # The front stops on the cube. The morph ends once its surface is within half a voxel of the cube, so
-    # only samples within that tolerance may still differ: the difference shrinks a hundredfold.
-    assert frames[-1].symmetric_difference < 0.01 * frames[0].symmetric_difference, "the last frame is not the cube"
+    # only samples in that half-voxel shell around the cube's 3.84 of area may still differ.
+    shell = 3.84 * 0.5 * frames.voxel_size
+    assert frames[-1].symmetric_difference < shell, "the last frame is not the cube"
     for f in frames:
         assert f.genus == 0 and f.watertight, f"frame {f.index} is not a closed sphere-like surface"
     v0, v1 = frames[0].volume, frames[-1].volume
