@@ -42,7 +42,7 @@ struct TriData {
 std::vector<TriData> triangleData(const TriMesh& m, const SdfGrid& g, double band) {
   std::vector<TriData> out;
   out.reserve(m.triangles.size());
-  detail::prefaultHugePages(out.data(), m.triangles.size() * sizeof(TriData));
+  adviseHugePages(out.data(), m.triangles.size() * sizeof(TriData));
   out.resize(m.triangles.size());
   const Coord d = g.voxelDims();
 #pragma omp parallel for schedule(static) if (m.triangles.size() >= kParallelTriangles)

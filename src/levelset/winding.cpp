@@ -56,7 +56,7 @@ ScanlineWinding::ScanlineWinding(const TriMesh& m, const Coord& dims, int axis)
     std::vector<Crossing>& xs = local[size_t(omp_get_thread_num())];
     const size_t want = size_t(std::min(share * 1.25 + 1024.0, double(nu) * double(nv)));
     xs.reserve(want);
-    prefaultHugePages(xs.data(), want * sizeof(Crossing));
+    adviseHugePages(xs.data(), want * sizeof(Crossing));
 #pragma omp for schedule(dynamic, 256)
     for (int64_t ti = 0; ti < ntri; ++ti) {
       const auto& t = m.triangles[size_t(ti)];
@@ -100,7 +100,7 @@ ScanlineWinding::ScanlineWinding(const TriMesh& m, const Coord& dims, int axis)
   {
     std::vector<int64_t> fill;
     fill.reserve(size_t(lines));
-    prefaultHugePages(fill.data(), size_t(lines) * sizeof(int64_t));
+    adviseHugePages(fill.data(), size_t(lines) * sizeof(int64_t));
     fill.assign(offset_.begin(), offset_.end() - 1);
     for (const auto& xs : local)
       for (const auto& c : xs) sorted[size_t(fill[size_t(c.line)]++)] = {c.pos, c.delta};

@@ -9,7 +9,6 @@
 // generalised winding number (Jacobson et al., SIGGRAPH 2013), summed exactly over all triangles.
 #pragma once
 #if defined(__linux__)
-#include <sys/mman.h>
 #endif
 
 #include <cstddef>
@@ -21,30 +20,12 @@
 
 namespace lm::detail {
 
-// For a large array that is about to be written in full: ask for transparent huge pages where the
-// system offers them on request (Linux THP "madvise" mode) and fault the range in with one call
-// (MADV_POPULATE_WRITE, Linux >= 5.14) instead of one exception per 4 KiB page, which is most of the cost
-// of fresh memory on virtual machines. Hints only; failures are ignored.
-inline void prefaultHugePages(void* p, size_t bytes) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr uintptr_t kHuge = uintptr_t(2) << 20, kPage = 4096;
-  const uintptr_t lo = (uintptr_t(p) + kHuge - 1) & ~(kHuge - 1), hi = (uintptr_t(p) + bytes) & ~(kHuge - 1);
-  if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
-#if defined(MADV_POPULATE_WRITE)
-  const uintptr_t plo = (uintptr_t(p) + kPage - 1) & ~(kPage - 1), phi = (uintptr_t(p) + bytes) & ~(kPage - 1);
-  if (phi > plo) (void)madvise(reinterpret_cast<void*>(plo), phi - plo, MADV_POPULATE_WRITE);
-#endif
-#else
-  (void)p, (void)bytes;
-#endif
-}
-
-// A vector of n value-initialised elements whose storage got prefaultHugePages first.
+// A vector of n value-initialised elements whose storage got adviseHugePages (sdf_grid.h) first.
 template <class T>
 std::vector<T> prefaultedVector(size_t n, const T& value = T()) {
   std::vector<T> v;
   v.reserve(n);
-  prefaultHugePages(v.data(), n * sizeof(T));
+  adviseHugePages(v.data(), n * sizeof(T));
   v.resize(n, value);
   return v;
 }

@@ -130,6 +130,14 @@ struct FakeSlurm {
   }
 };
 
+// The Slurm executor on the fake cluster, running `sh evalScript` per job and polling fast.
+std::unique_ptr<Executor> fakeExecutor(const std::shared_ptr<FakeSlurm>& fake, const std::string& evalScript) {
+  SlurmOptions so;
+  so.command = "sh " + evalScript;
+  so.pollSeconds = 0.01;
+  return makeSlurmExecutor(so, [fake](const std::string& c, std::string* out) { return fake->run(c, out); });
+}
+
 TEST(Slurm, ExecutorSubmitsPollsAndReadsResults) {
   const std::string dir = test::tempDir("slurm_exec");
   // The "evaluator": writes result.json from the STL's size; fails for a shape named bad.stl.
@@ -146,10 +154,7 @@ TEST(Slurm, ExecutorSubmitsPollsAndReadsResults) {
     o << std::string(f[0] == 'a' ? 10 : 20, 'x');
   }
   auto fake = std::make_shared<FakeSlurm>();
-  SlurmOptions so;
-  so.command = "sh " + evalScript;
-  so.pollSeconds = 0.01;
-  auto ex = makeSlurmExecutor(so, [fake](const std::string& c, std::string* out) { return fake->run(c, out); });
+  auto ex = fakeExecutor(fake, evalScript);
   std::mutex mu;
   std::map<int64_t, std::string> started;
   std::map<int64_t, Evaluation> finished;
@@ -203,10 +208,7 @@ TEST(Slurm, ResumeReattachesToJobsInsteadOfResubmitting) {
   fake->polls["78"] = 5;                // 78: already gone from squeue, its result is there (v = 2)
   writeResult(2, 2);
   fake->polls["79"] = 5;                // 79: gone, nothing written (killed): submitted again, v = 3
-  SlurmOptions so;
-  so.command = "sh " + evalScript;
-  so.pollSeconds = 0.01;
-  auto ex = makeSlurmExecutor(so, [fake](const std::string& c, std::string* out) { return fake->run(c, out); });
+  auto ex = fakeExecutor(fake, evalScript);
   std::mutex mu;
   std::map<int64_t, std::string> started;
   std::vector<std::shared_future<Evaluation>> f;

@@ -11,6 +11,7 @@
 
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_io.h"
+#include "levelmorph/openfoam.h"
 #include "levelmorph/rasterise.h"
 #include "levelmorph/solid.h"
 #include "test_support.h"
@@ -23,6 +24,22 @@ inline std::string levelmorphStl(const std::string& spec, int res, const std::st
   lo.resolution = res;
   writeStl(path, extractSurface(rasterise(parseSolidSpec(spec), lo)));
   return path;
+}
+
+// A laminar case of a few thousand cells that runs in seconds: for the tests of the pipeline, not of Cd.
+inline OpenFoamOptions tinyCase(double timeoutSeconds) {
+  OpenFoamOptions o;
+  o.laminar = true;
+  o.re = 50;
+  o.domain = {2, 4, 1.5};
+  o.surfaceLevel = 2;
+  o.wakeLevel = 1;
+  o.layers = 1;
+  o.iterations = 60;
+  o.averageWindow = 20;
+  o.doubleIfNotConverged = false;
+  o.timeoutSeconds = timeoutSeconds;
+  return o;
 }
 
 inline std::string slurp(const std::string& path) {

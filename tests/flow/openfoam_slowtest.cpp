@@ -35,20 +35,7 @@ Evaluation run(const std::string& tag, const std::string& spec, const OpenFoamOp
   return e;
 }
 
-OpenFoamOptions tiny() {
-  OpenFoamOptions o;
-  o.laminar = true;
-  o.re = 50;
-  o.domain = {2, 4, 1.5};
-  o.surfaceLevel = 2;
-  o.wakeLevel = 1;
-  o.layers = 1;
-  o.iterations = 60;
-  o.averageWindow = 20;
-  o.doubleIfNotConverged = false;
-  o.timeoutSeconds = 600;
-  return o;
-}
+OpenFoamOptions tiny() { return test::tinyCase(600); }
 
 // Schiller-Naumann at Re = 100: 24/Re (1 + 0.15 Re^0.687) = 1.09. The default mesh (D/16 at the surface,
 // ~17k cells) with 2.2 % blockage reads about 3 % high.

@@ -13,18 +13,8 @@ namespace {
 namespace fs = std::filesystem;
 
 OpenFoamOptions tiny() {
-  OpenFoamOptions o;
-  o.laminar = true;
-  o.re = 50;
-  o.domain = {2, 4, 1.5};
+  OpenFoamOptions o = test::tinyCase(300);
   o.backgroundCells = 2;
-  o.surfaceLevel = 2;
-  o.wakeLevel = 1;
-  o.layers = 1;
-  o.iterations = 60;
-  o.averageWindow = 20;
-  o.doubleIfNotConverged = false;
-  o.timeoutSeconds = 300;
   return o;
 }
 
