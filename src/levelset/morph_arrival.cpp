@@ -270,19 +270,28 @@ bool inRegion(const SdfGrid* region, const Coord& b, int s) {
   return slot >= 0 ? region->leaf(slot).v[s] < 0 : slot == SdfGrid::kInsideTile;
 }
 
+// A's value at sample s of the block in `slot` (a leaf, or a tile's +-band).
+float sampleOf(const SdfGrid& a, int32_t slot, int s) {
+  const float bg = a.background();
+  return slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
+}
+
+// Where A and B agree, the bound the frame starts from: the union's distance outside, the
+// intersection's inside (A n B <= frame <= A u B).
+float boundOf(float vA, float fb) { return vA < 0 ? std::max(vA, fb) : std::min(vA, fb); }
+
 // The value of sample s of block n in the frame at time t, given A's value there.
 float frameValue(uint8_t k, float T, float vA, float fb, double t, float decay, float bg) {
   if (k == kFixed) {
-    // A n B <= frame <= A u B, so where A and B agree the frame starts from their bound: the union's
-    // distance outside, the intersection's inside (u). Between such a sample and S_B the frame's surface
+    // The frame starts from the bound u (boundOf). Between such a sample and S_B the frame's surface
     // may run through a sliver of A xor B thinner than a voxel, with no sample to carry an arrival time;
     // by the same exponential law its gap to S_B shrinks as e^{-t}, so the distance is
     // f_B + (u - f_B) e^{-t}: u at t = 0, f_B (the target's own value) as the morph converges.
-    const float u = vA < 0 ? std::max(vA, fb) : std::min(vA, fb);
+    const float u = boundOf(vA, fb);
     const float v = std::clamp(fb + (u - fb) * decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
     return std::clamp(v, -bg, bg);
   }
-  if (k == kPinned) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
+  if (k == kPinned) return std::clamp(boundOf(vA, fb), -bg, bg);
   if (k == kFrozen || T == kInf) return vA;  // keeps A's value
   // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
   // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
@@ -313,7 +322,7 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
       ++c.outB;
       c.wOutB += f;
     }
-    const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
+    const float vA = sampleOf(a, slot, s);
     if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || T[s] == kInf) {
       const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, 1.0f, bg);  // the bound at t = 0 (u)
       canOut &= v >= bg;
@@ -383,9 +392,7 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol
       if (k[s] == kPinned) {
         still = true;
       } else if (k[s] == kFixed) {
-        const float vA = slot >= 0 ? a.leaf(slot).v[s] : (slot == SdfGrid::kInsideTile ? -bg : bg);
-        const float u = vA < 0 ? std::max(vA, fb[s]) : std::min(vA, fb[s]);
-        still = std::clamp(u, -bg, bg) == std::clamp(fb[s], -bg, bg);
+        still = std::clamp(boundOf(sampleOf(a, slot, s), fb[s]), -bg, bg) == std::clamp(fb[s], -bg, bg);
       } else {
         still = !((k[s] == kGrows || k[s] == kShrinks) && T[s] != kInf);
       }
