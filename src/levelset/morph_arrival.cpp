@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "bucket_queue.h"
+#include "fast_expm1.h"
 #include "levelmorph/block_halo.h"
 
 namespace lm::detail {
@@ -110,7 +111,8 @@ struct FlatLattice {
 // class's bytes only to see that they are not its own).
 constexpr uint8_t kAccepted = 8;
 
-void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t>& state, uint8_t k, double h) {
+void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t, UninitialisedAllocator<uint8_t>>& state,
+           uint8_t k, double h) {
   auto U = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
   auto st = [&](int64_t id) { return std::atomic_ref<uint8_t>(state[size_t(id)]).load(std::memory_order_relaxed); };
   auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id / kBlockVoxels)][id % kBlockVoxels])) / h; };
@@ -183,6 +185,14 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
   }
 }
 
+// Whether any sample is frozen (only a region, or a sample exactly on S_B, makes one).
+bool anyFrozen(const ArrivalSolution& sol) {
+  for (const auto& block : sol.cls)
+    for (uint8_t k : block)
+      if (k == kFrozen) return true;
+  return false;
+}
+
 // Marks fixed samples with a frozen 6-neighbour as pinned (see SampleClass). Outside the solved blocks
 // A and B agree, so no neighbour there is frozen.
 void pinNextToFrozen(const SdfGrid& a, ArrivalSolution& sol) {
@@ -231,7 +241,7 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   sol.cls.resize(nb);
   const double h = a.voxelSize();
   classify(a, target, region, sol);
-  pinNextToFrozen(a, sol);
+  if (anyFrozen(sol)) pinNextToFrozen(a, sol);
 
   // Fast marching in order of arrival, in U = e^{-T}, with the times held in sol.time (as U while
   // marching). The growing and the shrinking samples never meet (the front does not cross S_B), so the
@@ -239,7 +249,8 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   // so the result does not depend on the thread count.
   const FlatLattice flat(a, sol, target);
   const int64_t count = int64_t(nb) * kBlockVoxels;
-  std::vector<uint8_t> state(static_cast<size_t>(count));
+  std::vector<uint8_t, UninitialisedAllocator<uint8_t>> state(static_cast<size_t>(count));
+#pragma omp parallel for schedule(static)
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
     v = v < kInf ? std::exp(-v) : 0.0f;
@@ -248,15 +259,19 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   const uint8_t classes[2] = {kGrows, kShrinks};
 #pragma omp parallel for schedule(dynamic, 1)
   for (int c = 0; c < 2; ++c) march(flat, sol, state, classes[c], h);
+  size_t changing = 0, unreachable = 0;  // integer sums: the same for any thread count
+#pragma omp parallel for schedule(static) reduction(+ : changing, unreachable)
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
     const uint8_t k = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
     if (k == kGrows || k == kShrinks) {
-      ++sol.changing;
-      if (!(v > 0)) ++sol.unreachable;
+      ++changing;
+      if (!(v > 0)) ++unreachable;
     }
     v = v > 0 ? -std::log(v) : kInf;
   }
+  sol.changing = changing;
+  sol.unreachable = unreachable;
   cutBlocks(a, target, sol);
   return sol;
 }
@@ -280,25 +295,42 @@ float sampleOf(const SdfGrid& a, int32_t slot, int s) {
 // intersection's inside (A n B <= frame <= A u B).
 float boundOf(float vA, float fb) { return vA < 0 ? std::max(vA, fb) : std::min(vA, fb); }
 
-// The value of sample s of block n in the frame at time t, given A's value there.
-float frameValue(uint8_t k, float T, float vA, float fb, double t, float decay, float bg) {
-  if (k == kFixed) {
-    // The frame starts from the bound u (boundOf). Between such a sample and S_B the frame's surface
-    // may run through a sliver of A xor B thinner than a voxel, with no sample to carry an arrival time;
-    // by the same exponential law its gap to S_B shrinks as e^{-t}, so the distance is
-    // f_B + (u - f_B) e^{-t}: u at t = 0, f_B (the target's own value) as the morph converges.
-    const float u = boundOf(vA, fb);
-    const float v = std::clamp(fb + (u - fb) * decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
-    return std::clamp(v, -bg, bg);
-  }
-  if (k == kPinned) return std::clamp(boundOf(vA, fb), -bg, bg);
-  if (k == kFrozen || T == kInf) return vA;  // keeps A's value
-  // Distance to the front: with speed equal to the distance to S_B the front's gap to S_B along the
-  // normal decays as e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B|
-  // from the front at time t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
-  // In float: the result is stored as float, and expm1f is the per-sample cost of every frame.
-  const float togo = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
-  return std::clamp(k == kGrows ? togo : -togo, -bg, bg);
+// A frame time: split into float parts so that T - t is taken in float without losing t's low bits,
+// the fixed samples' relaxation factor e^{-t}, and the range T - t is clamped to before e^x - 1
+// (e^30 times a distance is beyond any band; below -80 it is -1 in float). The range is data rather than
+// literals in the loop because, given constant bounds, the compiler duplicates the loop body for the
+// clamped paths and stops vectorising it: build a FrameTime outside the parallel loops and pass it in.
+struct FrameTime {
+  float hi, lo, decay, minGap = -80.0f, maxGap = 30.0f;
+  explicit FrameTime(double t) : hi(float(t)), lo(float(t - double(float(t)))), decay(float(std::exp(-t))) {}
+};
+
+// The value of a sample in the frame at time t, given A's value there. Branch-free, so that the loop over
+// a block's samples vectorises.
+[[gnu::always_inline]] inline float frameValue(uint8_t k, float T, float vA, float fb, const FrameTime& t, float bg) {
+  // Fixed: the frame starts from the bound u (boundOf). Between such a sample and S_B the frame's surface
+  // may run through a sliver of A xor B thinner than a voxel, with no sample to carry an arrival time;
+  // by the same exponential law its gap to S_B shrinks as e^{-t}, so the distance is
+  // f_B + (u - f_B) e^{-t}: u at t = 0, f_B (the target's own value) as the morph converges.
+  const float u = boundOf(vA, fb);
+  const float relaxed = std::clamp(fb + (u - fb) * t.decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
+  // Changing: with speed equal to the distance to S_B the front's gap to S_B along the normal decays as
+  // e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B| from the front at time
+  // t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
+  // One select per statement, and the clamps spelt out: nested conditionals keep the compiler from
+  // turning them into vector selects.
+  float x = (T - t.hi) - t.lo;
+  x = x < t.minGap ? t.minGap : x;
+  x = x > t.maxGap ? t.maxGap : x;
+  const float gap = expm1Fast(x) * std::fabs(fb);
+  const float front = k == kGrows ? gap : -gap;
+  const float fixedOrFront = k == kPinned ? u : front;
+  float v = k == kFixed ? relaxed : fixedOrFront;
+  v = v < -bg ? -bg : v;
+  v = v > bg ? bg : v;
+  // Frozen samples, and changing ones the front never reaches, keep A's value.
+  const bool keepsA = (k == kFrozen) | ((T == kInf) & ((k == kGrows) | (k == kShrinks)));
+  return keepsA ? vA : v;
 }
 
 // When the whole block is a tile (every value at +bg or at -bg) and its samples on each side of S_B,
@@ -312,6 +344,7 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
   BlockCut c;
   bool canOut = true, canIn = true;
   const int32_t slot = a.slot(b);
+  const FrameTime atStart(0.0);
   for (int s = 0; s < kBlockVoxels; ++s) {
     const double f = std::fabs(double(fb[s]));
     if (!inRegion(region, b, s)) {
@@ -324,7 +357,7 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
     }
     const float vA = sampleOf(a, slot, s);
     if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || T[s] == kInf) {
-      const float v = frameValue(cls[s], T[s], vA, fb[s], 0.0, 1.0f, bg);  // the bound at t = 0 (u)
+      const float v = frameValue(cls[s], T[s], vA, fb[s], atStart, bg);  // the bound at t = 0 (u)
       canOut &= v >= bg;
       canIn &= v <= -bg;
       continue;
@@ -346,8 +379,8 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
 
 // Block n of the frame at time t into v (512 values), with its samples that differ from B and their
 // summed |f_B|.
-void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, size_t n, double t, float* v,
-                 int64_t& differ, double& weighted) {
+void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, size_t n, const FrameTime& ft,
+                 float* v, int64_t& differ, double& weighted) {
   const int64_t l = sol.blocks[n];
   const int32_t from = a.slotLinear(l);
   const float bg = a.background();
@@ -359,12 +392,12 @@ void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolut
   const uint8_t* k = sol.cls[n].data();
   const float* T = sol.time[n].v;
   const Coord bc = a.blockCoord(l);
-  const float decay = float(std::exp(-t));
+#pragma omp simd
+  for (int s = 0; s < kBlockVoxels; ++s) v[s] = frameValue(k[s], T[s], v[s], fb[s], ft, bg);
   differ = 0;
   weighted = 0;
   for (int s = 0; s < kBlockVoxels; ++s) {
-    v[s] = frameValue(k[s], T[s], v[s], fb[s], t, decay, bg);
-    const bool d = (v[s] < 0) != (fb[s] < 0) && inRegion(sol.region, bc, s);
+    const bool d = (v[s] < 0) != (fb[s] < 0) && (!sol.region || inRegion(sol.region, bc, s));
     differ += d;
     weighted += d ? std::fabs(double(fb[s])) : 0.0;
   }
@@ -408,10 +441,11 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol
   sol.constValues.resize(size_t(slots));
   sol.constDiffer.resize(size_t(slots));
   sol.constWeighted.resize(size_t(slots));
+  const FrameTime atStart(0.0);
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < nb; ++n)
     if (const int32_t c = sol.constSlot[size_t(n)]; c >= 0)
-      blockValues(a, target, sol, size_t(n), 0.0, sol.constValues[size_t(c)].v, sol.constDiffer[size_t(c)],
+      blockValues(a, target, sol, size_t(n), atStart, sol.constValues[size_t(c)].v, sol.constDiffer[size_t(c)],
                   sol.constWeighted[size_t(c)]);
 }
 
@@ -443,6 +477,7 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   }
   std::vector<int64_t> differ(nb, 0);
   std::vector<double> weighted(nb, 0.0);
+  const FrameTime ft(t);
 #pragma omp parallel for schedule(dynamic, 16)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const BlockCut& c = sol.cut[size_t(n)];
@@ -458,7 +493,7 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
       weighted[size_t(n)] = sol.constWeighted[size_t(cs)];
       continue;
     }
-    blockValues(a, target, sol, size_t(n), t, v, differ[size_t(n)], weighted[size_t(n)]);
+    blockValues(a, target, sol, size_t(n), ft, v, differ[size_t(n)], weighted[size_t(n)]);
   }
   if (counts) {  // summed in block order: the same for any thread count
     *counts = {};

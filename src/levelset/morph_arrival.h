@@ -26,12 +26,13 @@ struct BlockCut {
 };
 
 struct ArrivalSolution {
-  std::vector<int64_t> blocks;                         // blocks where A and B may differ (+ 1-block margin), sorted
-  std::vector<int32_t> index;                          // [grid blockCount] position in `blocks`, or -1
-  std::vector<Block> time;                             // arrival time per sample; +inf: never (or fixed)
-  std::vector<std::array<uint8_t, kBlockVoxels>> cls;  // SampleClass per sample
+  std::vector<int64_t> blocks;  // blocks where A and B may differ (+ 1-block margin), sorted
+  std::vector<int32_t> index;   // [grid blockCount] position in `blocks`, or -1
+  LeafArray time;               // arrival time per sample; +inf: never (or fixed)
+  std::vector<std::array<uint8_t, kBlockVoxels>, UninitialisedAllocator<std::array<uint8_t, kBlockVoxels>>>
+      cls;                          // SampleClass per sample
   const SdfGrid* region = nullptr;  // the morph region: samples outside it are not measured
-  std::vector<BlockCut> cut;                           // per block
+  std::vector<BlockCut> cut;        // per block
   // Blocks whose samples never change side and that are not whole tiles: their values, computed once.
   std::vector<int32_t> constSlot;  // per block: index below, or -1
   std::vector<Block> constValues;

@@ -3,8 +3,11 @@
 // brute-force count of the samples that differ from the target.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
+#include "fast_expm1.h"
 #include "levelmorph/rasterise.h"
 #include "morph_arrival.h"
 
@@ -20,7 +23,10 @@ float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
   }
   if (k == kPinned) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
   if (k == kFrozen || std::isinf(T)) return vA;
-  const float gap = std::expm1(float(std::min(double(T) - t, 30.0))) * std::fabs(fb);
+  // T - t in float from t's two float parts, clamped to [-80, 30], through the engine's e^x - 1 (whose
+  // accuracy is tested below against std::expm1).
+  const float hi = float(t), lo = float(t - double(hi));
+  const float gap = expm1Fast(std::clamp((T - hi) - lo, -80.0f, 30.0f)) * std::fabs(fb);
   return std::clamp(k == kGrows ? gap : -gap, -bg, bg);
 }
 
@@ -68,6 +74,30 @@ TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) {
 
 TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) {
   checkFrames(Solid::sphere(0.5), Solid::cube(0.25));
+}
+
+// Every 97th float of either sign with magnitude in [1e-30, 80] (about 22 million values, every binade), and the
+// neighbourhood of the reduction's seams (|x| = k ln2 / 2): within 2 units in the last place of libm's expm1f, which is
+// itself correctly rounded or nearly so. Tolerance: the Taylor truncation (6e-9) and the Cody-Waite
+// reduction each cost under an ulp.
+TEST(ArrivalFrame, FastExpm1IsWithinTwoUlpOfLibm) {
+  auto ulps = [](float a, float b) {
+    const auto ia = std::bit_cast<int32_t>(a), ib = std::bit_cast<int32_t>(b);
+    return (ia < 0) == (ib < 0) ? std::abs(int64_t(ia) - int64_t(ib)) : int64_t(1) << 40;
+  };
+  int64_t worst = 0;
+  float at = 0;
+  auto check = [&](float x) {
+    const int64_t u = ulps(expm1Fast(x), std::expm1(x));
+    if (u > worst) worst = u, at = x;
+  };
+  for (int32_t m = std::bit_cast<int32_t>(1e-30f); m <= std::bit_cast<int32_t>(80.0f); m += 97) {
+    check(std::bit_cast<float>(m));
+    check(-std::bit_cast<float>(m));
+  }
+  for (int k = -100; k <= 100; ++k)
+    for (int d = -64; d <= 64; ++d) check(std::nextafter(float(k * 0.34657359), d < 0 ? -100.0f : 100.0f) + d * 1e-7f);
+  EXPECT_LE(worst, 2) << "at x = " << at;
 }
 
 }  // namespace
