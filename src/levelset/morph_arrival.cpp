@@ -21,29 +21,14 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-// Blocks where the signs of A and B can differ, and a one-block margin (the frames' narrow band).
+// Blocks where the signs of A and B can differ: where either has a leaf, or their tiles disagree.
+// Elsewhere both are tiles of one sign (|f_B| and |phi_A| at least the band), so every frame is that tile.
 std::vector<int64_t> changingBlocks(const SdfGrid& a, const SdfGrid& b) {
-  // bit 1: A and B may differ in this block; bit 2: keep it (it or a neighbour has bit 1).
-  std::vector<uint8_t> mark(a.blockCount(), 0);
+  std::vector<int64_t> out;
   for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
     const int32_t sa = a.slotLinear(l), sb = b.slotLinear(l);
-    if (sa >= 0 || sb >= 0 || sa != sb) mark[size_t(l)] = 1;
+    if (sa >= 0 || sb >= 0 || sa != sb) out.push_back(l);
   }
-  const Coord nb = a.blockDims();
-  for (int64_t l = 0; l < int64_t(mark.size()); ++l) {
-    if (!(mark[size_t(l)] & 1)) continue;
-    const Coord c = a.blockCoord(l);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const Coord n{c.i + dx, c.j + dy, c.k + dz};
-          if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k)
-            mark[size_t(a.blockLinear(n))] |= 2;
-        }
-  }
-  std::vector<int64_t> out;
-  for (size_t l = 0; l < mark.size(); ++l)
-    if (mark[l] & 2) out.push_back(int64_t(l));
   return out;
 }
 
