@@ -37,20 +37,25 @@ std::vector<int64_t> changingBlocks(const SdfGrid& a, const SdfGrid& b) {
 // planar S_B and |grad U| = U / F (F = |f_B| in voxels) discretises exactly in that case. Given the
 // upwind neighbours' U (largest first), solves sum_k (U_k - U)^2 = U^2 / F^2 with as many axes as are
 // upwind of the result (Godunov), via the cancellation-free root U = Q / (S + sqrt(S^2 - A Q)).
-double solveU(double u[3], double speed) {
-  std::sort(u, u + 3, std::greater<double>());
-  if (u[0] <= 0) return 0;
+double solveU(double u0, double u1, double u2, double speed) {
+  // Sorted largest first by three compare-exchanges.
+  if (u0 < u1) std::swap(u0, u1);
+  if (u1 < u2) std::swap(u1, u2);
+  if (u0 < u1) std::swap(u0, u1);
+  if (u0 <= 0) return 0;
   const double inv2 = 1 / (speed * speed);
-  double best = u[0] / (1 + 1 / speed);  // one axis
-  double sum = u[0], sq = u[0] * u[0];
-  for (int k = 2; k <= 3; ++k) {
-    if (!(u[k - 1] > best)) break;  // the next axis is not upwind of the current solution
-    sum += u[k - 1];
-    sq += u[k - 1] * u[k - 1];
-    const double a = k - inv2, disc = sum * sum - a * sq;
-    if (disc < 0) break;
-    best = sq / (sum + std::sqrt(disc));
-  }
+  double best = u0 / (1 + 1 / speed);  // one axis
+  if (!(u1 > best)) return best;       // the next axis is not upwind of the current solution
+  double sum = u0 + u1, sq = u0 * u0 + u1 * u1;
+  double disc = sum * sum - (2 - inv2) * sq;
+  if (disc < 0) return best;
+  best = sq / (sum + std::sqrt(disc));
+  if (!(u2 > best)) return best;
+  sum += u2;
+  sq += u2 * u2;
+  disc = sum * sum - (3 - inv2) * sq;
+  if (disc < 0) return best;
+  best = sq / (sum + std::sqrt(disc));
   return best;
 }
 
@@ -72,35 +77,42 @@ struct FlatLattice {
       }
     }
   }
-  // The sample next to `id` in direction dir (0..5 = -x,+x,-y,+y,-z,+z), or -1 outside the solved blocks.
-  int64_t step(int64_t id, int dir) const {
-    const int64_t block = id / kBlockVoxels;
-    const int local = int(id % kBlockVoxels);
-    const int axis = dir / 2, shift = 3 * axis;
-    const int c = (local >> shift) & 7;
-    const int d = dir % 2 ? 1 : -1;
-    if (c + d >= 0 && c + d < kBlockDim) return id + d * (1 << shift);
-    const int32_t nbk = neighbour[size_t(block) * 6 + size_t(dir)];
-    if (nbk < 0) return -1;
-    const int wrapped = local + (d > 0 ? -7 : 7) * (1 << shift);
-    return int64_t(nbk) * kBlockVoxels + wrapped;
+  // The 6 neighbours of sample `id` (-x,+x,-y,+y,-z,+z), -1 outside the solved blocks.
+  void neighbours(int64_t id, int64_t out[6]) const {
+    const size_t block = size_t(id) >> 9;
+    const int local = int(id & (kBlockVoxels - 1));
+    for (int axis = 0; axis < 3; ++axis) {
+      const int c = (local >> (3 * axis)) & 7;
+      const int64_t stride = int64_t(1) << (3 * axis);
+      out[2 * axis] = c > 0 ? id - stride : across(block, 2 * axis, id + 7 * stride);
+      out[2 * axis + 1] = c < 7 ? id + stride : across(block, 2 * axis + 1, id - 7 * stride);
+    }
+  }
+
+ private:
+  // The sample of the block beyond face `dir` at the local position of `wrapped` (same block, other face).
+  int64_t across(size_t block, int dir, int64_t wrapped) const {
+    const int32_t nbk = neighbour[block * 6 + size_t(dir)];
+    return nbk < 0 ? -1 : int64_t(nbk) * kBlockVoxels + (wrapped & (kBlockVoxels - 1));
   }
 };
 
 // Fast marching of the samples of class k, seeded where u (= e^{-T}, in sol.time) is positive, in order
 // of arrival. The bucket width is the least time the front needs to cross one sample at the class's
 // highest speed (|grad T| >= 1 / (F sqrt 3) for the Godunov update in three axes), so a sample's
-// update hardly ever depends on another of its bucket. `state` holds each sample's class with bit
+// update hardly ever depends on another of its bucket. A sample's class byte (sol.cls) gains bit
 // kAccepted once the march of its class accepts it: one byte per neighbour test. The marches of the two
-// classes share it and write only their own samples' bytes (relaxed atomics: a march reads the other
-// class's bytes only to see that they are not its own).
+// classes share the bytes and write only their own samples' (relaxed atomics: a march reads the other
+// class's bytes only to see that they are not its own); the bit is cleared after both are done.
 constexpr uint8_t kAccepted = 8;
 
-void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t, UninitialisedAllocator<uint8_t>>& state,
-           uint8_t k, double h) {
-  auto U = [&](int64_t id) -> float& { return sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels]; };
+void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
+  static_assert(sizeof(Block) == kBlockVoxels * sizeof(float) && sizeof(sol.cls[0]) == kBlockVoxels);
+  uint8_t* state = sol.cls.data()->data();  // the blocks' arrays are contiguous: index by sample id
+  float* times = sol.time.data()->v;
+  auto U = [&](int64_t id) -> float& { return times[id]; };
   auto st = [&](int64_t id) { return std::atomic_ref<uint8_t>(state[size_t(id)]).load(std::memory_order_relaxed); };
-  auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id / kBlockVoxels)][id % kBlockVoxels])) / h; };
+  auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id) >> 9][id & (kBlockVoxels - 1)])) / h; };
   const int64_t count = int64_t(sol.time.size()) * kBlockVoxels;
   const uint8_t accepted = uint8_t(k | kAccepted);
   double fastest = 0;
@@ -110,23 +122,21 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, std::vector<uint8_t, U
   BucketQueue queue(std::log1p(1 / (fastest * std::sqrt(3.0))));
   for (int64_t id = 0; id < count; ++id)
     if (st(id) == k && U(id) > 0) queue.push(id, -std::log(double(U(id))));
-  int64_t id;
+  // U of an accepted neighbour of this march, or 0 (none, outside, another class, not yet accepted).
+  auto upwind = [&](int64_t q) { return q >= 0 && st(q) == accepted ? double(U(q)) : 0.0; };
+  int64_t id, next[6], around[6];
   while (queue.pop(id)) {
     if (st(id) != k) continue;  // an earlier entry of this sample was accepted
     std::atomic_ref<uint8_t>(state[size_t(id)]).store(accepted, std::memory_order_relaxed);
+    flat.neighbours(id, next);
     for (int dir = 0; dir < 6; ++dir) {
-      const int64_t nid = flat.step(id, dir);
+      const int64_t nid = next[dir];
       if (nid < 0 || st(nid) != k) continue;  // outside, another class, or accepted
       // Earliest accepted neighbour per axis, within the same class (the front never crosses S_B).
-      double u[3];
-      for (int ax = 0; ax < 3; ++ax) {
-        u[ax] = 0;
-        for (int side = 0; side < 2; ++side) {
-          const int64_t q = flat.step(nid, 2 * ax + side);
-          if (q >= 0 && st(q) == accepted) u[ax] = std::max(u[ax], double(U(q)));
-        }
-      }
-      const double un = solveU(u, speed(nid));
+      flat.neighbours(nid, around);
+      const double un =
+          solveU(std::max(upwind(around[0]), upwind(around[1])), std::max(upwind(around[2]), upwind(around[3])),
+                 std::max(upwind(around[4]), upwind(around[5])), speed(nid));
       const float before = U(nid);
       if (float(un) > before) {
         U(nid) = float(un);
@@ -234,21 +244,21 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   // so the result does not depend on the thread count.
   const FlatLattice flat(a, sol, target);
   const int64_t count = int64_t(nb) * kBlockVoxels;
-  std::vector<uint8_t, UninitialisedAllocator<uint8_t>> state(static_cast<size_t>(count));
 #pragma omp parallel for schedule(static)
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
     v = v < kInf ? std::exp(-v) : 0.0f;
-    state[size_t(id)] = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
   }
+  static_assert(sizeof(sol.cls[0]) == kBlockVoxels);
   const uint8_t classes[2] = {kGrows, kShrinks};
 #pragma omp parallel for schedule(dynamic, 1)
-  for (int c = 0; c < 2; ++c) march(flat, sol, state, classes[c], h);
+  for (int c = 0; c < 2; ++c) march(flat, sol, classes[c], h);
   size_t changing = 0, unreachable = 0;  // integer sums: the same for any thread count
 #pragma omp parallel for schedule(static) reduction(+ : changing, unreachable)
   for (int64_t id = 0; id < count; ++id) {
     float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
-    const uint8_t k = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
+    uint8_t& c = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
+    const uint8_t k = c &= uint8_t(~kAccepted);
     if (k == kGrows || k == kShrinks) {
       ++changing;
       if (!(v > 0)) ++unreachable;
