@@ -18,18 +18,23 @@
 //
 // Passes (each parallel over units; nothing depends on the thread count, so the output is byte-identical
 // for any number of threads):
-//  1. count each unit's owned vertices and triangles; a prefix sum in unit order gives every unit its
-//     range of vertex and triangle ids;
-//  2. run the same cell loop again, writing vertices and triangles straight into the output (owned
+//  1. count each unit's owned vertices and triangles: triangles from the case table per owned cut cell,
+//     vertices from the inside masks (crossed edges the unit owns), so no triangle edge is visited; a
+//     prefix sum in unit order gives every unit its range of vertex and triangle ids;
+//  2. run the cell loop again, writing vertices and triangles straight into the output (owned
 //     vertices numbered in emission order); references to other units' vertices are written as negative
 //     codes and listed per unit, and each unit lists the edge ids of its owned vertices that others may
 //     refer to (sorted);
 //  3. replace the negative codes, looking each reference up by binary search in its owner's list.
-// Running the cell loop twice costs less than buffering the output and copying it (the output memory is
-// touched once, and the only intermediate data are the cross-unit references).
+// Counting first costs less than buffering the output and copying it (the output memory is touched once,
+// and the only intermediate data are the cross-unit references). A count that pass 2 does not reproduce
+// is reported as an internal error, never written.
 #include "levelmorph/marching_cubes.h"
 
 #include <omp.h>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -61,6 +66,30 @@ constexpr int kSamples = kN * kN * kN;
 constexpr int sampleIndex(int x, int y, int z) { return ((z + 1) * kN + (y + 1)) * kN + (x + 1); }
 constexpr int kAxisStride[3] = {1, kSy, kSz};
 constexpr int cornerOffset(int c) { return (c & 1) + ((c >> 1) & 1) * kSy + ((c >> 2) & 1) * kSz; }
+constexpr int kCornerOffset[8] = {cornerOffset(0), cornerOffset(1), cornerOffset(2), cornerOffset(3),
+                                  cornerOffset(4), cornerOffset(5), cornerOffset(6), cornerOffset(7)};
+
+// Inside masks of a unit's neighbourhood, one per row of samples: at(y, z) for local y, z = -1 .. 8.
+struct Rows {
+  uint16_t m[kN * kN];
+  unsigned at(int y, int z) const { return m[(z + 1) * kN + (y + 1)]; }
+};
+
+// Units of the 27 blocks around a unit (-1: not a unit, or outside the domain): ownership is then decided
+// in local coordinates, without the grid's bounds checks and block index arithmetic.
+struct Around {
+  int32_t unit[27];
+  int32_t at(int dx, int dy, int dz) const { return unit[(dz + 1) * 9 + (dy + 1) * 3 + dx + 1]; }
+};
+
+// Set bits of a 10-bit mask (without -mpopcnt, __builtin_popcount is a library call).
+struct BitCounts {
+  uint8_t n[1024];
+  constexpr BitCounts() : n() {
+    for (int m = 1; m < 1024; ++m) n[m] = uint8_t(n[m >> 1] + (m & 1));
+  }
+};
+constexpr BitCounts kBitCounts;
 
 // Cross-unit data of the units processed by one thread, appended unit after unit.
 struct Arena {
@@ -70,14 +99,13 @@ struct Arena {
 
 struct UnitOut {
   int32_t arena = -1;
-  int64_t nv = 0, nt = 0;  // owned vertices and triangles (pass 1)
+  int64_t nv = 0, nt = 0;                 // owned vertices and triangles (pass 1)
   size_t k0 = 0, nk = 0, r0 = 0, nr = 0;  // key and reference ranges in the arena (pass 2)
 };
 
-
 struct Scratch {
   float val[kSamples];
-  int32_t code[kSamples * 3];    // per local edge (sample * 3 + axis): vertex code, valid if stamp matches
+  int32_t code[kSamples * 3];  // per local edge (sample * 3 + axis): vertex code, valid if stamp matches
   uint32_t stamp[kSamples * 3];
   uint32_t generation = 0;
   Scratch() { std::memset(stamp, 0, sizeof stamp); }
@@ -101,7 +129,7 @@ class Extractor {
     {
       Scratch* s = new Scratch;  // ~30 KB per thread
 #pragma omp for schedule(dynamic, 8)
-      for (int32_t u = 0; u < units; ++u) processUnit<false>(u, *s, outs[size_t(u)], nullptr, nullptr, nullptr, 0);
+      for (int32_t u = 0; u < units; ++u) countUnit(u, *s, outs[size_t(u)]);
       delete s;
     }
     std::vector<int64_t> vbase(size_t(units) + 1, 0), tbase(size_t(units) + 1, 0);
@@ -134,8 +162,8 @@ class Extractor {
         o.arena = tid;
         if (nt == 0) continue;  // no cut cell (most leaves away from the surface)
         try {
-          processUnit<true>(u, *s, o, &arena, mesh.vertices.data() + vbase[size_t(u)],
-                            mesh.triangles.data() + tbase[size_t(u)], vbase[size_t(u)]);
+          emitUnit(u, *s, o, arena, mesh.vertices.data() + vbase[size_t(u)], mesh.triangles.data() + tbase[size_t(u)],
+                   vbase[size_t(u)]);
         } catch (const std::bad_alloc&) {
           outOfMemory = true;
         }
@@ -216,28 +244,34 @@ class Extractor {
       }
   }
 
-  // The unit that processes the cell with lowest corner q (global sample coordinates), or -1 if none of
-  // its corners lies in a unit.
-  int32_t cellOwner(int qx, int qy, int qz) const {
-    const int bx = qx >> kBlockLog2, by = qy >> kBlockLog2, bz = qz >> kBlockLog2;  // floor (C++20)
+  Around around(const Coord& b) const {
+    Around ar;
+    for (int n = 0; n < 27; ++n) ar.unit[n] = unitAt(b.i + n % 3 - 1, b.j + (n / 3) % 3 - 1, b.k + n / 9 - 1);
+    return ar;
+  }
+
+  // The unit that processes the cell with lowest corner q (local sample coordinates, -2 .. 8), or -1 if
+  // none of its corners lies in a unit.
+  static int32_t cellOwner(const Around& ar, int qx, int qy, int qz) {
+    const int bx = qx >> kBlockLog2, by = qy >> kBlockLog2, bz = qz >> kBlockLog2;  // floor (C++20): -1 .. 1
     constexpr int m7 = kBlockDim - 1;
     const int spill = ((qx & m7) == m7) | (((qy & m7) == m7) << 1) | (((qz & m7) == m7) << 2);
     for (int m = 0; m < 8; ++m) {  // increasing block linear index
       if (m & ~spill) continue;
-      int32_t s = unitAt(bx + (m & 1), by + ((m >> 1) & 1), bz + ((m >> 2) & 1));
+      const int32_t s = ar.at(bx + (m & 1), by + ((m >> 1) & 1), bz + ((m >> 2) & 1));
       if (s >= 0) return s;
     }
     return -1;
   }
 
-  // The unit that creates the vertex of the edge from global sample p along axis a.
-  int32_t edgeOwner(int px, int py, int pz, int a) const {
+  // The unit that creates the vertex of the edge from local sample p (-1 .. 8) along axis a.
+  static int32_t edgeOwner(const Around& ar, int px, int py, int pz, int a) {
     const auto perp = mc::perpAxes(a);
     for (int d = 0; d < 4; ++d) {
       int q[3] = {px, py, pz};
       q[perp[0]] -= d & 1;
       q[perp[1]] -= d >> 1;
-      int32_t s = cellOwner(q[0], q[1], q[2]);
+      const int32_t s = cellOwner(ar, q[0], q[1], q[2]);
       if (s >= 0) return s;
     }
     return -1;
@@ -276,28 +310,133 @@ class Extractor {
     }
   }
 
-  // Emit = false: count the unit's owned vertices and triangles into uo.nv, uo.nt.
-  // Emit = true: write them to verts (ids vertexBase + n) and tris; record keys and references in arena.
-  template <bool Emit>
-  void processUnit(int32_t unit, Scratch& s, UnitOut& uo, Arena* arena, Vec3* verts, std::array<int32_t, 3>* tris,
-                   int64_t vertexBase) const {
+  // Inside bits, one 10-bit mask per row of samples (bit x + 1 for local x = -1 .. 8). SSE compares four
+  // samples at a time into a bitmap of the whole neighbourhood, which is then cut into rows: a compare and
+  // shift per sample was the extractor's hottest line. NaN compares false (outside) either way.
+  static void insideRows(const float* val, float iso, Rows& r) {
+    uint64_t bits[(kSamples + 63) / 64 + 1] = {};  // + 1: a row's high bits are read from the next word
+#if defined(__SSE2__)
+    static_assert(kSamples % 4 == 0);
+    const __m128 t = _mm_set1_ps(iso);
+    for (int n = 0; n < kSamples; n += 4)  // a group of four never straddles a word
+      bits[n >> 6] |= uint64_t(_mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(val + n), t))) << (n & 63);
+#else
+    for (int n = 0; n < kSamples; ++n) bits[n >> 6] |= uint64_t(val[n] < iso) << (n & 63);
+#endif
+    for (int row = 0; row < kN * kN; ++row) {
+      const int bit = row * kN, w = bit >> 6, sh = bit & 63;
+      uint64_t m = bits[w] >> sh;
+      if (sh > 64 - kN) m |= bits[w + 1] << (64 - sh);
+      r.m[row] = uint16_t(m & 0x3ff);
+    }
+  }
+
+  // Gathers the unit's neighbourhood and its inside masks; false when no cell in it is cut.
+  bool prepare(const Coord& b, Scratch& s, Rows& r) const {
+    gather(b, s);
+    insideRows(s.val, iso_, r);
+    unsigned any = 0, all = 0x3ff;
+    for (const uint16_t m : r.m) any |= m, all &= m;
+    return any != 0 && all != 0x3ff;
+  }
+
+  // Calls f(x, y, z, config) for every cut cell the unit owns (lowest corner at local x, y, z).
+  template <class F>
+  static void forOwnedCutCells(int32_t unit, const Around& ar, const Rows& r, F&& f) {
+    for (int z = -1; z < kBlockDim; ++z)
+      for (int y = -1; y < kBlockDim; ++y) {
+        const unsigned m00 = r.at(y, z), m10 = r.at(y + 1, z), m01 = r.at(y, z + 1), m11 = r.at(y + 1, z + 1);
+        // Cells x = -1 .. 7 (bit x + 1) with corners on both sides.
+        const unsigned in4 = m00 & m10 & m01 & m11, out4 = ~(m00 | m10 | m01 | m11);
+        unsigned cut = ~((in4 & (in4 >> 1)) | (out4 & (out4 >> 1))) & 0x1ffu;
+        while (cut) {
+          const int bit = __builtin_ctz(cut);
+          cut &= cut - 1;
+          const int x = bit - 1;
+          if ((x | y | z) < 0 && cellOwner(ar, x, y, z) != unit) continue;
+          f(x, y, z,
+            int(((m00 >> bit) & 3) | (((m10 >> bit) & 3) << 2) | (((m01 >> bit) & 3) << 4) |
+                (((m11 >> bit) & 3) << 6)));
+        }
+      }
+  }
+
+  // The cell's triangulation: ambiguous faces resolved by the asymptotic decider on the face's own
+  // samples, read in canonical order, so both cells sharing the face decide alike.
+  const mc::Case& cellCase(int config, int si, const Scratch& s) const {
+    int faceBits = 0;
+    if (const int amb = table_.ambiguousFaces(config)) {
+      const double isoD = iso_;
+      for (int f = 0; f < 6; ++f) {
+        if (!((amb >> f) & 1)) continue;
+        const double a00 = double(s.val[si + kCornerOffset[mc::faceCorner(f, 0)]]) - isoD;
+        const double a10 = double(s.val[si + kCornerOffset[mc::faceCorner(f, 1)]]) - isoD;
+        const double a01 = double(s.val[si + kCornerOffset[mc::faceCorner(f, 2)]]) - isoD;
+        const double a11 = double(s.val[si + kCornerOffset[mc::faceCorner(f, 3)]]) - isoD;
+        const double num = a00 * a11 - a10 * a01;  // saddle value = num / (a00 + a11 - a10 - a01)
+        // The denominator has the sign of a00 (the diagonal 00-11 shares a sign), so the saddle is
+        // inside (< 0: the inside corners are connected) iff num has the opposite sign to a00.
+        const bool connected = a00 < 0 ? num > 0 : num < 0;
+        if (connected) faceBits |= 1 << f;
+      }
+    }
+    return table_.lookup(config, faceBits);
+  }
+
+  // Vertices the unit creates: one per crossed edge it owns. Every cell around a crossed edge is cut and
+  // uses the edge, so the owner always meets it; the count thus comes from the masks alone. Edges that
+  // start inside the block are the unit's own; only those on the neighbourhood's shell (bit 0 or 9, or a
+  // row outside 0..7) need edgeOwner.
+  static int64_t countOwnedVertices(int32_t unit, const Around& ar, const Rows& r) {
+    int64_t n = 0;
+    auto shell = [&](unsigned crossed, int y, int z, int a) {  // bit i: the edge from local x = i - 1
+      for (; crossed; crossed &= crossed - 1) n += edgeOwner(ar, __builtin_ctz(crossed) - 1, y, z, a) == unit;
+    };
+    auto inner = [](int y, int z) { return unsigned(y) < unsigned(kBlockDim) && unsigned(z) < unsigned(kBlockDim); };
+    auto count = [&](unsigned crossed, unsigned shellBits, int y, int z, int a) {
+      if (inner(y, z)) {
+        n += kBitCounts.n[crossed & ~shellBits];
+        shell(crossed & shellBits, y, z, a);
+      } else {
+        shell(crossed, y, z, a);
+      }
+    };
+    for (int z = -1; z <= kBlockDim; ++z)
+      for (int y = -1; y <= kBlockDim; ++y) {
+        const unsigned m = r.at(y, z);
+        count((m ^ (m >> 1)) & 0x1ffu, 0x001u, y, z, 0);
+        if (y < kBlockDim) count(m ^ r.at(y + 1, z), 0x201u, y, z, 1);
+        if (z < kBlockDim) count(m ^ r.at(y, z + 1), 0x201u, y, z, 2);
+      }
+    return n;
+  }
+
+  // Pass 1: the unit's owned vertices and triangles, without visiting any edge of a triangle.
+  void countUnit(int32_t unit, Scratch& s, UnitOut& uo) const {
+    const Coord b = g_.blockCoord(units_[size_t(unit)]);
+    Rows r;
+    int64_t nt = 0;
+    if (!prepare(b, s, r)) {
+      uo.nt = uo.nv = 0;
+      return;
+    }
+    const Around ar = around(b);
+    forOwnedCutCells(unit, ar, r, [&](int x, int y, int z, int config) {
+      nt += cellCase(config, sampleIndex(x, y, z), s).triangles;
+    });
+    uo.nt = nt;
+    uo.nv = nt > 0 ? countOwnedVertices(unit, ar, r) : 0;  // an edge's owner owns a cut cell around it
+  }
+
+  // Pass 2: writes the unit's vertices (ids vertexBase + n) to verts and its triangles to tris; records
+  // keys and references in the arena.
+  void emitUnit(int32_t unit, Scratch& s, UnitOut& uo, Arena& arena, Vec3* verts, std::array<int32_t, 3>* tris,
+                int64_t vertexBase) const {
     const Coord b = g_.blockCoord(units_[size_t(unit)]);
     int64_t nv = 0, nt = 0;
-    if constexpr (Emit) uo.k0 = arena->keys.size(), uo.r0 = arena->refs.size();
-    gather(b, s);
-
-    // Inside bits, one 10-bit mask per row of samples (bit x + 1 for local x = -1 .. 8).
-    uint16_t rows[kN][kN];  // [z + 1][y + 1]
-    uint16_t any = 0, all = 0x3ff;
-    for (int zy = 0; zy < kN * kN; ++zy) {
-      const float* v = s.val + zy * kN;
-      uint16_t m = 0;
-      for (int x = 0; x < kN; ++x) m |= uint16_t((v[x] < iso_) << x);
-      rows[zy / kN][zy % kN] = m;
-      any |= m;
-      all &= m;
-    }
-    if (any != 0 && all != 0x3ff) {
+    uo.k0 = arena.keys.size(), uo.r0 = arena.refs.size();
+    Rows r;
+    if (prepare(b, s, r)) {
       if (++s.generation == 0) {  // wrapped: clear the stamps once every 2^32 units
         std::memset(s.stamp, 0, sizeof s.stamp);
         s.generation = 1;
@@ -305,86 +444,51 @@ class Extractor {
       const uint32_t gen = s.generation;
       const int ox = b.i * kBlockDim, oy = b.j * kBlockDim, oz = b.k * kBlockDim;
       const double isoD = iso_;
-
-      for (int z = -1; z < kBlockDim; ++z)
-        for (int y = -1; y < kBlockDim; ++y) {
-          const unsigned m00 = rows[z + 1][y + 1], m10 = rows[z + 1][y + 2];
-          const unsigned m01 = rows[z + 2][y + 1], m11 = rows[z + 2][y + 2];
-          // Cells x = -1 .. 7 (bit x + 1) with corners on both sides.
-          const unsigned in4 = m00 & m10 & m01 & m11, out4 = ~(m00 | m10 | m01 | m11);
-          unsigned cut = ~((in4 & (in4 >> 1)) | (out4 & (out4 >> 1))) & 0x1ffu;
-          while (cut) {
-            const int bit = __builtin_ctz(cut);
-            cut &= cut - 1;
-            const int x = bit - 1;
-            const int config = int(((m00 >> bit) & 3) | (((m10 >> bit) & 3) << 2) | (((m01 >> bit) & 3) << 4) |
-                                   (((m11 >> bit) & 3) << 6));
-            if ((x | y | z) < 0 && cellOwner(ox + x, oy + y, oz + z) != unit) continue;
-            const int si = sampleIndex(x, y, z);
-
-            int faceBits = 0;
-            if (const int amb = table_.ambiguousFaces(config)) {
-              for (int f = 0; f < 6; ++f) {
-                if (!((amb >> f) & 1)) continue;
-                // Asymptotic decider on the face's own samples, read in canonical order.
-                const double a00 = double(s.val[si + cornerOffset(mc::faceCorner(f, 0))]) - isoD;
-                const double a10 = double(s.val[si + cornerOffset(mc::faceCorner(f, 1))]) - isoD;
-                const double a01 = double(s.val[si + cornerOffset(mc::faceCorner(f, 2))]) - isoD;
-                const double a11 = double(s.val[si + cornerOffset(mc::faceCorner(f, 3))]) - isoD;
-                const double num = a00 * a11 - a10 * a01;  // saddle value = num / (a00 + a11 - a10 - a01)
-                // The denominator has the sign of a00 (the diagonal 00-11 shares a sign), so the saddle is
-                // inside (< 0: the inside corners are connected) iff num has the opposite sign to a00.
-                const bool connected = a00 < 0 ? num > 0 : num < 0;
-                if (connected) faceBits |= 1 << f;
-              }
+      const Around ar = around(b);
+      forOwnedCutCells(unit, ar, r, [&](int x, int y, int z, int config) {
+        const int si = sampleIndex(x, y, z);
+        const mc::Case& c = cellCase(config, si, s);
+        for (int k = 0; k < c.triangles * 3; ++k) {
+          const int e = c.edge[k];
+          const int a = mc::edgeAxis(e), c0 = mc::edgeCorner0(e);
+          const int s0 = si + kCornerOffset[c0];
+          const int key = s0 * 3 + a;
+          if (s.stamp[key] != gen) {
+            s.stamp[key] = gen;
+            const int px = x + (c0 & 1), py = y + ((c0 >> 1) & 1), pz = z + ((c0 >> 2) & 1);
+            const bool local = unsigned(px) < unsigned(kBlockDim) && unsigned(py) < unsigned(kBlockDim) &&
+                               unsigned(pz) < unsigned(kBlockDim);
+            const int gx = ox + px, gy = oy + py, gz = oz + pz;
+            int32_t owner = local ? unit : edgeOwner(ar, px, py, pz, a);
+            if (owner < 0) owner = unit;  // cannot happen: this very cell is around the edge
+            if (owner == unit) {
+              // v0 and v1 straddle iso (one < iso <= other), so v1 != v0 and t lies in [0, 1]; a NaN
+              // sample (counted as outside) puts the vertex at the edge's midpoint.
+              const float v0 = s.val[s0], v1 = s.val[s0 + kAxisStride[a]];
+              double t = (isoD - double(v0)) / (double(v1) - double(v0));
+              t = t >= 0.0 ? (t <= 1.0 ? t : 1.0) : (t < 0.0 ? 0.0 : 0.5);
+              Vec3 idx{double(gx), double(gy), double(gz)};
+              idx[a] += t;
+              verts[nv] = g_.worldOf(idx);
+              const int32_t id = int32_t(vertexBase + nv++);
+              s.code[key] = id;
+              // Other units can only use this edge if a cell around it is not this unit's own.
+              const auto perp = mc::perpAxes(a);
+              const int pl[3] = {px, py, pz};
+              if (pl[perp[0]] == 0 || pl[perp[1]] == 0 || !local) arena.keys.push_back({edgeId(gx, gy, gz, a), id});
+            } else {
+              arena.refs.push_back({owner, edgeId(gx, gy, gz, a)});
+              s.code[key] = -int32_t(arena.refs.size() - uo.r0);
             }
-            const mc::Case& c = table_.lookup(config, faceBits);
-            for (int k = 0; k < c.triangles * 3; ++k) {
-              const int e = c.edge[k];
-              const int a = mc::edgeAxis(e), c0 = mc::edgeCorner0(e);
-              const int s0 = si + cornerOffset(c0);
-              const int key = s0 * 3 + a;
-              if (s.stamp[key] != gen) {
-                s.stamp[key] = gen;
-                const int px = x + (c0 & 1), py = y + ((c0 >> 1) & 1), pz = z + ((c0 >> 2) & 1);
-                const bool local = unsigned(px) < unsigned(kBlockDim) && unsigned(py) < unsigned(kBlockDim) &&
-                                   unsigned(pz) < unsigned(kBlockDim);
-                const int gx = ox + px, gy = oy + py, gz = oz + pz;
-                int32_t owner = local ? unit : edgeOwner(gx, gy, gz, a);
-                if (owner < 0) owner = unit;  // cannot happen: this very cell is around the edge
-                if constexpr (!Emit) {
-                  nv += owner == unit;
-                } else if (owner == unit) {
-                  // v0 and v1 straddle iso (one < iso <= other), so v1 != v0 and t lies in [0, 1]; a NaN
-                  // sample (counted as outside) puts the vertex at the edge's midpoint.
-                  const float v0 = s.val[s0], v1 = s.val[s0 + kAxisStride[a]];
-                  double t = (isoD - double(v0)) / (double(v1) - double(v0));
-                  t = t >= 0.0 ? (t <= 1.0 ? t : 1.0) : (t < 0.0 ? 0.0 : 0.5);
-                  Vec3 idx{double(gx), double(gy), double(gz)};
-                  idx[a] += t;
-                  verts[nv] = g_.worldOf(idx);
-                  const int32_t id = int32_t(vertexBase + nv++);
-                  s.code[key] = id;
-                  // Other units can only use this edge if a cell around it is not this unit's own.
-                  const auto perp = mc::perpAxes(a);
-                  const int pl[3] = {px, py, pz};
-                  if (pl[perp[0]] == 0 || pl[perp[1]] == 0 || !local) arena->keys.push_back({edgeId(gx, gy, gz, a), id});
-                } else {
-                  arena->refs.push_back({owner, edgeId(gx, gy, gz, a)});
-                  s.code[key] = -int32_t(arena->refs.size() - uo.r0);
-                }
-              }
-              if constexpr (Emit) tris[nt + k / 3][size_t(k % 3)] = s.code[key];
-            }
-            nt += c.triangles;
           }
+          tris[nt + k / 3][size_t(k % 3)] = s.code[key];
         }
+        nt += c.triangles;
+      });
     }
     uo.nv = nv, uo.nt = nt;
-    if constexpr (Emit) {
-      uo.nk = arena->keys.size() - uo.k0, uo.nr = arena->refs.size() - uo.r0;
-      std::sort(arena->keys.begin() + ptrdiff_t(uo.k0), arena->keys.end());
-    }
+    uo.nk = arena.keys.size() - uo.k0, uo.nr = arena.refs.size() - uo.r0;
+    std::sort(arena.keys.begin() + ptrdiff_t(uo.k0), arena.keys.end());
   }
 
   const SdfGrid& g_;
