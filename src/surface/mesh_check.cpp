@@ -23,9 +23,9 @@ void checkIndices(const TriMesh& mesh) {
     throw Error("mesh", "more than 2^31 triangles");
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int32_t v : mesh.triangles[t])
-      if (v < 0 || v >= nv)
-        throw Error("mesh", "triangle " + std::to_string(t) + " refers to vertex " + std::to_string(v) + ", but there are only " +
-                                std::to_string(nv) + " vertices");
+      if (uint64_t(uint32_t(v)) >= uint64_t(nv))  // negative ids wrap beyond nv
+        throw Error("mesh", "triangle " + std::to_string(t) + " refers to vertex " + std::to_string(v) +
+                                ", but there are only " + std::to_string(nv) + " vertices");
 }
 
 struct UnionFind {
@@ -43,6 +43,18 @@ struct UnionFind {
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
 };
+
+// A vertex's bucket holds about six half-edges on a typical mesh: insertion sort beats std::sort's set-up
+// there, and std::sort keeps large buckets (fans of hundreds of triangles) from going quadratic.
+void sortSmall(uint64_t* first, uint64_t* last) {
+  if (last - first > 32) return std::sort(first, last);
+  for (uint64_t* i = first + (first != last); i < last; ++i) {
+    const uint64_t x = *i;
+    uint64_t* j = i;
+    for (; j != first && j[-1] > x; --j) *j = j[-1];
+    *j = x;
+  }
+}
 
 }  // namespace
 
@@ -76,51 +88,48 @@ MeshStats analyse(const TriMesh& mesh) {
 
   // Half-edges bucketed by their smaller vertex. Edges from a vertex to itself (repeated indices) are not
   // edges and are left out.
+  // start[v] counts v's half-edges, then (prefix sums) marks the end of v's bucket, and the scatter
+  // below, which fills each bucket from its end, leaves it at the bucket's beginning.
   std::vector<size_t> start(nv + 1, 0);
+  std::vector<char> referenced(nv, 0);
   for (const auto& t : mesh.triangles)
     for (int k = 0; k < 3; ++k) {
-      int32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
-      if (a != b) ++start[size_t(std::min(a, b)) + 1];
+      const int32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+      referenced[size_t(a)] = 1;
+      if (a != b) ++start[size_t(std::min(a, b))];
     }
   for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
-  struct HalfEdge {
-    int32_t other;    // the larger vertex
-    uint32_t triDir;  // triangle * 2 + (1 if traversed from larger to smaller)
-  };
-  std::vector<HalfEdge> he(start[nv]);
-  {
-    std::vector<size_t> fill(start.begin(), start.end() - 1);
-    for (size_t t = 0; t < nt; ++t)
-      for (int k = 0; k < 3; ++k) {
-        int32_t a = mesh.triangles[t][size_t(k)], b = mesh.triangles[t][size_t((k + 1) % 3)];
-        if (a == b) continue;
-        int32_t lo = std::min(a, b), hi = std::max(a, b);
-        he[fill[size_t(lo)]++] = {hi, uint32_t(t) * 2u + (a > b ? 1u : 0u)};
-      }
-  }
+  // One word per half-edge, (larger vertex << 32) | (triangle * 2 + 1 if traversed from larger to smaller):
+  // the words are unique, so sorting a bucket groups each edge's uses in one order, whatever the fill order.
+  std::vector<uint64_t> he(start[nv]);
+  for (size_t t = nt; t-- > 0;)  // backwards, so buckets come out nearly sorted for the insertion sort
+    for (int k = 3; k-- > 0;) {
+      const int32_t a = mesh.triangles[t][size_t(k)], b = mesh.triangles[t][size_t((k + 1) % 3)];
+      if (a == b) continue;
+      const int32_t lo = std::min(a, b), hi = std::max(a, b);
+      he[--start[size_t(lo)]] = uint64_t(uint32_t(hi)) << 32 | (uint32_t(t) * 2u + (a > b ? 1u : 0u));
+    }
 
   UnionFind uf(nt);
   size_t edges = 0;
-  std::vector<char> referenced(nv, 0);
-  for (const auto& t : mesh.triangles)
-    for (int32_t v : t) referenced[size_t(v)] = 1;
   for (size_t v = 0; v < nv; ++v) {
-    auto* first = he.data() + start[v];
-    auto* last = he.data() + start[v + 1];
-    std::sort(first, last, [](const HalfEdge& x, const HalfEdge& y) { return x.other != y.other ? x.other < y.other : x.triDir < y.triDir; });
-    for (auto* g = first; g != last;) {
-      auto* e = g;
-      while (e != last && e->other == g->other) ++e;
+    uint64_t* first = he.data() + start[v];
+    uint64_t* last = he.data() + start[v + 1];
+    sortSmall(first, last);
+    for (const uint64_t* g = first; g != last;) {
+      const uint64_t other = *g >> 32;
+      const uint64_t* e = g + 1;
+      while (e != last && *e >> 32 == other) ++e;
       const size_t uses = size_t(e - g);
       ++edges;
       if (uses == 1) {
         ++st.boundaryEdges;
       } else if (uses == 2) {
-        if ((g[0].triDir & 1u) == (g[1].triDir & 1u)) ++st.inconsistentEdges;
+        if ((g[0] & 1u) == (g[1] & 1u)) ++st.inconsistentEdges;
       } else {
         ++st.nonManifoldEdges;
       }
-      for (auto* h = g + 1; h != e; ++h) uf.unite(g->triDir >> 1, h->triDir >> 1);
+      for (const uint64_t* h = g + 1; h != e; ++h) uf.unite(uint32_t(*g) >> 1, uint32_t(*h) >> 1);
       g = e;
     }
   }
