@@ -82,7 +82,7 @@ void checkMeshForWrite(const std::string& path, const TriMesh& mesh) {
       throw Error(path, "cannot write: vertex " + std::to_string(v) + " has a non-finite coordinate");
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int32_t i : mesh.triangles[t])
-      if (i < 0 || i >= nv)
+      if (uint64_t(int64_t(i)) >= uint64_t(nv))  // one test: negative ids wrap beyond nv
         throw Error(path, "cannot write: triangle " + std::to_string(t) + " references vertex " + std::to_string(i) +
                               " but the mesh has " + std::to_string(nv) + " vertices");
 }

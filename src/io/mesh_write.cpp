@@ -1,10 +1,10 @@
 // Mesh writers (binary STL, OBJ) and the extension dispatchers.
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <algorithm>
 #include <ostream>
 #include <vector>
 
@@ -17,19 +17,26 @@ namespace lm {
 
 namespace {
 
-void putLe32(char* p, uint32_t v) {
-  for (int b = 0; b < 4; ++b) p[b] = char((v >> (8 * b)) & 0xff);
-}
-void putFloat(char*& p, double v) {
-  putLe32(p, std::bit_cast<uint32_t>(float(v)));
-  p += 4;
-}
+// Records are copied from memory as they are laid out in the file.
+static_assert(std::endian::native == std::endian::little, "the STL writer assumes a little-endian host");
+
+void putLe32(char* p, uint32_t v) { std::memcpy(p, &v, 4); }
 
 void checkFloatRange(const std::string& path, const TriMesh& mesh) {
   constexpr double kMax = std::numeric_limits<float>::max();
   for (const Vec3& v : mesh.vertices)
     if (std::fabs(v.x) > kMax || std::fabs(v.y) > kMax || std::fabs(v.z) > kMax)
       throw Error(path, "cannot write: a vertex coordinate exceeds the float32 range of binary STL");
+}
+
+// One 50-byte record: normal and corners as float32, then a zero attribute count.
+char* putRecord(char* p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 nrm = normalize(cross(b - a, c - a));  // zero for degenerate triangles
+  const float f[12] = {float(nrm.x), float(nrm.y), float(nrm.z), float(a.x), float(a.y), float(a.z),
+                       float(b.x),   float(b.y),   float(b.z),   float(c.x), float(c.y), float(c.z)};
+  std::memcpy(p, f, sizeof f);
+  p[48] = p[49] = 0;
+  return p + 50;
 }
 
 // Appends the shortest text that reads back as exactly the same double.
@@ -62,12 +69,7 @@ void writeStl(const std::string& path, const TriMesh& mesh) {
       char* p = buf.data();
       for (size_t n = first; n < first + count; ++n) {
         const auto& t = mesh.triangles[n];
-        const Vec3 &a = mesh.vertices[size_t(t[0])], &b = mesh.vertices[size_t(t[1])], &c = mesh.vertices[size_t(t[2])];
-        const Vec3 nrm = normalize(cross(b - a, c - a));  // zero for degenerate triangles
-        for (const Vec3* v : {&nrm, &a, &b, &c})
-          for (int k = 0; k < 3; ++k) putFloat(p, (*v)[k]);
-        p[0] = p[1] = 0;  // attribute byte count
-        p += 2;
+        p = putRecord(p, mesh.vertices[size_t(t[0])], mesh.vertices[size_t(t[1])], mesh.vertices[size_t(t[2])]);
       }
       out.write(buf.data(), std::streamsize(count * 50));
     }

@@ -35,6 +35,19 @@ void writeBytes(std::ostream& out, const void* p, size_t n) {
 }
 void writeCount(std::ostream& out, uint64_t bytes) { writeBytes(out, &bytes, sizeof bytes); }
 
+// Writes `total` values of T produced by fill(first, count, out) a buffer's worth at a time. Chunks are a
+// multiple of 3 values, so a chunk of points holds whole vertices.
+template <class T, class Fill>
+void chunked(std::ostream& out, size_t total, Fill&& fill) {
+  constexpr size_t kChunk = size_t(3) << 14;
+  std::vector<T> buf(std::min(total, kChunk));
+  for (size_t first = 0; first < total; first += kChunk) {
+    const size_t count = std::min(kChunk, total - first);
+    fill(first, count, buf.data());
+    writeBytes(out, buf.data(), count * sizeof(T));
+  }
+}
+
 constexpr const char* kFileHead = "<?xml version=\"1.0\"?>\n<VTKFile type=\"";
 constexpr const char* kFileAttrs = "\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n";
 constexpr const char* kAppendedHead = "  <AppendedData encoding=\"raw\">\n   _";
@@ -121,19 +134,22 @@ void writeVtp(const std::string& path, const TriMesh& mesh) {
       kAppendedHead;
   writeStreamAtomically(path, [&](std::ostream& out) {
     out << xml;
-    // Whole arrays per stream call: a call per vertex or cell costs more than the data.
-    std::vector<float> points(3 * nv);
-    for (size_t v = 0; v < nv; ++v)
-      for (int k = 0; k < 3; ++k) points[3 * v + size_t(k)] = float(mesh.vertices[v][k]);
+    // Converted arrays go out in chunks through one fixed buffer: a call per vertex or cell costs more
+    // than the data, and whole-array copies would be large allocations faulted in anew for every frame.
     writeCount(out, pointBytes);
-    writeBytes(out, points.data(), pointBytes);
+    chunked<float>(out, 3 * nv, [&](size_t first, size_t count, float* p) {
+      for (size_t v = first / 3; v < (first + count) / 3; ++v) {
+        const Vec3& q = mesh.vertices[v];
+        *p++ = float(q.x), *p++ = float(q.y), *p++ = float(q.z);
+      }
+    });
     static_assert(sizeof(mesh.triangles[0]) == 3 * sizeof(int32_t));
     writeCount(out, idBytes);
     writeBytes(out, mesh.triangles.data(), idBytes);
-    std::vector<int32_t> offsets(nt);
-    for (size_t n = 0; n < nt; ++n) offsets[n] = int32_t(3 * (n + 1));  // the end of each cell in connectivity
     writeCount(out, offBytes);
-    writeBytes(out, offsets.data(), offBytes);
+    chunked<int32_t>(out, nt, [](size_t first, size_t count, int32_t* p) {
+      for (size_t n = first; n < first + count; ++n) *p++ = int32_t(3 * (n + 1));  // each cell's end in connectivity
+    });
     out << kAppendedTail;
   });
 }

@@ -23,7 +23,7 @@ void checkIndices(const TriMesh& mesh) {
     throw Error("mesh", "more than 2^31 triangles");
   for (size_t t = 0; t < mesh.triangles.size(); ++t)
     for (int32_t v : mesh.triangles[t])
-      if (uint64_t(uint32_t(v)) >= uint64_t(nv))  // negative ids wrap beyond nv
+      if (uint64_t(int64_t(v)) >= uint64_t(nv))  // one test: negative ids wrap beyond nv
         throw Error("mesh", "triangle " + std::to_string(t) + " refers to vertex " + std::to_string(v) +
                                 ", but there are only " + std::to_string(nv) + " vertices");
 }
