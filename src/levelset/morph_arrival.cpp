@@ -373,29 +373,43 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
 }
 
 // Block n of the frame at time t into v (512 values), with its samples that differ from B and their
-// summed |f_B|.
-void blockValues(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, size_t n, const FrameTime& ft,
-                 float* v, int64_t& differ, double& weighted) {
+// summed |f_B|. Built for AVX2 too (picked at load time where the processor has it): the branch-free
+// frame formula takes a third of the instructions with 8 lanes and blends. The same operations in the
+// same order per sample, so both builds give the same values.
+[[gnu::target_clones("avx2", "default")]] void blockValues(const SdfGrid& a, const TargetField& target,
+                                                           const ArrivalSolution& sol, size_t n, const FrameTime& ft,
+                                                           float* v, int64_t& differ, double& weighted) {
   const int64_t l = sol.blocks[n];
   const int32_t from = a.slotLinear(l);
   const float bg = a.background();
-  if (from >= 0)
-    std::copy(a.leaf(from).v, a.leaf(from).v + kBlockVoxels, v);
-  else
-    std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -bg : bg);
+  const float* vA = from >= 0 ? a.leaf(from).v : v;  // a tile's values are filled into v and read in place
+  if (from < 0) std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -bg : bg);
   const float* fb = target.block(l);
   const uint8_t* k = sol.cls[n].data();
   const float* T = sol.time[n].v;
-  const Coord bc = a.blockCoord(l);
 #pragma omp simd
-  for (int s = 0; s < kBlockVoxels; ++s) v[s] = frameValue(k[s], T[s], v[s], fb[s], ft, bg);
-  differ = 0;
-  weighted = 0;
-  for (int s = 0; s < kBlockVoxels; ++s) {
-    const bool d = (v[s] < 0) != (fb[s] < 0) && (!sol.region || inRegion(sol.region, bc, s));
-    differ += d;
-    weighted += d ? std::fabs(double(fb[s])) : 0.0;
+  for (int s = 0; s < kBlockVoxels; ++s) v[s] = frameValue(k[s], T[s], vA[s], fb[s], ft, bg);
+  int64_t count = 0;
+  double sum = 0;  // the order of this sum is fixed by the code, not by the thread count
+  if (!sol.region) {
+    // The count vectorises; the sum of |f_B| stays in sample order, so that M does not depend on the
+    // vector width either, and is skipped where nothing differs (most blocks).
+    int32_t n32 = 0;
+#pragma omp simd reduction(+ : n32)
+    for (int s = 0; s < kBlockVoxels; ++s) n32 += int32_t(v[s] < 0) ^ int32_t(fb[s] < 0);
+    count = n32;
+    for (int s = 0; s < kBlockVoxels && n32 > 0; ++s)
+      if ((v[s] < 0) != (fb[s] < 0)) sum += std::fabs(double(fb[s]));
+  } else {
+    const Coord bc = a.blockCoord(l);
+    for (int s = 0; s < kBlockVoxels; ++s) {
+      const bool d = (v[s] < 0) != (fb[s] < 0) && inRegion(sol.region, bc, s);
+      count += d;
+      sum += d ? std::fabs(double(fb[s])) : 0.0;
+    }
   }
+  differ = count;
+  weighted = sum;
 }
 
 }  // namespace
