@@ -1,4 +1,5 @@
 // levelmorph morph A B ...: Breen-Whitaker morphing with frames written to a folder.
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -8,11 +9,38 @@
 
 namespace lm::cli {
 
+namespace {
+
+// --formats: a comma list of stl, vtp, vdb. Checked before any work, so a typo costs nothing.
+void parseFormats(const std::string& list, MorphOutput& out) {
+  out.stl = out.vtp = out.vdb = false;
+  size_t begin = 0;
+  do {
+    const size_t end = std::min(list.find(',', begin), list.size());
+    const std::string word = list.substr(begin, end - begin);
+    if (word == "stl") {
+      out.stl = true;
+    } else if (word == "vtp") {
+      out.vtp = true;
+    } else if (word == "vdb") {
+      out.vdb = true;
+    } else if (word.empty()) {
+      throw Error("--formats", "empty entry in '" + list + "'; expected a comma list of stl, vtp, vdb");
+    } else {
+      throw Error("--formats",
+                  "unknown format '" + word + "' in '" + list + "'; expected a comma list of stl, vtp, vdb");
+    }
+    begin = end + 1;
+  } while (begin <= list.size());
+}
+
+}  // namespace
+
 void addMorph(CLI::App& app) {
   auto* cmd = app.add_subcommand("morph", "morph solid A into solid B (Breen-Whitaker level-set morphing)");
   struct Args {
-    std::string a, b, output, placeSource, placeTarget, region, engine = "arrival", spacing = "time",
-                                                                   scheme = "weno5";
+    std::string a, b, output, placeSource, placeTarget, region, engine = "arrival", spacing = "time", scheme = "weno5",
+                                                                formats = "stl,vtp";
     int rk = 3;
     MorphOptions opt;
     bool vdb = false, quiet = false;
@@ -42,9 +70,16 @@ void addMorph(CLI::App& app) {
   cmd->add_option("--place-source", x->placeSource, "move A first: tx,ty,tz[,rx,ry,rz[,scale]] (degrees)");
   cmd->add_option("--place-target", x->placeTarget, "move B first: tx,ty,tz[,rx,ry,rz[,scale]] (degrees)");
   cmd->add_option("--region", x->region, "morph only inside this solid (spec or mesh); the rest of A is kept");
-  cmd->add_flag("--vdb", x->vdb, "also write each frame as an OpenVDB level set");
+  cmd->add_option("--formats", x->formats,
+                  "frame files to write, a comma list of stl, vtp, vdb (default stl,vtp); morph.pvd (the ParaView "
+                  "animation) needs vtp and is not written without it")
+      ->type_name("LIST");
+  cmd->add_flag("--vdb", x->vdb, "also write each frame as an OpenVDB level set (adds vdb to --formats)");
   cmd->add_flag("-q,--quiet", x->quiet, "no progress line");
   cmd->callback([x] {
+    MorphOutput out;
+    parseFormats(x->formats, out);
+    out.vdb = out.vdb || x->vdb;
     Solid a = loadSolid(x->a), b = loadSolid(x->b);
     if (!x->placeSource.empty()) a = a.transformed(parsePlacement(x->placeSource, "--place-source"));
     if (!x->placeTarget.empty()) b = b.transformed(parsePlacement(x->placeTarget, "--place-target"));
@@ -54,9 +89,7 @@ void addMorph(CLI::App& app) {
     opt.pde.space = x->scheme == "first" ? SpatialScheme::FirstOrder : SpatialScheme::Weno5;
     opt.pde.time = x->rk == 3 ? TimeScheme::Rk3 : (x->rk == 2 ? TimeScheme::Rk2 : TimeScheme::Euler);
     if (!x->region.empty()) opt.region = loadSolid(x->region);
-    MorphOutput out;
     out.dir = x->output;
-    out.vdb = x->vdb;
     out.sourceName = x->a;
     out.targetName = x->b;
     const MorphResult r = morphToFolder(a, b, opt, out, progressPrinter(x->quiet));
@@ -67,7 +100,7 @@ void addMorph(CLI::App& app) {
     std::printf("final frame: volume %.6g, distance to target %.3f voxels, |T xor B| %.4g; %s\n", last.volume,
                 last.maxDistanceVoxels, last.symmetricDifference, r.converged ? "converged" : "NOT converged");
     if (!r.note.empty()) std::printf("note: %s\n", r.note.c_str());
-    std::printf("wrote %s (open morph.pvd in ParaView)\n", x->output.c_str());
+    std::printf("wrote %s%s\n", x->output.c_str(), out.vtp ? " (open morph.pvd in ParaView)" : "");
   });
 }
 

@@ -16,9 +16,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void writeBytes(const std::string& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary) << bytes;
-}
+void writeBytes(const std::string& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
 
 // Runs the CLI and checks a failure is reported the way users rely on.
 void expectOneLineError(const std::string& args, const std::string& mustName, const std::string& mustSay = "") {
@@ -48,8 +46,9 @@ TEST_F(Cli, BadMeshFilesGiveOneLineErrorsAndNoOutput) {
   const uint32_t n = 1000;
   std::memcpy(&truncated[80], &n, 4);
   writeBytes(p("truncated.stl"), truncated + std::string(100, '\0'));
-  writeBytes(p("nan.stl"), "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\nvertex 0 1 0\n"
-                           "endloop\nendfacet\nendsolid x\n");
+  writeBytes(p("nan.stl"),
+             "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 nan\nvertex 0 1 0\n"
+             "endloop\nendfacet\nendsolid x\n");
   writeBytes(p("inf.obj"), "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n");
   writeBytes(p("none.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
   for (const char* f : {"empty.stl", "garbage.stl", "truncated.stl", "nan.stl", "inf.obj", "none.obj"}) {
@@ -109,16 +108,63 @@ TEST_F(Cli, MorphWritesACompleteFolder) {
   EXPECT_NE(out.find("converged"), std::string::npos) << out;
 }
 
+// Which frame files exist in DIR/frames for frames 0 .. count-1: "stl", "vtp", "vdb" joined by commas.
+std::string frameFiles(const std::string& dir, int count) {
+  std::string found;
+  for (const char* ext : {"stl", "vtp", "vdb"}) {
+    int present = 0;
+    for (int n = 0; n < count; ++n) {
+      char name[64];
+      std::snprintf(name, sizeof name, "/frames/frame_%03d.%s", n, ext);
+      present += fs::exists(dir + name);
+    }
+    if (present == count)
+      found += (found.empty() ? "" : ",") + std::string(ext);
+    else if (present > 0)
+      found += std::string(found.empty() ? "" : ",") + "some " + ext;
+  }
+  return found;
+}
+
+TEST_F(Cli, MorphFormatsChooseTheFrameFiles) {
+  const std::string morph = "morph sphere:r=0.5 box:size=0.8 --res 24 --frames 3 -q ";
+  std::string out;
+  ASSERT_EQ(test::runCli(morph + "--formats stl -o " + p("s"), &out), 0) << out;
+  EXPECT_EQ(frameFiles(p("s"), 3), "stl");
+  EXPECT_FALSE(fs::exists(p("s/morph.pvd")));  // the collection lists .vtp files
+  EXPECT_TRUE(fs::exists(p("s/summary.json")));
+  EXPECT_EQ(out.find("morph.pvd"), std::string::npos) << out;
+
+  ASSERT_EQ(test::runCli(morph + "--formats vtp,vdb -o " + p("v"), &out), 0) << out;
+  EXPECT_EQ(frameFiles(p("v"), 3), "vtp,vdb");
+  EXPECT_TRUE(fs::exists(p("v/morph.pvd")));
+
+  // --vdb adds to the list; the default list is stl,vtp.
+  ASSERT_EQ(test::runCli(morph + "--formats stl --vdb -o " + p("a"), &out), 0) << out;
+  EXPECT_EQ(frameFiles(p("a"), 3), "stl,vdb");
+  ASSERT_EQ(test::runCli(morph + "-o " + p("d"), &out), 0) << out;
+  EXPECT_EQ(frameFiles(p("d"), 3), "stl,vtp");
+}
+
+TEST_F(Cli, MorphRejectsAnUnknownFormatBeforeWorking) {
+  const std::string morph = "morph sphere:r=0.5 box:size=0.8 --res 24 --frames 3 -q ";
+  expectOneLineError(morph + "--formats stl,ply -o " + p("m"), "--formats", "'ply'");
+  expectOneLineError(morph + "--formats STL -o " + p("m"), "--formats", "'STL'");
+  expectOneLineError(morph + "--formats stl, -o " + p("m"), "--formats", "empty entry");
+  EXPECT_FALSE(fs::exists(p("m")));
+  EXPECT_FALSE(fs::exists(p("m.partial")));
+}
+
 TEST_F(Cli, MorphOfDisjointShapesSaysHowToPlaceThem) {
   expectOneLineError("morph sphere:r=0.2 sphere:r=0.2,at=1,0,0 --res 30 -q -o " + p("m"), "morph", "--place-target");
   EXPECT_FALSE(fs::exists(p("m")));
   EXPECT_FALSE(fs::exists(p("m.partial")));
   // With the suggested placement it runs.
   std::string out;
-  EXPECT_EQ(test::runCli("morph sphere:r=0.2 sphere:r=0.2,at=1,0,0 --place-target -1,0,0 --res 30 --frames 3 -q -o " +
-                             p("m"),
-                         &out),
-            0)
+  EXPECT_EQ(
+      test::runCli("morph sphere:r=0.2 sphere:r=0.2,at=1,0,0 --place-target -1,0,0 --res 30 --frames 3 -q -o " + p("m"),
+                   &out),
+      0)
       << out;
 }
 
