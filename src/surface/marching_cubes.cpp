@@ -69,6 +69,11 @@ constexpr int cornerOffset(int c) { return (c & 1) + ((c >> 1) & 1) * kSy + ((c 
 constexpr int kCornerOffset[8] = {cornerOffset(0), cornerOffset(1), cornerOffset(2), cornerOffset(3),
                                   cornerOffset(4), cornerOffset(5), cornerOffset(6), cornerOffset(7)};
 
+// Per cell edge: its key (sample * 3 + axis) relative to the cell's lowest corner's sample * 3.
+constexpr int edgeKey(int e) { return kCornerOffset[mc::edgeCorner0(e)] * 3 + mc::edgeAxis(e); }
+constexpr int kEdgeKey[12] = {edgeKey(0), edgeKey(1), edgeKey(2), edgeKey(3), edgeKey(4),  edgeKey(5),
+                              edgeKey(6), edgeKey(7), edgeKey(8), edgeKey(9), edgeKey(10), edgeKey(11)};
+
 // Inside masks of a unit's neighbourhood, one per row of samples: at(y, z) for local y, z = -1 .. 8.
 struct Rows {
   uint16_t m[kN * kN];
@@ -114,6 +119,8 @@ struct Scratch {
 class Extractor {
  public:
   Extractor(const SdfGrid& g, float iso) : g_(g), iso_(iso), table_(mc::Table::get()) {
+    std::fill(std::begin(insideTile_.v), std::end(insideTile_.v), -g.background());
+    std::fill(std::begin(outsideTile_.v), std::end(outsideTile_.v), g.background());
     dims_ = g.voxelDims();
     bdims_ = g.blockDims();
     ext_[0] = int64_t(dims_.i) + 2, ext_[1] = int64_t(dims_.j) + 2, ext_[2] = int64_t(dims_.k) + 2;
@@ -281,31 +288,24 @@ class Extractor {
     return (((int64_t(gz) + 1) * ext_[1] + (gy + 1)) * ext_[0] + (gx + 1)) * 3 + a;
   }
 
+  // Copies the block's samples and one layer of its neighbours' into s.val. Tiles read from a block of
+  // their constant value, so every row is copied the same way, without a branch.
   void gather(const Coord& b, Scratch& s) const {
-    // Per axis: which neighbour block (-1, 0, +1) and which local index each of the 10 positions reads.
-    const float bg = g_.background();
     const float* ptr[27];
-    float tile[27];
     for (int n = 0; n < 27; ++n) {
-      int dx = n % 3 - 1, dy = (n / 3) % 3 - 1, dz = n / 9 - 1;
-      int32_t sl = slotAt(b.i + dx, b.j + dy, b.k + dz);
-      ptr[n] = sl >= 0 ? g_.leaf(sl).v : nullptr;
-      tile[n] = sl == SdfGrid::kInsideTile ? -bg : bg;
+      const int32_t sl = slotAt(b.i + n % 3 - 1, b.j + (n / 3) % 3 - 1, b.k + n / 9 - 1);
+      ptr[n] = sl >= 0 ? g_.leaf(sl).v : (sl == SdfGrid::kInsideTile ? insideTile_.v : outsideTile_.v);
     }
     for (int z = -1; z <= kBlockDim; ++z) {
       const int nz = z < 0 ? 0 : (z < kBlockDim ? 1 : 2), lz = z & (kBlockDim - 1);
       for (int y = -1; y <= kBlockDim; ++y) {
         const int ny = y < 0 ? 0 : (y < kBlockDim ? 1 : 2), ly = y & (kBlockDim - 1);
         float* row = s.val + sampleIndex(-1, y, z);
-        const int n0 = nz * 9 + ny * 3;
+        const float* const* p = ptr + nz * 9 + ny * 3;
         // x = -1 from the -x neighbour, 0..7 from the centre column, 8 from the +x neighbour.
-        row[0] = ptr[n0] ? ptr[n0][localIndex(kBlockDim - 1, ly, lz)] : tile[n0];
-        if (ptr[n0 + 1]) {
-          std::memcpy(row + 1, ptr[n0 + 1] + localIndex(0, ly, lz), kBlockDim * sizeof(float));
-        } else {
-          std::fill(row + 1, row + 1 + kBlockDim, tile[n0 + 1]);
-        }
-        row[kBlockDim + 1] = ptr[n0 + 2] ? ptr[n0 + 2][localIndex(0, ly, lz)] : tile[n0 + 2];
+        row[0] = p[0][localIndex(kBlockDim - 1, ly, lz)];
+        std::memcpy(row + 1, p[1] + localIndex(0, ly, lz), kBlockDim * sizeof(float));
+        row[kBlockDim + 1] = p[2][localIndex(0, ly, lz)];
       }
     }
   }
@@ -448,41 +448,42 @@ class Extractor {
       forOwnedCutCells(unit, ar, r, [&](int x, int y, int z, int config) {
         const int si = sampleIndex(x, y, z);
         const mc::Case& c = cellCase(config, si, s);
-        for (int k = 0; k < c.triangles * 3; ++k) {
-          const int e = c.edge[k];
-          const int a = mc::edgeAxis(e), c0 = mc::edgeCorner0(e);
-          const int s0 = si + kCornerOffset[c0];
-          const int key = s0 * 3 + a;
-          if (s.stamp[key] != gen) {
-            s.stamp[key] = gen;
-            const int px = x + (c0 & 1), py = y + ((c0 >> 1) & 1), pz = z + ((c0 >> 2) & 1);
-            const bool local = unsigned(px) < unsigned(kBlockDim) && unsigned(py) < unsigned(kBlockDim) &&
-                               unsigned(pz) < unsigned(kBlockDim);
-            const int gx = ox + px, gy = oy + py, gz = oz + pz;
-            int32_t owner = local ? unit : edgeOwner(ar, px, py, pz, a);
-            if (owner < 0) owner = unit;  // cannot happen: this very cell is around the edge
-            if (owner == unit) {
-              // v0 and v1 straddle iso (one < iso <= other), so v1 != v0 and t lies in [0, 1]; a NaN
-              // sample (counted as outside) puts the vertex at the edge's midpoint.
-              const float v0 = s.val[s0], v1 = s.val[s0 + kAxisStride[a]];
-              double t = (isoD - double(v0)) / (double(v1) - double(v0));
-              t = t >= 0.0 ? (t <= 1.0 ? t : 1.0) : (t < 0.0 ? 0.0 : 0.5);
-              Vec3 idx{double(gx), double(gy), double(gz)};
-              idx[a] += t;
-              verts[nv] = g_.worldOf(idx);
-              const int32_t id = int32_t(vertexBase + nv++);
-              s.code[key] = id;
-              // Other units can only use this edge if a cell around it is not this unit's own.
-              const auto perp = mc::perpAxes(a);
-              const int pl[3] = {px, py, pz};
-              if (pl[perp[0]] == 0 || pl[perp[1]] == 0 || !local) arena.keys.push_back({edgeId(gx, gy, gz, a), id});
-            } else {
-              arena.refs.push_back({owner, edgeId(gx, gy, gz, a)});
-              s.code[key] = -int32_t(arena.refs.size() - uo.r0);
+        for (int t = 0; t < c.triangles; ++t)
+          for (int j = 0; j < 3; ++j) {
+            const int e = c.edge[3 * t + j];
+            const int key = si * 3 + kEdgeKey[e];
+            if (s.stamp[key] != gen) {
+              s.stamp[key] = gen;
+              const int a = mc::edgeAxis(e), c0 = mc::edgeCorner0(e);
+              const int px = x + (c0 & 1), py = y + ((c0 >> 1) & 1), pz = z + ((c0 >> 2) & 1);
+              const bool local = unsigned(px) < unsigned(kBlockDim) && unsigned(py) < unsigned(kBlockDim) &&
+                                 unsigned(pz) < unsigned(kBlockDim);
+              const int gx = ox + px, gy = oy + py, gz = oz + pz;
+              int32_t owner = local ? unit : edgeOwner(ar, px, py, pz, a);
+              if (owner < 0) owner = unit;  // cannot happen: this very cell is around the edge
+              if (owner == unit) {
+                // v0 and v1 straddle iso (one < iso <= other), so v1 != v0 and t lies in [0, 1]; a NaN
+                // sample (counted as outside) puts the vertex at the edge's midpoint.
+                const int s0 = si + kCornerOffset[c0];
+                const float v0 = s.val[s0], v1 = s.val[s0 + kAxisStride[a]];
+                double f = (isoD - double(v0)) / (double(v1) - double(v0));
+                f = f >= 0.0 ? (f <= 1.0 ? f : 1.0) : (f < 0.0 ? 0.0 : 0.5);
+                Vec3 idx{double(gx), double(gy), double(gz)};
+                idx[a] += f;
+                verts[nv] = g_.worldOf(idx);
+                const int32_t id = int32_t(vertexBase + nv++);
+                s.code[key] = id;
+                // Other units can only use this edge if a cell around it is not this unit's own.
+                const auto perp = mc::perpAxes(a);
+                const int pl[3] = {px, py, pz};
+                if (pl[perp[0]] == 0 || pl[perp[1]] == 0 || !local) arena.keys.push_back({edgeId(gx, gy, gz, a), id});
+              } else {
+                arena.refs.push_back({owner, edgeId(gx, gy, gz, a)});
+                s.code[key] = -int32_t(arena.refs.size() - uo.r0);
+              }
             }
+            tris[nt + t][size_t(j)] = s.code[key];
           }
-          tris[nt + k / 3][size_t(k % 3)] = s.code[key];
-        }
         nt += c.triangles;
       });
     }
@@ -496,8 +497,9 @@ class Extractor {
   const mc::Table& table_;
   Coord dims_, bdims_;
   int64_t ext_[3];
-  std::vector<int64_t> units_;   // block linear index of each unit, ascending
-  std::vector<int32_t> unitOf_;  // [blockCount] unit index or -1
+  std::vector<int64_t> units_;      // block linear index of each unit, ascending
+  std::vector<int32_t> unitOf_;     // [blockCount] unit index or -1
+  Block insideTile_, outsideTile_;  // what gather reads for tiles (and outside the domain)
 };
 
 }  // namespace
