@@ -17,8 +17,8 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
-#include <string>
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -125,6 +125,10 @@ class SdfGrid {
   void setLeaves(const std::vector<int64_t>& linear);
   // Turns leaves whose samples all lie beyond the band on one side into tiles. Keeps slot order sorted.
   void compact();
+  // Takes `leaves` (already filled) as the grid's leaves at the blocks `linear` (sorted ascending, one
+  // per leaf), in place of its current leaves; those not listed become tiles of their first sample's
+  // sign, as in setLeaves. For builders that compute every value themselves: nothing is filled twice.
+  void adoptLeaves(std::vector<int64_t> linear, LeafArray leaves);
 
   // --- sample access (any ijk; outside the domain reads as +background) ---
   float value(const Coord& ijk) const;
@@ -144,9 +148,9 @@ class SdfGrid {
   float bandwidth_ = kDefaultBandwidth;
   float background_ = kDefaultBandwidth;
   Coord blocks_{0, 0, 0};
-  std::vector<int32_t> top_;        // [blockCount] slot or tile code
-  LeafArray leaves_;                // [leafCount]
-  std::vector<int64_t> leafLinear_; // [leafCount] block linear index of each leaf, ascending
+  std::vector<int32_t> top_;         // [blockCount] slot or tile code
+  LeafArray leaves_;                 // [leafCount]
+  std::vector<int64_t> leafLinear_;  // [leafCount] block linear index of each leaf, ascending
 };
 
 }  // namespace lm

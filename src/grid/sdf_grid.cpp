@@ -61,7 +61,8 @@ void requireMemory(double bytes, const std::string& source, const std::string& w
   const double have = double(physicalMemoryBytes());
   if (have > 0 && bytes > 0.8 * have) {
     char msg[256];
-    std::snprintf(msg, sizeof msg, "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser --res or --voxel",
+    std::snprintf(msg, sizeof msg,
+                  "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser --res or --voxel",
                   what.c_str(), bytes / (1 << 30), have / (1 << 30));
     throw Error(source, msg);
   }
@@ -97,7 +98,8 @@ SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth) {
   for (int a = 0; a < 3; ++a) {
     double samples = std::ceil((b.hi[a] - b.lo[a]) / h) + 1;
     double blocks = std::ceil(samples / kBlockDim);
-    if (blocks > double(1 << 20)) throw Error("resolution", "grid would exceed 8 million voxels along one axis; use a coarser --res or --voxel");
+    if (blocks > double(1 << 20))
+      throw Error("resolution", "grid would exceed 8 million voxels along one axis; use a coarser --res or --voxel");
     nb[a] = int32_t(blocks);
   }
   // Centre the sample lattice on the box so padding is symmetric.
@@ -117,7 +119,9 @@ Coord SdfGrid::blockCoord(int64_t linear) const {
   return {int32_t(i), int32_t(rest % blocks_.j), int32_t(rest / blocks_.j)};
 }
 
-void SdfGrid::setTile(const Coord& b, bool inside) { top_[size_t(blockLinear(b))] = inside ? kInsideTile : kOutsideTile; }
+void SdfGrid::setTile(const Coord& b, bool inside) {
+  top_[size_t(blockLinear(b))] = inside ? kInsideTile : kOutsideTile;
+}
 
 void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
   for (size_t n = 1; n < linear.size(); ++n)
@@ -142,6 +146,19 @@ void SdfGrid::setLeaves(const std::vector<int64_t>& linear) {
   leaves_ = std::move(leaves);
   leafLinear_ = linear;
   for (size_t n = 0; n < linear.size(); ++n) top_[size_t(linear[n])] = int32_t(n);
+}
+
+void SdfGrid::adoptLeaves(std::vector<int64_t> linear, LeafArray leaves) {
+  if (linear.size() != leaves.size()) throw Error("SdfGrid::adoptLeaves", "one block index per leaf is needed");
+  for (size_t n = 0; n < linear.size(); ++n)
+    if ((n > 0 && linear[n] <= linear[n - 1]) || linear[n] < 0 || linear[n] >= int64_t(top_.size()))
+      throw Error("SdfGrid::adoptLeaves", "block list must be sorted, unique and inside the grid");
+  for (size_t s = 0; s < leafLinear_.size(); ++s)
+    if (top_[size_t(leafLinear_[s])] == int32_t(s))
+      top_[size_t(leafLinear_[s])] = leaves_[s].v[0] < 0 ? kInsideTile : kOutsideTile;
+  leaves_ = std::move(leaves);
+  leafLinear_ = std::move(linear);
+  for (size_t n = 0; n < leafLinear_.size(); ++n) top_[size_t(leafLinear_[n])] = int32_t(n);
 }
 
 // In place: kept leaves move down (slot order stays sorted), so no new leaf array is allocated unless
@@ -221,7 +238,8 @@ Occupancy SdfGrid::cellOccupancy(const Coord& ijk) const {
 }
 
 size_t SdfGrid::memoryBytes() const {
-  return top_.capacity() * sizeof(int32_t) + leaves_.capacity() * sizeof(Block) + leafLinear_.capacity() * sizeof(int64_t);
+  return top_.capacity() * sizeof(int32_t) + leaves_.capacity() * sizeof(Block) +
+         leafLinear_.capacity() * sizeof(int64_t);
 }
 
 size_t SdfGrid::insideTileCount() const { return size_t(std::count(top_.begin(), top_.end(), kInsideTile)); }

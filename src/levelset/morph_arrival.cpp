@@ -467,7 +467,8 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     const BlockCut& c = sol.cut[n];
     tile[n] = c.outLo <= t && t <= c.outHi ? 1 : (c.inLo <= t && t <= c.inHi ? 2 : 0);
   }
-  // Built from A's block table, so that only the frame's own leaves are allocated and written once.
+  // Built from A's block table: the candidate leaves are computed once, straight into the frame's leaf
+  // array, and those that come out as tiles (beyond this frame's band) are squeezed out in place.
   SdfGrid f(a.origin(), a.voxelSize(), a.blockDims(), a.bandwidth());
   std::vector<int64_t> leaves;
   for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
@@ -478,32 +479,39 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     else if (kind == 2)
       f.setTile(f.blockCoord(l), true);
   }
-  f.setLeaves(leaves);
-#pragma omp parallel for schedule(static)
-  for (int64_t s = 0; s < int64_t(leaves.size()); ++s) {  // A's leaves outside the changing region
-    const int32_t from = a.slotLinear(leaves[size_t(s)]);
-    if (from >= 0 && sol.index[size_t(leaves[size_t(s)])] < 0) f.leaf(int32_t(s)) = a.leaf(from);
-  }
+  LeafArray values(leaves.size());
+  std::vector<uint8_t> tileOf(leaves.size());  // 0 leaf, 1 outside tile, 2 inside tile
   std::vector<int64_t> differ(nb, 0);
   std::vector<double> weighted(nb, 0.0);
   const FrameTime ft(t);
+  const float bg = a.background();
 #pragma omp parallel for schedule(dynamic, 16)
-  for (int64_t n = 0; n < int64_t(nb); ++n) {
-    const BlockCut& c = sol.cut[size_t(n)];
-    if (tile[size_t(n)] != 0) {  // everything on the tile's side differs from B on the other
-      differ[size_t(n)] = tile[size_t(n)] == 1 ? c.inB : c.outB;
-      weighted[size_t(n)] = tile[size_t(n)] == 1 ? c.wInB : c.wOutB;
-      continue;
-    }
-    float* v = f.leaf(f.slotLinear(sol.blocks[size_t(n)])).v;
-    if (const int32_t cs = sol.constSlot[size_t(n)]; cs >= 0) {
+  for (int64_t s = 0; s < int64_t(leaves.size()); ++s) {
+    const int64_t l = leaves[size_t(s)];
+    const int32_t n = sol.index[size_t(l)];
+    float* v = values[size_t(s)].v;
+    if (n < 0) {  // A's leaf outside the changing region
+      std::copy(a.leaf(a.slotLinear(l)).v, a.leaf(a.slotLinear(l)).v + kBlockVoxels, v);
+    } else if (const int32_t cs = sol.constSlot[size_t(n)]; cs >= 0) {
       std::copy(sol.constValues[size_t(cs)].v, sol.constValues[size_t(cs)].v + kBlockVoxels, v);
       differ[size_t(n)] = sol.constDiffer[size_t(cs)];
       weighted[size_t(n)] = sol.constWeighted[size_t(cs)];
-      continue;
+    } else {
+      blockValues(a, target, sol, size_t(n), ft, v, differ[size_t(n)], weighted[size_t(n)]);
     }
-    blockValues(a, target, sol, size_t(n), ft, v, differ[size_t(n)], weighted[size_t(n)]);
+    float lo = v[0], hi = v[0];
+#pragma omp simd reduction(min : lo) reduction(max : hi)
+    for (int q = 0; q < kBlockVoxels; ++q) {
+      lo = std::min(lo, v[q]);
+      hi = std::max(hi, v[q]);
+    }
+    tileOf[size_t(s)] = lo >= bg ? 1 : (hi <= -bg ? 2 : 0);
   }
+  for (size_t n = 0; n < nb; ++n)  // a tile block: everything on its side differs from B on the other
+    if (tile[n] != 0) {
+      differ[n] = tile[n] == 1 ? sol.cut[n].inB : sol.cut[n].outB;
+      weighted[n] = tile[n] == 1 ? sol.cut[n].wInB : sol.cut[n].wOutB;
+    }
   if (counts) {  // summed in block order: the same for any thread count
     *counts = {};
     for (size_t n = 0; n < nb; ++n) {
@@ -511,7 +519,18 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
       counts->weighted += weighted[n];
     }
   }
-  f.compact();  // blocks of the changing region beyond this frame's band
+  size_t kept = 0;
+  for (size_t s = 0; s < leaves.size(); ++s) {
+    if (tileOf[s] != 0) {
+      if (tileOf[s] == 2) f.setTile(f.blockCoord(leaves[s]), true);
+      continue;
+    }
+    if (kept != s) values[kept] = values[s];
+    leaves[kept++] = leaves[s];
+  }
+  leaves.resize(kept);
+  values.resize(kept);
+  f.adoptLeaves(std::move(leaves), std::move(values));
   return f;
 }
 

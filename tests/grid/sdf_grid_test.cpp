@@ -58,6 +58,22 @@ TEST(SdfGrid, NewLeavesTakeTheirTileValueAndKeepOldLeaves) {
   EXPECT_THROW(g.setLeaves({5, 3}), Error);  // must be sorted
 }
 
+TEST(SdfGrid, AdoptedLeavesReplaceTheOldOnesAsGiven) {
+  SdfGrid g = smallGrid();
+  g.setLeaves({g.blockLinear({1, 0, 0})});
+  for (float& v : g.leaf(0).v) v = -0.5f;  // an inside leaf that the adoption drops
+  LeafArray values(2);
+  for (int s = 0; s < kBlockVoxels; ++s) values[0].v[s] = 0.125f, values[1].v[s] = -0.25f;
+  g.adoptLeaves({g.blockLinear({0, 0, 0}), g.blockLinear({2, 1, 1})}, std::move(values));
+  ASSERT_EQ(g.leafCount(), 2u);
+  EXPECT_FLOAT_EQ(g.value({3, 4, 5}), 0.125f);
+  EXPECT_FLOAT_EQ(g.value({17, 9, 8}), -0.25f);
+  EXPECT_EQ(g.slot({1, 0, 0}), SdfGrid::kInsideTile);  // the dropped leaf keeps its side
+  EXPECT_EQ(g.leafLinear(1), g.blockLinear({2, 1, 1}));
+  EXPECT_THROW(g.adoptLeaves({3, 1}, LeafArray(2)), Error);  // must be sorted
+  EXPECT_THROW(g.adoptLeaves({1}, LeafArray(2)), Error);     // one index per leaf
+}
+
 TEST(SdfGrid, CompactTurnsLeavesBeyondTheBandIntoTiles) {
   SdfGrid g = smallGrid();
   g.setLeaves({0, 1, 2});
