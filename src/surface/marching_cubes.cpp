@@ -251,9 +251,25 @@ class Extractor {
       }
   }
 
+  // out[n] for the 27 blocks around b (n = (dz + 1) * 9 + (dy + 1) * 3 + dx + 1): byLinear(linear index)
+  // for a block away from the domain's faces, whose neighbours all exist, else checked(x, y, z).
+  template <class ByLinear, class Checked>
+  void forNeighbours(const Coord& b, int32_t* out, ByLinear&& byLinear, Checked&& checked) const {
+    const bool interior =
+        b.i > 0 && b.j > 0 && b.k > 0 && b.i + 1 < bdims_.i && b.j + 1 < bdims_.j && b.k + 1 < bdims_.k;
+    if (interior) {
+      const int64_t sy = bdims_.i, sz = int64_t(bdims_.i) * bdims_.j, c = g_.blockLinear(b);
+      for (int n = 0; n < 27; ++n) out[n] = byLinear(c + (n / 9 - 1) * sz + ((n / 3) % 3 - 1) * sy + (n % 3 - 1));
+    } else {
+      for (int n = 0; n < 27; ++n) out[n] = checked(b.i + n % 3 - 1, b.j + (n / 3) % 3 - 1, b.k + n / 9 - 1);
+    }
+  }
+
   Around around(const Coord& b) const {
     Around ar;
-    for (int n = 0; n < 27; ++n) ar.unit[n] = unitAt(b.i + n % 3 - 1, b.j + (n / 3) % 3 - 1, b.k + n / 9 - 1);
+    forNeighbours(
+        b, ar.unit, [&](int64_t n) { return unitOf_[size_t(n)]; },
+        [&](int x, int y, int z) { return unitAt(x, y, z); });
     return ar;
   }
 
@@ -291,9 +307,12 @@ class Extractor {
   // Copies the block's samples and one layer of its neighbours' into s.val. Tiles read from a block of
   // their constant value, so every row is copied the same way, without a branch.
   void gather(const Coord& b, Scratch& s) const {
+    int32_t slots[27];
+    forNeighbours(
+        b, slots, [&](int64_t n) { return g_.slotLinear(n); }, [&](int x, int y, int z) { return slotAt(x, y, z); });
     const float* ptr[27];
     for (int n = 0; n < 27; ++n) {
-      const int32_t sl = slotAt(b.i + n % 3 - 1, b.j + (n / 3) % 3 - 1, b.k + n / 9 - 1);
+      const int32_t sl = slots[n];
       ptr[n] = sl >= 0 ? g_.leaf(sl).v : (sl == SdfGrid::kInsideTile ? insideTile_.v : outsideTile_.v);
     }
     for (int z = -1; z <= kBlockDim; ++z) {
