@@ -502,8 +502,9 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     float lo = v[0], hi = v[0];
 #pragma omp simd reduction(min : lo) reduction(max : hi)
     for (int q = 0; q < kBlockVoxels; ++q) {
-      lo = std::min(lo, v[q]);
-      hi = std::max(hi, v[q]);
+      const float x = v[q];  // value selects, which vectorise (std::min selects references)
+      lo = x < lo ? x : lo;
+      hi = x > hi ? x : hi;
     }
     tileOf[size_t(s)] = lo >= bg ? 1 : (hi <= -bg ? 2 : 0);
   }

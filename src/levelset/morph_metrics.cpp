@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "levelmorph/block_halo.h"
 
@@ -59,6 +61,24 @@ uint32_t rowMask(const BlockView& w, int y, int z) {
   return m;
 }
 
+// rowMask of all 64 rows of a block, rows[z][y]: the 512 comparisons vectorise into bytes, and each
+// row's 8 bytes (0 or 1) gather into bits x with one multiplication (byte i lands on bit 56 + i).
+void blockRowMasks(const BlockView& w, uint32_t rows[kBlockDim][kBlockDim]) {
+  if (!w.v) {
+    for (int z = 0; z < kBlockDim; ++z)
+      for (int y = 0; y < kBlockDim; ++y) rows[z][y] = w.tile < 0 ? 0xFFu : 0u;
+    return;
+  }
+  alignas(8) uint8_t in[kBlockVoxels];
+  for (int s = 0; s < kBlockVoxels; ++s) in[s] = w.v[s] < 0;
+  for (int z = 0; z < kBlockDim; ++z)
+    for (int y = 0; y < kBlockDim; ++y) {
+      uint64_t bytes;
+      std::memcpy(&bytes, in + localIndex(0, y, z), sizeof bytes);
+      rows[z][y] = uint32_t((bytes * 0x0102040810204080ull) >> 56);
+    }
+}
+
 // Max |f_B| (world units) over the zero crossings on the +x, +y, +z lattice edges of the samples of
 // one block (the marching-cubes vertices), interpolated linearly along the edge. Sign changes are found
 // with 8-bit row masks, so only the crossing edges are visited.
@@ -92,23 +112,26 @@ double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, in
   // Whether the sample one step along axis a from local coordinate c lies in the domain.
   auto inside = [&](int a, int c) { return base[a] + c + 1 < dims[a]; };
   uint32_t rows[kBlockDim][kBlockDim];  // [z][y]
-  for (int z = 0; z < kBlockDim; ++z)
-    for (int y = 0; y < kBlockDim; ++y) rows[z][y] = rowMask(own, y, z);
+  blockRowMasks(own, rows);
   for (int z = 0; z < kBlockDim; ++z)
     for (int y = 0; y < kBlockDim; ++y) {
       const uint32_t m = rows[z][y];
-      // x edges: within the row, then into the +x block.
+      // x edges: within the row, then into the +x block (its first sample only).
       uint32_t xs = (m ^ (m >> 1)) & 0x7Fu;
-      if (next[0].inDomain && inside(0, kBlockDim - 1) && (((m >> 7) ^ rowMask(next[0], y, z)) & 1u)) xs |= 0x80u;
+      if (next[0].inDomain && inside(0, kBlockDim - 1) && ((m >> 7) != uint32_t(next[0].at(localIndex(0, y, z)) < 0)))
+        xs |= 0x80u;
       // y edges: to the next row, or to the +y block's first row.
       const uint32_t my = y + 1 < kBlockDim ? rows[z][y + 1] : (next[1].inDomain ? rowMask(next[1], 0, z) : m);
       const uint32_t ys = y + 1 < kBlockDim || inside(1, y) ? m ^ my : 0u;
       const uint32_t mz = z + 1 < kBlockDim ? rows[z + 1][y] : (next[2].inDomain ? rowMask(next[2], y, 0) : m);
       const uint32_t zs = z + 1 < kBlockDim || inside(2, z) ? m ^ mz : 0u;
-      const uint32_t r = rowMask(reg, y, z);
-      const uint32_t rx = r & ((r >> 1) | (rowMask(regNext[0], y, z) << 7));
-      const uint32_t ry = r & (y + 1 < kBlockDim ? rowMask(reg, y + 1, z) : rowMask(regNext[1], 0, z));
-      const uint32_t rz = r & (z + 1 < kBlockDim ? rowMask(reg, y, z + 1) : rowMask(regNext[2], y, 0));
+      uint32_t rx = 0xFFu, ry = 0xFFu, rz = 0xFFu;  // without a region every edge counts
+      if (region) {
+        const uint32_t r = rowMask(reg, y, z);
+        rx = r & ((r >> 1) | (rowMask(regNext[0], y, z) << 7));
+        ry = r & (y + 1 < kBlockDim ? rowMask(reg, y + 1, z) : rowMask(regNext[1], 0, z));
+        rz = r & (z + 1 < kBlockDim ? rowMask(reg, y, z + 1) : rowMask(regNext[2], y, 0));
+      }
       xs &= rx;
       for (uint32_t bits = xs; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
@@ -209,7 +232,8 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, c
     const float* fb = target.block(blocks[size_t(n)]);
     const float* v = slot >= 0 ? frame.leaf(slot).v : nullptr;
     const bool tileInside = slot == SdfGrid::kInsideTile;
-    const BlockView inRegion = region ? viewOf(*region, frame.blockCoord(blocks[size_t(n)])) : BlockView{nullptr, -1.0f, true};
+    const BlockView inRegion =
+        region ? viewOf(*region, frame.blockCoord(blocks[size_t(n)])) : BlockView{nullptr, -1.0f, true};
     int64_t diff = 0;
     double wsum = 0;
     for (int l = 0; l < kBlockVoxels; ++l) {
