@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -43,6 +44,15 @@ struct UnionFind {
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
 };
+
+// f(a, b) for the triangle's directed edges, last first: the reverse fill of the buckets then puts each
+// triangle's half-edges in corner order.
+template <class F>
+void forEdges(const std::array<int32_t, 3>& t, F&& f) {
+  f(t[2], t[0]);
+  f(t[1], t[2]);
+  f(t[0], t[1]);
+}
 
 // A vertex's bucket holds about six half-edges on a typical mesh: insertion sort beats std::sort's set-up
 // there, and std::sort keeps large buckets (fans of hundreds of triangles) from going quadratic.
@@ -93,28 +103,27 @@ MeshStats analyse(const TriMesh& mesh) {
   std::vector<size_t> start(nv + 1, 0);
   std::vector<char> referenced(nv, 0);
   for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t a = t[size_t(k)], b = t[size_t((k + 1) % 3)];
+    forEdges(t, [&](int32_t a, int32_t b) {
       referenced[size_t(a)] = 1;
       if (a != b) ++start[size_t(std::min(a, b))];
-    }
+    });
   for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
   // One word per half-edge, (larger vertex << 32) | (triangle * 2 + 1 if traversed from larger to smaller):
   // the words are unique, so sorting a bucket groups each edge's uses in one order, whatever the fill order.
-  std::vector<uint64_t> he(start[nv]);
+  // Every word is written below: no zero-fill (a memset of 24 bytes per triangle).
+  const auto he = std::make_unique_for_overwrite<uint64_t[]>(start[nv]);
   for (size_t t = nt; t-- > 0;)  // backwards, so buckets come out nearly sorted for the insertion sort
-    for (int k = 3; k-- > 0;) {
-      const int32_t a = mesh.triangles[t][size_t(k)], b = mesh.triangles[t][size_t((k + 1) % 3)];
-      if (a == b) continue;
+    forEdges(mesh.triangles[t], [&](int32_t a, int32_t b) {
+      if (a == b) return;
       const int32_t lo = std::min(a, b), hi = std::max(a, b);
       he[--start[size_t(lo)]] = uint64_t(uint32_t(hi)) << 32 | (uint32_t(t) * 2u + (a > b ? 1u : 0u));
-    }
+    });
 
   UnionFind uf(nt);
   size_t edges = 0;
   for (size_t v = 0; v < nv; ++v) {
-    uint64_t* first = he.data() + start[v];
-    uint64_t* last = he.data() + start[v + 1];
+    uint64_t* first = he.get() + start[v];
+    uint64_t* last = he.get() + start[v + 1];
     sortSmall(first, last);
     for (const uint64_t* g = first; g != last;) {
       const uint64_t other = *g >> 32;

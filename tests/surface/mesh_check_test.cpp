@@ -1,11 +1,17 @@
 // Mesh checks on small hand-made meshes whose answers are known exactly.
+#include "levelmorph/mesh_check.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <numeric>
+#include <random>
+#include <utility>
+#include <vector>
 
 #include "levelmorph/error.h"
-#include "levelmorph/mesh_check.h"
 #include "test_support.h"
 
 namespace lm {
@@ -88,7 +94,7 @@ TEST(MeshCheck, TwoDisjointCubesAreTwoShells) {
   EXPECT_EQ(s.shells, 2u);
   EXPECT_EQ(s.eulerCharacteristic, 4);
   EXPECT_EQ(s.genus, 0);
-  EXPECT_NEAR(s.volume, 3.0, 1e-12);  // 1 + 2, integer corners: exact up to the final division
+  EXPECT_NEAR(s.volume, 3.0, 1e-12);       // 1 + 2, integer corners: exact up to the final division
   EXPECT_NEAR(s.area, 6.0 + 10.0, 1e-12);  // 6 + 2 * (2 + 2 + 1)
 }
 
@@ -131,6 +137,80 @@ TEST(MeshCheck, UvSphereFromSupport) {
   EXPECT_EQ(s.genus, 0);
   // Inscribed polyhedron with ~2000 triangles: volume within 2% of 4/3 pi (measured ~0.6% low).
   EXPECT_NEAR(s.volume, 4.0 / 3.0 * std::numbers::pi, 0.02 * 4.0 / 3.0 * std::numbers::pi);
+}
+
+// The edge counts, shells and Euler characteristic by the definitions: a map from each undirected edge
+// to the triangles using it, and shells by repeated merging of labels.
+MeshStats edgeStatsByDefinition(const TriMesh& m) {
+  std::map<std::pair<int32_t, int32_t>, std::vector<std::pair<size_t, bool>>> uses;  // (triangle, lo -> hi)
+  for (size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t a = m.triangles[t][size_t(k)], b = m.triangles[t][size_t((k + 1) % 3)];
+      if (a != b) uses[{std::min(a, b), std::max(a, b)}].push_back({t, a < b});
+    }
+  MeshStats s;
+  std::vector<size_t> label(m.triangles.size());
+  std::iota(label.begin(), label.end(), size_t(0));
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (const auto& [edge, list] : uses)
+      for (const auto& [t, forward] : list)
+        if (label[t] > label[list[0].first] || label[list[0].first] > label[t]) {
+          label[t] = label[list[0].first] = std::min(label[t], label[list[0].first]);
+          changed = true;
+        }
+  }
+  for (const auto& [edge, list] : uses) {
+    s.boundaryEdges += list.size() == 1;
+    s.nonManifoldEdges += list.size() > 2;
+    s.inconsistentEdges += list.size() == 2 && list[0].second == list[1].second;
+  }
+  for (size_t t = 0; t < label.size(); ++t) s.shells += label[t] == t;
+  std::vector<bool> used(m.vertices.size());
+  for (const auto& t : m.triangles)
+    for (int32_t v : t) used[size_t(v)] = true;
+  s.eulerCharacteristic =
+      std::count(used.begin(), used.end(), true) - int64_t(uses.size()) + int64_t(m.triangles.size());
+  return s;
+}
+
+// Random triangle soups over few vertices (repeated edges, fans of every size, repeated indices, flipped
+// and duplicated triangles) and a large fan, against the definitions.
+TEST(MeshCheck, EdgeStatisticsMatchTheirDefinitions) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    TriMesh m;
+    const int nv = 3 + int(rng() % 40), nt = 1 + int(rng() % 120);
+    for (int v = 0; v < nv; ++v) m.vertices.push_back({double(rng() % 7), double(rng() % 7), double(rng() % 7)});
+    for (int t = 0; t < nt; ++t) {
+      std::array<int32_t, 3> tri;
+      for (int32_t& v : tri) v = int32_t(rng() % uint32_t(trial % 2 ? nv : std::min(nv, 6)));  // dense or sparse
+      m.triangles.push_back(tri);
+    }
+    SCOPED_TRACE(trial);
+    const MeshStats got = analyse(m), want = edgeStatsByDefinition(m);
+    EXPECT_EQ(got.boundaryEdges, want.boundaryEdges);
+    EXPECT_EQ(got.nonManifoldEdges, want.nonManifoldEdges);
+    EXPECT_EQ(got.inconsistentEdges, want.inconsistentEdges);
+    EXPECT_EQ(got.shells, want.shells);
+    EXPECT_EQ(got.eulerCharacteristic, want.eulerCharacteristic);
+  }
+  // A closed fan of 100 triangles around vertex 0 plus its cap: buckets far above the insertion-sort size.
+  TriMesh fan;
+  fan.vertices.push_back({0, 0, 1});
+  for (int k = 0; k < 100; ++k) fan.vertices.push_back({std::cos(0.0628 * k), std::sin(0.0628 * k), 0});
+  fan.vertices.push_back({0, 0, -1});
+  for (int k = 0; k < 100; ++k) {
+    const int32_t a = 1 + k, b = 1 + (k + 1) % 100;
+    fan.triangles.push_back({0, a, b});
+    fan.triangles.push_back({101, b, a});
+  }
+  const MeshStats s = analyse(fan), want = edgeStatsByDefinition(fan);
+  EXPECT_TRUE(s.watertight());
+  EXPECT_TRUE(s.oriented());
+  EXPECT_EQ(s.shells, 1u);
+  EXPECT_EQ(s.genus, 0);
+  EXPECT_EQ(s.eulerCharacteristic, want.eulerCharacteristic);
 }
 
 TEST(MeshCheck, DegenerateTriangles) {
