@@ -51,8 +51,16 @@ lm_layer(lm_geometry src/geometry lm_grid)
 lm_layer(lm_surface src/surface lm_grid)
 lm_layer(lm_levelset src/levelset lm_geometry lm_grid)
 lm_layer(lm_io src/io lm_grid)
-# OpenVDB is heavy to compile against: keep it to one small library.
-lm_layer(lm_vdb src/io/vdb lm_grid OpenVDB::openvdb)
+# OpenVDB is heavy to compile against and to load (about 65 ms at every program start): it is linked
+# only into the levelmorph_vdb module, which lm_vdb (writeVdb / readVdb) opens on first use.
+file(GLOB lm_vdb_module_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/vdb/*.cpp)
+add_library(levelmorph_vdb MODULE ${lm_vdb_module_srcs})
+set_target_properties(levelmorph_vdb PROPERTIES PREFIX "")
+target_link_libraries(levelmorph_vdb PRIVATE lm_io lm_grid OpenVDB::openvdb)
+lm_layer(lm_vdb src/io/vdb_loader lm_grid ${CMAKE_DL_LIBS})
+target_compile_definitions(lm_vdb PRIVATE LM_VDB_MODULE_PATH="$<TARGET_FILE:levelmorph_vdb>")
+add_dependencies(lm_vdb levelmorph_vdb)
+install(TARGETS levelmorph_vdb LIBRARY DESTINATION lib/levelmorph)
 
 # Flow evaluation (OpenFOAM back end, geometric and external-command objectives) and design (micro-GA,
 # evaluation store, reports). Each globs its folder tree.

@@ -8,7 +8,7 @@ set(lm_links_geometry lm_geometry lm_levelset lm_surface)
 set(lm_links_grid lm_grid)
 set(lm_links_levelset lm_levelset lm_surface lm_geometry)
 set(lm_links_surface lm_surface lm_levelset lm_geometry)
-set(lm_links_io lm_io lm_vdb)
+set(lm_links_io lm_io lm_vdb OpenVDB::openvdb)  # vdb_test writes and checks files with OpenVDB itself
 set(lm_links_cli levelmorph_core)
 set(lm_links_flow levelmorph_core)
 set(lm_links_design levelmorph_core)

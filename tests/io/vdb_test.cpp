@@ -4,8 +4,10 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -41,7 +43,8 @@ SdfGrid sphereGrid() {
     for (int z = 0; z < 8; ++z)
       for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 8; ++x) {
-          const double d = s == 0 ? std::sin(x + 3 * y + 7 * z) * bg : dist(g.worldOf(Coord{b.i * 8 + x, b.j * 8 + y, b.k * 8 + z}));
+          const double d =
+              s == 0 ? std::sin(x + 3 * y + 7 * z) * bg : dist(g.worldOf(Coord{b.i * 8 + x, b.j * 8 + y, b.k * 8 + z}));
           g.leaf(s).v[localIndex(x, y, z)] = float(std::clamp(d, -bg, bg));
         }
   }
@@ -110,12 +113,13 @@ TEST(Vdb, OpenVdbSeesALevelSet) {
 TEST(Vdb, ImportsOpenVdbSphere) {
   const std::string dir = test::tempDir("vdb_foreign");
   openvdb::initialize();
-  auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(1.0f, openvdb::Vec3f(0.3f, -0.2f, 5.0f), 0.05f);
+  auto sphere =
+      openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(1.0f, openvdb::Vec3f(0.3f, -0.2f, 5.0f), 0.05f);
   sphere->setName("ball");
   openvdb::io::File(dir + "/ball.vdb").write({sphere});
 
   const SdfGrid g = readVdb(dir + "/ball.vdb", "ball");
-  EXPECT_EQ(g.voxelSize(), double(0.05f));  // the file's own voxel size, unchanged
+  EXPECT_EQ(g.voxelSize(), double(0.05f));                // the file's own voxel size, unchanged
   EXPECT_FLOAT_EQ(g.background(), sphere->background());  // recomputed as bandwidth * h: within an ulp
   // Every active voxel of the source comes back exactly at the same world position.
   auto acc = sphere->getConstAccessor();
@@ -165,6 +169,28 @@ TEST(Vdb, RejectsWhatItCannotRepresent) {
   expectError(dir + "/mixed.vdb", "nothing", "no grid named 'nothing'");
   openvdb::io::File(dir + "/vec.vdb").write({vec});
   expectError(dir + "/vec.vdb", "", "no float grid");
+}
+
+// OpenVDB is opened on first use from the levelmorph_vdb module (src/io/vdb_loader/). With the module
+// path pointing nowhere, a command that writes no .vdb still works (it never opens the module), and one
+// that does fails with one line naming the path, leaving no file behind. Each runs the CLI in its own
+// process, where the module is not loaded yet.
+TEST(Vdb, ModuleIsOpenedOnlyForVdbAndItsAbsenceIsAClearError) {
+  const std::string dir = test::tempDir("vdb_module");
+  const std::string missing = dir + "/no_such_module.so";
+  ASSERT_EQ(setenv("LEVELMORPH_VDB_MODULE", missing.c_str(), 1), 0);
+  std::string vtp, vdb;
+  const int rcVtp = test::runCli("voxelize sphere:r=0.4 --res 16 -q -o " + dir + "/s.vti", &vtp);
+  const int rcVdb = test::runCli("voxelize sphere:r=0.4 --res 16 -q -o " + dir + "/s.vdb", &vdb);
+  unsetenv("LEVELMORPH_VDB_MODULE");
+  EXPECT_EQ(rcVtp, 0) << vtp;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s.vti"));
+  EXPECT_NE(rcVdb, 0);
+  EXPECT_NE(vdb.find(missing), std::string::npos) << vdb;
+  EXPECT_NE(vdb.find("LEVELMORPH_VDB_MODULE"), std::string::npos) << vdb;
+  EXPECT_EQ(std::count(vdb.begin(), vdb.end(), '\n'), 1) << vdb;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/s.vdb"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/s.vdb.tmp"));
 }
 
 }  // namespace

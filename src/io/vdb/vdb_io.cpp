@@ -1,7 +1,5 @@
 // OpenVDB export/import. SdfGrid blocks and OpenVDB leaves are both 8^3 and aligned (block b covers
 // index [8b, 8b+8) in both), so leaves copy one to one and tiles map to level-1 tiles.
-#include "levelmorph/vdb_io.h"
-
 #include <openvdb/openvdb.h>
 
 #include <algorithm>
@@ -13,6 +11,7 @@
 
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
+#include "vdb_module.h"
 
 namespace lm {
 
@@ -228,8 +227,8 @@ SdfGrid importGrid(const openvdb::FloatGrid& vg, const Lattice& L, const std::st
 SdfGrid fromVdb(const openvdb::FloatGrid& vg, const std::string& path) {
   const auto cls = vg.getGridClass();
   if (cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_UNKNOWN)
-    throw Error(path, "grid '" + vg.getName() + "' is a " + openvdb::GridBase::gridClassToString(cls) +
-                          ", not a level set");
+    throw Error(path,
+                "grid '" + vg.getName() + "' is a " + openvdb::GridBase::gridClassToString(cls) + ", not a level set");
   const double h = checkTransform(vg.transform(), path);
   const float bg = vg.background();
   if (!(bg > 0) || !std::isfinite(bg))
@@ -242,8 +241,6 @@ SdfGrid fromVdb(const openvdb::FloatGrid& vg, const std::string& path) {
   if (!latticeFromMetadata(vg, h, L)) L = latticeFromContents(vg, h, bandwidth, path);
   return importGrid(vg, L, path);
 }
-
-}  // namespace
 
 void writeVdb(const std::string& path, const SdfGrid& grid, const std::string& gridName) {
   if (grid.blockCount() == 0) throw Error(path, "cannot write: the grid is empty");
@@ -276,4 +273,34 @@ SdfGrid readVdb(const std::string& path, const std::string& gridName) {
   }
 }
 
+// lm::Error (and anything else) becomes a VdbFailure at the module boundary.
+template <class F>
+bool guarded(detail::VdbFailure* failure, const std::string& path, F&& f) {
+  try {
+    f();
+    return true;
+  } catch (const Error& e) {
+    *failure = {e.source(), e.problem()};
+  } catch (const std::exception& e) {
+    *failure = {path, oneLine(e.what())};
+  }
+  return false;
+}
+
+bool moduleWrite(const std::string& path, const SdfGrid& grid, const std::string& gridName,
+                 detail::VdbFailure* failure) {
+  return guarded(failure, path, [&] { writeVdb(path, grid, gridName); });
+}
+
+bool moduleRead(const std::string& path, const std::string& gridName, SdfGrid* out, detail::VdbFailure* failure) {
+  return guarded(failure, path, [&] { *out = readVdb(path, gridName); });
+}
+
+}  // namespace
+
 }  // namespace lm
+
+extern "C" __attribute__((visibility("default"))) const lm::detail::VdbModuleApi* levelmorph_vdb_module() {
+  static const lm::detail::VdbModuleApi api{lm::detail::kVdbModuleVersion, &lm::moduleWrite, &lm::moduleRead};
+  return &api;
+}
