@@ -8,6 +8,8 @@ Prints medians over the repetitions of wall and CPU seconds, peak RSS, files wri
 times (timing.json); then time(N) growth exponents and the ratios to OpenVDB.
 
 usage: bench/morph_frames.py [--build DIR] [--sizes 100,200,400] [--reps 3] [--openvdb 100,200 | --openvdb none]
+                             [--formats stl,vtp]
+Sizes above 400 run once. --formats is passed to `levelmorph morph` (STL only keeps N >= 1000 on disk).
 """
 import argparse
 import json
@@ -35,12 +37,13 @@ def run_child(cmd, env=None):
     return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024, out
 
 
-def ours(lm, n, reps, work):
+def ours(lm, n, reps, work, formats="stl,vtp"):
     rows = []
     for _ in range(reps):
         out = os.path.join(work, f"m{n}")
         shutil.rmtree(out, ignore_errors=True)
-        wall, cpu, rss, _ = run_child([lm, "morph", "sphere:r=0.5", "box:size=0.8", "--res", str(n), "-q", "-o", out])
+        wall, cpu, rss, _ = run_child([lm, "morph", "sphere:r=0.5", "box:size=0.8", "--res", str(n), "--formats",
+                                       formats, "-q", "-o", out])
         summary = json.load(open(os.path.join(out, "summary.json")))
         stages = json.load(open(os.path.join(out, "timing.json")))
         size = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(out) for f in fs)
@@ -70,16 +73,17 @@ def main():
     ap.add_argument("--sizes", default="100,200,400")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--openvdb", default="100,200")
+    ap.add_argument("--formats", default="stl,vtp")
     a = ap.parse_args()
     lm = os.path.join(a.build, "apps", "levelmorph", "levelmorph")
     sizes = [int(s) for s in a.sizes.split(",")]
     work = tempfile.mkdtemp(prefix="lm-bench-")
-    print(f"levelmorph morph sphere -> cube, 25 frames written, OMP threads {os.environ.get('OMP_NUM_THREADS', 'all')}, "
+    print(f"levelmorph morph sphere -> cube, 25 frames written ({a.formats}), OMP threads {os.environ.get('OMP_NUM_THREADS', 'all')}, "
           f"load {os.getloadavg()[0]:.1f}")
     print(f"{'N':>5} {'wall s':>8} {'cpu s':>8} {'RSS MiB':>8} {'files MiB':>9} {'dist vox':>8}  stages (s)")
     res = {}
     for n in sizes:
-        m = ours(lm, n, a.reps if n < 400 else 1, work)
+        m = ours(lm, n, a.reps if n <= 400 else 1, work, a.formats)
         res[n] = m
         st = " ".join(f"{k} {v:.2f}" for k, v in m["stages"].items())
         print(f"{n:>5} {m['wall']:8.2f} {m['cpu']:8.2f} {m['rss']:8.0f} {m['mb']:9.0f} {m['dist']:8.3f}  {st}")
@@ -90,7 +94,7 @@ def main():
         bench = os.path.join(a.bench_build, "bench", "bench_morph_openvdb")
         for n in [int(s) for s in a.openvdb.split(",")]:
             t, tc = openvdb(bench, n)
-            m = res[n] if n in res else ours(lm, n, a.reps, work)
+            m = res[n] if n in res else ours(lm, n, a.reps, work, a.formats)
             print(f"N={n}: OpenVDB LevelSetMorphing {t:.2f} s wall, {tc:.2f} s cpu (no frame written) / levelmorph "
                   f"{m['wall']:.2f} s wall, {m['cpu']:.2f} s cpu (25 frames written) = {t / m['wall']:.1f}x wall, "
                   f"{tc / m['cpu']:.1f}x cpu")
