@@ -148,6 +148,31 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
   }
 }
 
+// A block inside a tile of A whose six face neighbours are the same tile (or beyond the domain) has no
+// sample next to S_A: its classes follow from f_B alone, without gathering A's halo (most solved blocks
+// at fine lattices, where A xor B is many blocks thick). False if the block is not such a block.
+bool classifyInsideATile(const SdfGrid& a, const TargetField& target, const SdfGrid* region, ArrivalSolution& sol,
+                         size_t n, const Coord& b) {
+  const int32_t slot = a.slot(b);
+  if (slot >= 0) return false;
+  for (int dir = 0; dir < 6; ++dir) {
+    Coord q = b;
+    q[dir / 2] += dir % 2 ? 1 : -1;
+    if (q[dir / 2] >= 0 && q[dir / 2] < a.blockDims()[dir / 2] && a.slot(q) != slot) return false;
+  }
+  const bool inA = slot == SdfGrid::kInsideTile;
+  const float* fbBlock = target.block(sol.blocks[n]);
+  for (int l = 0; l < kBlockVoxels; ++l) {
+    const float fb = fbBlock[l];
+    const bool inB = fb < 0;
+    const Coord g{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
+    const bool free = inA != inB && (!region || region->value(g) < 0) && fb != 0;
+    sol.cls[n][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
+    sol.time[n].v[l] = kInf;
+  }
+  return true;
+}
+
 // Classifies the samples of the solved blocks, and seeds those next to S_A with the time the front needs
 // to get there (sol.time: +inf elsewhere).
 void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region, ArrivalSolution& sol) {
@@ -155,6 +180,7 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
+    if (classifyInsideATile(a, target, region, sol, size_t(n), b)) continue;
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
     gatherHalo<1>(
         a, b, [&](int32_t t) { return a.leaf(t).v; }, a.background(), -a.background(), p, Edge::Clamp);
