@@ -13,4 +13,9 @@ namespace lm {
 // phi < iso. Deterministic: the same grid gives the same mesh, whatever the thread count.
 TriMesh extractSurface(const SdfGrid& grid, float iso = 0.0f);
 
+// The same into `out`, whose storage is reused: a caller extracting grid after grid (a morph's frames)
+// saves faulting in fresh pages for every mesh, which costs more than a third of the extraction. If it
+// throws, out holds no meaningful mesh.
+void extractSurface(const SdfGrid& grid, TriMesh& out, float iso = 0.0f);
+
 }  // namespace lm

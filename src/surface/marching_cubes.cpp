@@ -127,7 +127,8 @@ class Extractor {
     findUnits();
   }
 
-  TriMesh run() {
+  // Fills `mesh`, reusing its storage (only its capacity matters).
+  void run(TriMesh& mesh) {
     const int32_t units = int32_t(units_.size());
     std::vector<UnitOut> outs(static_cast<size_t>(units));
 
@@ -146,11 +147,16 @@ class Extractor {
     }
     if (vbase.back() > std::numeric_limits<int32_t>::max())
       throw Error("surface extraction", "the mesh would have more than 2^31 vertices; use a coarser grid");
-    TriMesh mesh;
-    mesh.vertices.reserve(size_t(vbase.back()));
-    mesh.triangles.reserve(size_t(tbase.back()));
-    adviseHugePages(mesh.vertices.data(), mesh.vertices.capacity() * sizeof(Vec3));
-    adviseHugePages(mesh.triangles.data(), mesh.triangles.capacity() * sizeof(mesh.triangles[0]));
+    mesh.vertices.clear();
+    mesh.triangles.clear();
+    if (mesh.vertices.capacity() < size_t(vbase.back())) {
+      mesh.vertices.reserve(size_t(vbase.back()));
+      adviseHugePages(mesh.vertices.data(), mesh.vertices.capacity() * sizeof(Vec3));
+    }
+    if (mesh.triangles.capacity() < size_t(tbase.back())) {
+      mesh.triangles.reserve(size_t(tbase.back()));
+      adviseHugePages(mesh.triangles.data(), mesh.triangles.capacity() * sizeof(mesh.triangles[0]));
+    }
     mesh.vertices.resize(size_t(vbase.back()));
     mesh.triangles.resize(size_t(tbase.back()));
 
@@ -211,7 +217,6 @@ class Extractor {
     }
     if (outOfMemory) throw std::bad_alloc();
     if (broken) throw Error("surface extraction", "internal error: inconsistent vertex ownership");
-    return mesh;
   }
 
  private:
@@ -523,12 +528,22 @@ class Extractor {
 
 }  // namespace
 
-TriMesh extractSurface(const SdfGrid& grid, float iso) {
+void extractSurface(const SdfGrid& grid, TriMesh& out, float iso) {
   if (!std::isfinite(iso) || !(std::fabs(iso) < grid.background()))
     throw Error("iso", "iso value " + std::to_string(iso) + " must lie strictly inside the narrow band (|iso| < " +
                            std::to_string(grid.background()) + ")");
-  if (grid.blockCount() == 0) return {};
-  return Extractor(grid, iso).run();
+  if (grid.blockCount() == 0) {
+    out.vertices.clear();
+    out.triangles.clear();
+    return;
+  }
+  Extractor(grid, iso).run(out);
+}
+
+TriMesh extractSurface(const SdfGrid& grid, float iso) {
+  TriMesh mesh;
+  extractSurface(grid, mesh, iso);
+  return mesh;
 }
 
 }  // namespace lm

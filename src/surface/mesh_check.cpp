@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -29,9 +28,10 @@ void checkIndices(const TriMesh& mesh) {
                                 ", but there are only " + std::to_string(nv) + " vertices");
 }
 
+// Union-find over the caller's array; roots are the smallest member, so shells do not depend on order.
 struct UnionFind {
-  std::vector<uint32_t> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  uint32_t* parent;
+  UnionFind(uint32_t* p, size_t n) : parent(p) { std::iota(p, p + n, 0u); }
   uint32_t find(uint32_t x) {
     while (parent[x] != x) {
       parent[x] = parent[parent[x]];  // path halving
@@ -44,6 +44,17 @@ struct UnionFind {
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
 };
+
+// At least n elements of v, whose values the caller overwrites. A reused buffer keeps its pages; a new
+// one gets an eighth more room, so frames that grow slowly do not reallocate every time.
+template <class T>
+T* atLeast(std::vector<T>& v, size_t n) {
+  if (v.size() < n) {
+    std::vector<T>().swap(v);  // nothing to copy
+    v.resize(n + n / 8);
+  }
+  return v.data();
+}
 
 // f(a, b) for the triangle's directed edges, last first: the reverse fill of the buckets then puts each
 // triangle's half-edges in corner order.
@@ -69,6 +80,11 @@ void sortSmall(uint64_t* first, uint64_t* last) {
 }  // namespace
 
 MeshStats analyse(const TriMesh& mesh) {
+  AnalyseBuffers buffers;
+  return analyse(mesh, buffers);
+}
+
+MeshStats analyse(const TriMesh& mesh, AnalyseBuffers& buffers) {
   checkIndices(mesh);
   MeshStats st;
   st.vertices = mesh.vertices.size();
@@ -100,8 +116,10 @@ MeshStats analyse(const TriMesh& mesh) {
   // edges and are left out.
   // start[v] counts v's half-edges, then (prefix sums) marks the end of v's bucket, and the scatter
   // below, which fills each bucket from its end, leaves it at the bucket's beginning.
-  std::vector<size_t> start(nv + 1, 0);
-  std::vector<char> referenced(nv, 0);
+  size_t* start = atLeast(buffers.start, nv + 1);
+  char* referenced = atLeast(buffers.referenced, nv);
+  std::fill(start, start + nv + 1, size_t(0));
+  std::fill(referenced, referenced + nv, char(0));
   for (const auto& t : mesh.triangles)
     forEdges(t, [&](int32_t a, int32_t b) {
       referenced[size_t(a)] = 1;
@@ -110,8 +128,7 @@ MeshStats analyse(const TriMesh& mesh) {
   for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
   // One word per half-edge, (larger vertex << 32) | (triangle * 2 + 1 if traversed from larger to smaller):
   // the words are unique, so sorting a bucket groups each edge's uses in one order, whatever the fill order.
-  // Every word is written below: no zero-fill (a memset of 24 bytes per triangle).
-  const auto he = std::make_unique_for_overwrite<uint64_t[]>(start[nv]);
+  uint64_t* he = atLeast(buffers.halfEdges, start[nv]);
   for (size_t t = nt; t-- > 0;)  // backwards, so buckets come out nearly sorted for the insertion sort
     forEdges(mesh.triangles[t], [&](int32_t a, int32_t b) {
       if (a == b) return;
@@ -119,11 +136,11 @@ MeshStats analyse(const TriMesh& mesh) {
       he[--start[size_t(lo)]] = uint64_t(uint32_t(hi)) << 32 | (uint32_t(t) * 2u + (a > b ? 1u : 0u));
     });
 
-  UnionFind uf(nt);
+  UnionFind uf(atLeast(buffers.parent, nt), nt);
   size_t edges = 0;
   for (size_t v = 0; v < nv; ++v) {
-    uint64_t* first = he.get() + start[v];
-    uint64_t* last = he.get() + start[v + 1];
+    uint64_t* first = he + start[v];
+    uint64_t* last = he + start[v + 1];
     sortSmall(first, last);
     for (const uint64_t* g = first; g != last;) {
       const uint64_t other = *g >> 32;
@@ -144,7 +161,7 @@ MeshStats analyse(const TriMesh& mesh) {
   }
   for (size_t t = 0; t < nt; ++t)
     if (uf.find(uint32_t(t)) == t) ++st.shells;
-  const int64_t usedVertices = std::count(referenced.begin(), referenced.end(), char(1));
+  const int64_t usedVertices = std::count(referenced, referenced + nv, char(1));
   st.eulerCharacteristic = usedVertices - int64_t(edges) + int64_t(nt);
   // Each closed orientable shell contributes 2 - 2g to chi. On a mesh that is not watertight the value
   // is still computed by the same formula but means nothing.

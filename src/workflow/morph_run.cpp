@@ -114,11 +114,25 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
   const int threads = omp_get_max_threads();
   try {
     // Each frame's surface is analysed and written by a worker while the next frame is cut (one frame
-    // in flight, so at most two meshes are held); its statistics join the record once it is done.
+    // in flight, so at most two meshes are held); its statistics join the record once it is done. The
+    // worker hands its mesh back, and the next extraction and analysis reuse that storage and the
+    // analysis buffers: fresh arrays for every frame cost more in page faults than the work in them.
+    struct Done {
+      int index;
+      MeshStats stats;
+      TriMesh mesh;
+    };
     std::vector<std::pair<int, MeshStats>> stats;
-    std::future<std::pair<int, MeshStats>> pending;
+    // Declared before the future: a running worker's future waits for it when destroyed.
+    AnalyseBuffers buffers;  // one worker at a time uses them
+    TriMesh spare;
+    std::future<Done> pending;
     auto collect = [&] {
-      if (pending.valid()) stats.push_back(pending.get());  // rethrows a failed write
+      if (pending.valid()) {
+        Done d = pending.get();  // rethrows a failed write
+        stats.emplace_back(d.index, d.stats);
+        spare = std::move(d.mesh);
+      }
       omp_set_num_threads(threads);
     };
     MorphResult res = morph(
@@ -126,7 +140,8 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
         [&](const SdfGrid& frame, FrameRecord& rec) {
           // The previous frame's worker is usually done by now: then the extraction gets every thread.
           if (pending.valid() && pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) collect();
-          TriMesh m = extractSurface(frame);
+          TriMesh m = std::move(spare);
+          extractSurface(frame, m);
           const fs::path f = partial / "frames";
           if (out.vdb) {
             SdfGrid g = frame;
@@ -134,11 +149,11 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
             writeVdb((f / frameName(rec.index, "vdb")).string(), g);
           }
           collect();
-          pending = std::async(std::launch::async, [&out, f, index = rec.index, m = std::move(m)] {
-            const MeshStats s = analyse(m);
+          pending = std::async(std::launch::async, [&out, &buffers, f, index = rec.index, m = std::move(m)]() mutable {
+            const MeshStats s = analyse(m, buffers);
             if (out.stl) writeStl((f / frameName(index, "stl")).string(), m);
             if (out.vtp) writeVtp((f / frameName(index, "vtp")).string(), m);
-            return std::pair<int, MeshStats>(index, s);
+            return Done{index, s, std::move(m)};
           });
           omp_set_num_threads(std::max(1, threads - 1));
         },

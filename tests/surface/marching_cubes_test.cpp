@@ -1,18 +1,19 @@
 // Marching cubes: topology (watertight, manifold, oriented, genus), accuracy on analytic shapes,
 // ambiguity stress on random fields, tiles and domain boundaries, determinism across thread counts.
+#include "levelmorph/marching_cubes.h"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
-#include <algorithm>
 
 #include "../../src/surface/mc_table.h"
 #include "analytic_grid.h"
 #include "levelmorph/error.h"
-#include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_check.h"
 
 namespace lm {
@@ -155,7 +156,8 @@ TEST(MarchingCubesTable, NeighbouringCasesAgreeOnEveryFace) {
 TEST(MarchingCubes, SphereAtResolution100) {
   const double r = 0.5, h = 0.01;
   const Vec3 c{0.013, -0.007, 0.021};  // off-lattice centre: no symmetric special cases
-  SdfGrid g = analyticGrid(BBox{c - Vec3{r, r, r}, c + Vec3{r, r, r}}, h, [&](const Vec3& p) { return test::sphereDist(p, c, r); });
+  SdfGrid g = analyticGrid(BBox{c - Vec3{r, r, r}, c + Vec3{r, r, r}}, h,
+                           [&](const Vec3& p) { return test::sphereDist(p, c, r); });
   TriMesh m = extractSurface(g);
   MeshStats s = analyse(m);
   expectClosedOriented(s);
@@ -164,8 +166,8 @@ TEST(MarchingCubes, SphereAtResolution100) {
   EXPECT_EQ(s.genus, 0);
   const double v0 = 4.0 / 3.0 * kPi * r * r * r, a0 = 4 * kPi * r * r;
   const double dv = (s.volume - v0) / v0, da = (s.area - a0) / a0;
-  std::printf("sphere N=100: %zu vertices, %zu triangles, volume error %+.4f%%, area error %+.4f%%\n", s.vertices, s.triangles,
-              100 * dv, 100 * da);
+  std::printf("sphere N=100: %zu vertices, %zu triangles, volume error %+.4f%%, area error %+.4f%%\n", s.vertices,
+              s.triangles, 100 * dv, 100 * da);
   // The acceptance: volume within 0.5%, area within 1% (an inscribed polyhedron at h = r/50 is
   // low by O((h/r)^2), well inside these bounds).
   EXPECT_LT(std::fabs(dv), 0.005);
@@ -179,7 +181,8 @@ TEST(MarchingCubes, SphereAtResolution100) {
 
 TEST(MarchingCubes, TorusHasGenusOne) {
   const double R = 0.35, r = 0.12, h = 0.01;
-  SdfGrid g = analyticGrid(BBox{{-R - r, -R - r, -r}, {R + r, R + r, r}}, h, [&](const Vec3& p) { return test::torusDist(p, R, r); });
+  SdfGrid g = analyticGrid(BBox{{-R - r, -R - r, -r}, {R + r, R + r, r}}, h,
+                           [&](const Vec3& p) { return test::torusDist(p, R, r); });
   MeshStats s = analyse(extractSurface(g));
   expectClosedOriented(s);
   EXPECT_EQ(s.shells, 1u);
@@ -297,9 +300,15 @@ SdfGrid randomGrid(int blocks, unsigned seed, Field field, bool insideCore) {
   for (size_t s = 0; s < g.leafCount(); ++s)
     for (float& v : g.leaf(int32_t(s)).v) {
       switch (field) {
-        case Field::Uniform: v = uni(rng); break;
-        case Field::Quantised: v = float(q(rng)) * bg / 2; break;  // many samples exactly at iso 0
-        case Field::Binary: v = (rng() & 1) ? bg : -bg; break;      // maximal ambiguity, all faces saddles
+        case Field::Uniform:
+          v = uni(rng);
+          break;
+        case Field::Quantised:
+          v = float(q(rng)) * bg / 2;
+          break;  // many samples exactly at iso 0
+        case Field::Binary:
+          v = (rng() & 1) ? bg : -bg;
+          break;  // maximal ambiguity, all faces saddles
       }
     }
   return g;
@@ -336,8 +345,10 @@ TEST(MarchingCubes, LeafTileAndDomainBoundaries) {
   std::vector<int64_t> leaves;
   for (int64_t n = 0; n < int64_t(g.blockCount()); ++n) {
     Coord b = g.blockCoord(n);
-    if (b.k == 1) leaves.push_back(n);
-    else if (b.k == 0) g.setTile(b, true);
+    if (b.k == 1)
+      leaves.push_back(n);
+    else if (b.k == 0)
+      g.setTile(b, true);
   }
   g.setLeaves(leaves);
   for (size_t s = 0; s < g.leafCount(); ++s) {
@@ -395,6 +406,40 @@ TEST(MarchingCubes, IdenticalOutputForAnyThreadCount) {
   EXPECT_TRUE(a.vertices == c.vertices);
   EXPECT_TRUE(a.triangles == c.triangles);
   expectClosedOriented(analyse(a));
+}
+
+// A morph reuses one mesh's storage frame after frame: larger, smaller and empty grids in turn must give
+// exactly what a fresh extraction gives, and the reused analysis buffers the same statistics.
+TEST(MarchingCubes, ReusedMeshAndBuffersGiveFreshResults) {
+  const double h = 0.01;
+  std::vector<SdfGrid> grids;
+  grids.push_back(analyticGrid(BBox{{-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5}}, h, [](const Vec3& p) {
+    return test::sphereDist(p, {0.01, 0, 0}, 0.45);
+  }));
+  grids.push_back(analyticGrid(BBox{{-0.5, -0.5, -0.2}, {0.5, 0.5, 0.2}}, h,
+                               [](const Vec3& p) { return test::torusDist(p, 0.3, 0.1); }));
+  grids.push_back(SdfGrid{});
+  grids.push_back(analyticGrid(BBox{{-0.2, -0.2, -0.2}, {0.2, 0.2, 0.2}}, h, [](const Vec3& p) {
+    return test::sphereDist(p, {0, 0, 0}, 0.1);
+  }));
+  grids.push_back(grids[0]);
+  TriMesh reused;
+  AnalyseBuffers buffers;
+  for (size_t n = 0; n < grids.size(); ++n) {
+    SCOPED_TRACE(n);
+    const TriMesh fresh = extractSurface(grids[n]);
+    extractSurface(grids[n], reused);
+    EXPECT_TRUE(reused.vertices == fresh.vertices);
+    EXPECT_TRUE(reused.triangles == fresh.triangles);
+    const MeshStats a = analyse(fresh), b = analyse(reused, buffers);
+    EXPECT_EQ(a.volume, b.volume);
+    EXPECT_EQ(a.area, b.area);
+    EXPECT_EQ(a.boundaryEdges, b.boundaryEdges);
+    EXPECT_EQ(a.shells, b.shells);
+    EXPECT_EQ(a.eulerCharacteristic, b.eulerCharacteristic);
+    EXPECT_EQ(a.genus, b.genus);
+  }
+  EXPECT_EQ(analyse(extractSurface(grids[1]), buffers).genus, 1);
 }
 
 }  // namespace
