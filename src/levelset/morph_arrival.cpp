@@ -79,7 +79,7 @@ struct FlatLattice {
   }
   // The 6 neighbours of sample `id` (-x,+x,-y,+y,-z,+z), -1 outside the solved blocks.
   void neighbours(int64_t id, int64_t out[6]) const {
-    const size_t block = size_t(id) >> 9;
+    const size_t block = size_t(id) / kBlockVoxels;
     const int local = int(id & (kBlockVoxels - 1));
     for (int axis = 0; axis < 3; ++axis) {
       const int c = (local >> (3 * axis)) & 7;
@@ -112,7 +112,9 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
   float* times = sol.time.data()->v;
   auto U = [&](int64_t id) -> float& { return times[id]; };
   auto st = [&](int64_t id) { return std::atomic_ref<uint8_t>(state[size_t(id)]).load(std::memory_order_relaxed); };
-  auto speed = [&](int64_t id) { return std::fabs(double(flat.fb[size_t(id) >> 9][id & (kBlockVoxels - 1)])) / h; };
+  auto speed = [&](int64_t id) {
+    return std::fabs(double(flat.fb[size_t(id) / kBlockVoxels][id & (kBlockVoxels - 1)])) / h;
+  };
   const int64_t count = int64_t(sol.time.size()) * kBlockVoxels;
   const uint8_t accepted = uint8_t(k | kAccepted);
   double fastest = 0;
