@@ -1,7 +1,7 @@
 // A morph written to a folder: what `levelmorph morph` does, and what the scripting layers call.
 //
-//   DIR/frames/frame_000.stl ...      every frame as binary STL (and .vtp, and .vdb on request)
-//   DIR/morph.pvd                     ParaView collection: open it to play the morph as an animation
+//   DIR/frames/frame_000.stl ...      every frame as binary STL, .vtp and/or .vdb (MorphOutput says which)
+//   DIR/morph.pvd                     ParaView collection of the .vtp frames (written only with vtp)
 //   DIR/summary.json, summary.csv     per frame: time, volume, area, genus, M, |T xor B|, distance to B
 //
 // The folder is built under DIR.partial and renamed to DIR only when complete, so an interrupted run
