@@ -65,6 +65,10 @@ struct UninitialisedAllocator : std::allocator<T> {
 };
 using LeafArray = std::vector<Block, UninitialisedAllocator<Block>>;
 
+// n leaves, not initialised, on huge pages where Linux offers them: for a leaf array about to be written
+// in full (a fresh array of small pages costs one page fault per 4 KiB on first touch).
+LeafArray newLeafArray(size_t n);
+
 // Installed physical memory, in bytes (0 when unknown).
 size_t physicalMemoryBytes();
 // Hint for a large array about to be written in full: transparent huge pages and one pre-fault call

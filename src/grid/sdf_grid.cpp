@@ -20,7 +20,10 @@ namespace {
 // 4 GiB of block table is ~ 1e9 blocks, i.e. > 8000^3 voxels: far past what the narrow band could hold.
 constexpr double kMaxTopBytes = 4.0 * 1024 * 1024 * 1024;
 
-// A leaf array of n blocks (zero-filled; the caller overwrites every block).
+// Below this many leaves the parallel loops run on the calling thread only.
+constexpr int64_t kParallelLeaves = 4096;
+}  // namespace
+
 LeafArray newLeafArray(size_t n) {
   LeafArray v;
   v.reserve(n);
@@ -28,10 +31,6 @@ LeafArray newLeafArray(size_t n) {
   v.resize(n);
   return v;
 }
-
-// Below this many leaves the parallel loops run on the calling thread only.
-constexpr int64_t kParallelLeaves = 4096;
-}  // namespace
 
 // Leaf arrays are large and written in full right after allocation. Where the system offers transparent
 // huge pages on request (Linux, THP "madvise" mode), ask for them: one page fault per 2 MiB instead of per

@@ -507,7 +507,7 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     else if (kind == 2)
       f.setTile(f.blockCoord(l), true);
   }
-  LeafArray values(leaves.size());
+  LeafArray values = newLeafArray(leaves.size());
   std::vector<uint8_t> tileOf(leaves.size());  // 0 leaf, 1 outside tile, 2 inside tile
   std::vector<int64_t> differ(nb, 0);
   std::vector<double> weighted(nb, 0.0);
