@@ -150,6 +150,15 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
   }
 }
 
+// A sample's class from its side of S_A and f_B: it may change where A and B disagree, inside the region
+// (if any) and off S_B.
+SampleClass classOf(bool inA, float fb, const SdfGrid* region, const Coord& g) {
+  const bool inB = fb < 0;
+  if (inA == inB) return kFixed;
+  const bool free = (!region || region->value(g) < 0) && fb != 0;
+  return !free ? kFrozen : (inB ? kGrows : kShrinks);
+}
+
 // A block inside a tile of A whose six face neighbours are the same tile (or beyond the domain) has no
 // sample next to S_A: its classes follow from f_B alone, without gathering A's halo (most solved blocks
 // at fine lattices, where A xor B is many blocks thick). False if the block is not such a block.
@@ -165,11 +174,8 @@ bool classifyInsideATile(const SdfGrid& a, const TargetField& target, const SdfG
   const bool inA = slot == SdfGrid::kInsideTile;
   const float* fbBlock = target.block(sol.blocks[n]);
   for (int l = 0; l < kBlockVoxels; ++l) {
-    const float fb = fbBlock[l];
-    const bool inB = fb < 0;
     const Coord g{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
-    const bool free = inA != inB && (!region || region->value(g) < 0) && fb != 0;
-    sol.cls[n][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
+    sol.cls[n][size_t(l)] = classOf(inA, fbBlock[l], region, g);
     sol.time[n].v[l] = kInf;
   }
   return true;
@@ -192,12 +198,12 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
         for (int x = 0; x < kBlockDim; ++x) {
           const int c = padIndex<1>(x, y, z), l = localIndex(x, y, z);
           const float fa = p[c], fb = fbBlock[l];
-          const bool inA = fa < 0, inB = fb < 0;
+          const bool inA = fa < 0;
           const Coord g{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
-          const bool free = inA != inB && (!region || region->value(g) < 0) && fb != 0;
-          sol.cls[size_t(n)][size_t(l)] = inA == inB ? kFixed : (!free ? kFrozen : (inB ? kGrows : kShrinks));
+          const SampleClass k = classOf(inA, fb, region, g);
+          sol.cls[size_t(n)][size_t(l)] = k;
           sol.time[size_t(n)].v[l] = kInf;
-          if (!free) continue;
+          if (k != kGrows && k != kShrinks) continue;
           constexpr int sy = kPadded<1>, sz = kPadded<1> * kPadded<1>;
           const bool nextToSA = (p[c - 1] < 0) != inA || (p[c + 1] < 0) != inA || (p[c - sy] < 0) != inA ||
                                 (p[c + sy] < 0) != inA || (p[c - sz] < 0) != inA || (p[c + sz] < 0) != inA;
