@@ -18,6 +18,12 @@ option(LM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(LM_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
+# No code reads errno after a maths function. Without this, each sqrt carries a branch to a libm call for
+# negative arguments, and loops that take one do not vectorise (the analytic distances of the morph).
+# Nor does any code read the floating-point exception flags: with -fno-trapping-math a comparison may be
+# computed on both branches and blended, which vectorises loops of selects. Neither flag changes a value.
+# -fopenmp-simd: "omp simd" loops vectorise in every target, also those without OpenMP threads.
+add_compile_options(-fno-math-errno -fno-trapping-math -fopenmp-simd)
 if(LM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -15,7 +15,20 @@
 
 namespace lm {
 
-enum class SolidKind { Sphere, Box, Cylinder, Cone, Torus, Prism, Capsule, Mesh, Union, Intersection, Difference, Transform };
+enum class SolidKind {
+  Sphere,
+  Box,
+  Cylinder,
+  Cone,
+  Torus,
+  Prism,
+  Capsule,
+  Mesh,
+  Union,
+  Intersection,
+  Difference,
+  Transform
+};
 
 // Rigid motion plus uniform scale: x_world = scale * R * x_local + t.
 struct Similarity {
@@ -38,10 +51,10 @@ class Solid {
   static Solid box(const Vec3& size);  // full side lengths
   static Solid cube(double side) { return box({side, side, side}); }
   static Solid cylinder(double r, double height);
-  static Solid cone(double r, double height);       // base radius r at z = -h/2, apex at z = +h/2
-  static Solid torus(double major, double minor);   // in the xy plane
-  static Solid prism(double side, double height);   // equilateral triangle (a vertex towards +x) extruded along z
-  static Solid capsule(double r, double height);    // segment of length height along z, radius r
+  static Solid cone(double r, double height);      // base radius r at z = -h/2, apex at z = +h/2
+  static Solid torus(double major, double minor);  // in the xy plane
+  static Solid prism(double side, double height);  // equilateral triangle (a vertex towards +x) extruded along z
+  static Solid capsule(double r, double height);   // segment of length height along z, radius r
   // A triangle mesh leaf. It has no closed-form distance; rasterise() handles it on the grid.
   static Solid mesh(TriMesh m, std::string name = "mesh");
 
@@ -57,6 +70,9 @@ class Solid {
   SolidKind kind() const;
   // Signed distance at a world point. Throws lm::Error if the tree holds a Mesh leaf (see analytic()).
   double distance(const Vec3& p) const;
+  // distance() at `count` points at once (the same values): the tree is walked once per batch instead
+  // of once per point, and the primitives' loops vectorise. Throws as distance() does.
+  void distances(const Vec3* p, size_t count, double* out) const;
   // True when the whole tree has closed-form distance (no Mesh leaves).
   bool analytic() const;
   // A box that contains the solid (tight for primitives).
@@ -74,9 +90,9 @@ class Solid {
 
 struct Solid::Node {
   SolidKind kind;
-  std::vector<double> params;  // primitive dimensions, in the order of the factory's arguments
-  std::vector<Solid> children; // CSG operands, or the one transformed child
-  Similarity xf;               // for Transform
+  std::vector<double> params;   // primitive dimensions, in the order of the factory's arguments
+  std::vector<Solid> children;  // CSG operands, or the one transformed child
+  Similarity xf;                // for Transform
   std::shared_ptr<const TriMesh> mesh;
   std::string name;
 };

@@ -24,19 +24,32 @@ class TargetField {
 
   // The narrow-band grid of the target (sign everywhere, exact values in the band).
   const SdfGrid& grid() const { return grid_; }
-  // Computes the full distance for these blocks (linear indices) if not cached yet.
+  // Computes and caches the full distance for these blocks (linear indices) if not cached yet. The
+  // time-stepping engine reads its band blocks every step, so it caches them.
   void ensure(const std::vector<int64_t>& blocks);
-  // Full signed distance at a sample (world units). The block must have been ensure()d.
-  float at(const Coord& ijk) const {
-    const Coord b{ijk.i >> kBlockLog2, ijk.j >> kBlockLog2, ijk.k >> kBlockLog2};
-    constexpr int m = kBlockDim - 1;
-    return cache_[size_t(grid_.blockLinear(b))]->v[localIndex(ijk.i & m, ijk.j & m, ijk.k & m)];
+  // Readies these blocks for block(linear, scratch): caches them for mesh targets, whose BVH queries
+  // are costly. Analytic targets are computed where they are read, so that a fine lattice holds no
+  // f_B per sample (at N = 2000 a cache over the arrival engine's blocks would take 6 GB).
+  void prepare(const std::vector<int64_t>& blocks) {
+    if (!analytic_) ensure(blocks);
   }
-  // The 512 values of an ensure()d block, or nullptr.
+  // The 512 values of a block: the cached ones, or computed into `scratch` (512 floats).
+  const float* block(int64_t linear, float* scratch) const {
+    if (cache_[size_t(linear)]) return cache_[size_t(linear)]->v;
+    computeBlock(linear, scratch);
+    return scratch;
+  }
+  // The values of a cached block, or nullptr.
   const float* block(int64_t linear) const { return cache_[size_t(linear)] ? cache_[size_t(linear)]->v : nullptr; }
+  // Full signed distance at one sample (world units): cached, or computed (the same float as block()).
+  float sample(const Coord& ijk) const;
+  // sample() at `count` samples at once (analytic targets evaluate them as one batch).
+  void samples(const Coord* ijk, size_t count, float* out) const;
+  // An upper bound of |f_B| over a block: the cached maximum, or |f_B| at the block's centre plus its
+  // half diagonal (a distance is 1-Lipschitz, and so are the CSG bounds built from distances).
+  float blockBound(int64_t linear) const;
   size_t cachedBlocks() const;
-  // max |f_B| over an ensure()d block (a bound for pruning searches).
-  float blockMaxAbs(int64_t linear) const { return maxAbs_[size_t(linear)]; }
+  bool analytic() const { return analytic_; }
 
  private:
   void computeBlock(int64_t linear, float* out) const;

@@ -6,13 +6,14 @@
 //   - CSG: union = min, intersection = max, difference = max(a, -b). These are 1-Lipschitz and never
 //     exceed the true distance in magnitude (|d| <= true distance), have the correct sign everywhere,
 //     and are exact outside a union of exact operands. Re-initialisation makes them exact.
+#include "levelmorph/solid.h"
+
 #include <cmath>
 #include <memory>
 #include <string>
 #include <utility>
 
 #include "levelmorph/error.h"
-#include "levelmorph/solid.h"
 #include "sdf2d.h"
 
 namespace lm {
@@ -24,18 +25,30 @@ namespace {
 
 const char* kindName(SolidKind k) {
   switch (k) {
-    case SolidKind::Sphere: return "sphere";
-    case SolidKind::Box: return "box";
-    case SolidKind::Cylinder: return "cylinder";
-    case SolidKind::Cone: return "cone";
-    case SolidKind::Torus: return "torus";
-    case SolidKind::Prism: return "prism";
-    case SolidKind::Capsule: return "capsule";
-    case SolidKind::Mesh: return "mesh";
-    case SolidKind::Union: return "union";
-    case SolidKind::Intersection: return "intersection";
-    case SolidKind::Difference: return "difference";
-    case SolidKind::Transform: return "transform";
+    case SolidKind::Sphere:
+      return "sphere";
+    case SolidKind::Box:
+      return "box";
+    case SolidKind::Cylinder:
+      return "cylinder";
+    case SolidKind::Cone:
+      return "cone";
+    case SolidKind::Torus:
+      return "torus";
+    case SolidKind::Prism:
+      return "prism";
+    case SolidKind::Capsule:
+      return "capsule";
+    case SolidKind::Mesh:
+      return "mesh";
+    case SolidKind::Union:
+      return "union";
+    case SolidKind::Intersection:
+      return "intersection";
+    case SolidKind::Difference:
+      return "difference";
+    case SolidKind::Transform:
+      return "transform";
   }
   return "solid";
 }
@@ -47,11 +60,22 @@ bool isPrimitive(SolidKind k) {
 
 void requirePositive(const char* primitive, const char* key, double v) {
   if (!(v > 0) || !std::isfinite(v))
-    throw Error(primitive, std::string("parameter '") + key + "' must be a positive finite number (got " +
-                               formatNumber(v) + ")");
+    throw Error(primitive,
+                std::string("parameter '") + key + "' must be a positive finite number (got " + formatNumber(v) + ")");
 }
 
 double distanceOf(const Solid::Node& n, const Vec3& p);
+
+// The box's distance, one select per statement so that the batch loop vectorises; the point-wise
+// distance uses it too, so both give the same values.
+inline double boxDistance(const Vec3& p, double hx, double hy, double hz) {
+  const double dx = std::fabs(p.x) - hx, dy = std::fabs(p.y) - hy, dz = std::fabs(p.z) - hz;
+  const double ox = dx > 0 ? dx : 0.0, oy = dy > 0 ? dy : 0.0, oz = dz > 0 ? dz : 0.0;
+  double inner = dx > dy ? dx : dy;
+  inner = inner > dz ? inner : dz;
+  inner = inner < 0 ? inner : 0.0;
+  return std::sqrt(ox * ox + oy * oy + oz * oz) + inner;
+}
 
 double csgDistance(const Solid::Node& n, const Vec3& p) {
   switch (n.kind) {
@@ -75,10 +99,8 @@ double distanceOf(const Solid::Node& n, const Vec3& p) {
   switch (n.kind) {
     case SolidKind::Sphere:
       return length(p) - q[0];
-    case SolidKind::Box: {
-      Vec3 d = vabs(p) - Vec3{q[0], q[1], q[2]} * 0.5;
-      return length(vmax(d, Vec3{})) + std::min(std::max({d.x, d.y, d.z}), 0.0);
-    }
+    case SolidKind::Box:
+      return boxDistance(p, q[0] * 0.5, q[1] * 0.5, q[2] * 0.5);
     case SolidKind::Cylinder:
       return detail::boxDistance2({detail::norm2(p.x, p.y), p.z}, q[0], q[1] * 0.5);
     case SolidKind::Cone: {
@@ -87,7 +109,8 @@ double distanceOf(const Solid::Node& n, const Vec3& p) {
       // the slant segment only; the sign is membership of the triangle.
       const double r = q[0], h = q[1], hh = 0.5 * h;
       V2 x{detail::norm2(p.x, p.y), p.z};
-      double d = std::min(detail::segmentDistance(x, {0, -hh}, {r, -hh}), detail::segmentDistance(x, {r, -hh}, {0, hh}));
+      double d =
+          std::min(detail::segmentDistance(x, {0, -hh}, {r, -hh}), detail::segmentDistance(x, {r, -hh}, {0, hh}));
       bool in = x.y >= -hh && x.x * h + (x.y + hh) * r <= r * h;
       return in ? -d : d;
     }
@@ -100,7 +123,8 @@ double distanceOf(const Solid::Node& n, const Vec3& p) {
       return length(Vec3{p.x, p.y, p.z - z}) - q[0];
     }
     case SolidKind::Mesh:
-      throw Error("solid", "the solid has a mesh leaf ('" + n.name + "') with no closed-form distance; rasterise it instead");
+      throw Error("solid",
+                  "the solid has a mesh leaf ('" + n.name + "') with no closed-form distance; rasterise it instead");
     case SolidKind::Transform:
       return n.xf.scale * distanceOf(n.children[0].node(), n.xf.applyInverse(p));
     case SolidKind::Union:
@@ -109,6 +133,45 @@ double distanceOf(const Solid::Node& n, const Vec3& p) {
       return csgDistance(n, p);
   }
   return 0;
+}
+
+// distanceOf over a batch of points, node by node.
+void distancesOf(const Solid::Node& n, const Vec3* p, size_t count, double* out) {
+  const auto& q = n.params;
+  switch (n.kind) {
+    case SolidKind::Sphere:
+      for (size_t i = 0; i < count; ++i) out[i] = length(p[i]) - q[0];
+      return;
+    case SolidKind::Box: {
+      const double hx = q[0] * 0.5, hy = q[1] * 0.5, hz = q[2] * 0.5;
+#pragma omp simd
+      for (size_t i = 0; i < count; ++i) out[i] = boxDistance(p[i], hx, hy, hz);
+      return;
+    }
+    case SolidKind::Transform: {
+      std::vector<Vec3> local(count);
+      for (size_t i = 0; i < count; ++i) local[i] = n.xf.applyInverse(p[i]);
+      distancesOf(n.children[0].node(), local.data(), count, out);
+      for (size_t i = 0; i < count; ++i) out[i] *= n.xf.scale;
+      return;
+    }
+    case SolidKind::Union:
+    case SolidKind::Intersection:
+    case SolidKind::Difference: {
+      distancesOf(n.children[0].node(), p, count, out);
+      std::vector<double> other(count);
+      for (size_t c = 1; c < n.children.size(); ++c) {
+        distancesOf(n.children[c].node(), p, count, other.data());
+        for (size_t i = 0; i < count; ++i)
+          out[i] = n.kind == SolidKind::Union          ? std::min(out[i], other[i])
+                   : n.kind == SolidKind::Intersection ? std::max(out[i], other[i])
+                                                       : std::max(out[i], -other[i]);
+      }
+      return;
+    }
+    default:  // the other primitives (and a mesh leaf, which throws) point by point
+      for (size_t i = 0; i < count; ++i) out[i] = distanceOf(n, p[i]);
+  }
 }
 
 bool analyticOf(const Solid::Node& n) {
@@ -122,17 +185,23 @@ BBox boundsOf(const Solid::Node& n) {
   const auto& q = n.params;
   auto sym = [](double x, double y, double z) { return BBox{{-x, -y, -z}, {x, y, z}}; };
   switch (n.kind) {
-    case SolidKind::Sphere: return sym(q[0], q[0], q[0]);
-    case SolidKind::Box: return sym(0.5 * q[0], 0.5 * q[1], 0.5 * q[2]);
+    case SolidKind::Sphere:
+      return sym(q[0], q[0], q[0]);
+    case SolidKind::Box:
+      return sym(0.5 * q[0], 0.5 * q[1], 0.5 * q[2]);
     case SolidKind::Cylinder:
-    case SolidKind::Cone: return sym(q[0], q[0], 0.5 * q[1]);
-    case SolidKind::Torus: return sym(q[0] + q[1], q[0] + q[1], q[1]);
+    case SolidKind::Cone:
+      return sym(q[0], q[0], 0.5 * q[1]);
+    case SolidKind::Torus:
+      return sym(q[0] + q[1], q[0] + q[1], q[1]);
     case SolidKind::Prism: {
       const double rc = q[0] / std::sqrt(3.0);
       return BBox{{-0.5 * rc, -0.5 * q[0], -0.5 * q[1]}, {rc, 0.5 * q[0], 0.5 * q[1]}};
     }
-    case SolidKind::Capsule: return sym(q[0], q[0], 0.5 * q[1] + q[0]);
-    case SolidKind::Mesh: return n.mesh ? n.mesh->bounds() : BBox{};
+    case SolidKind::Capsule:
+      return sym(q[0], q[0], 0.5 * q[1] + q[0]);
+    case SolidKind::Mesh:
+      return n.mesh ? n.mesh->bounds() : BBox{};
     case SolidKind::Union: {
       BBox b;
       for (const auto& c : n.children) b.add(boundsOf(c.node()));
@@ -148,7 +217,8 @@ BBox boundsOf(const Solid::Node& n) {
       }
       return b.empty() ? BBox{} : b;
     }
-    case SolidKind::Difference: return boundsOf(n.children[0].node());
+    case SolidKind::Difference:
+      return boundsOf(n.children[0].node());
     case SolidKind::Transform: {
       BBox c = boundsOf(n.children[0].node());
       if (c.empty()) return c;
@@ -165,23 +235,32 @@ std::string primitiveSpec(const Solid::Node& n) {
   const auto& q = n.params;
   auto f = formatNumber;
   switch (n.kind) {
-    case SolidKind::Sphere: return "sphere:r=" + f(q[0]);
+    case SolidKind::Sphere:
+      return "sphere:r=" + f(q[0]);
     case SolidKind::Box:
       if (q[0] == q[1] && q[1] == q[2]) return "box:size=" + f(q[0]);
       return "box:size=" + f(q[0]) + "," + f(q[1]) + "," + f(q[2]);
-    case SolidKind::Cylinder: return "cylinder:r=" + f(q[0]) + ",h=" + f(q[1]);
-    case SolidKind::Cone: return "cone:r=" + f(q[0]) + ",h=" + f(q[1]);
-    case SolidKind::Torus: return "torus:R=" + f(q[0]) + ",r=" + f(q[1]);
-    case SolidKind::Prism: return "prism:side=" + f(q[0]) + ",h=" + f(q[1]);
-    case SolidKind::Capsule: return "capsule:r=" + f(q[0]) + ",h=" + f(q[1]);
-    default: return kindName(n.kind);
+    case SolidKind::Cylinder:
+      return "cylinder:r=" + f(q[0]) + ",h=" + f(q[1]);
+    case SolidKind::Cone:
+      return "cone:r=" + f(q[0]) + ",h=" + f(q[1]);
+    case SolidKind::Torus:
+      return "torus:R=" + f(q[0]) + ",r=" + f(q[1]);
+    case SolidKind::Prism:
+      return "prism:side=" + f(q[0]) + ",h=" + f(q[1]);
+    case SolidKind::Capsule:
+      return "capsule:r=" + f(q[0]) + ",h=" + f(q[1]);
+    default:
+      return kindName(n.kind);
   }
 }
 
 // "at=x,y,z,rot=a,b,c,scale=s", leaving out identity parts; empty for the identity.
 std::string placementSpec(const Similarity& s) {
   std::string out;
-  auto sep = [&] { if (!out.empty()) out += ","; };
+  auto sep = [&] {
+    if (!out.empty()) out += ",";
+  };
   if (!(s.t == Vec3{})) {
     sep();
     out += "at=" + formatNumber(s.t.x) + "," + formatNumber(s.t.y) + "," + formatNumber(s.t.z);
@@ -201,7 +280,8 @@ std::string placementSpec(const Similarity& s) {
 std::string describeOf(const Solid::Node& n) {
   if (isPrimitive(n.kind)) return primitiveSpec(n);
   switch (n.kind) {
-    case SolidKind::Mesh: return "mesh(" + n.name + ")";
+    case SolidKind::Mesh:
+      return "mesh(" + n.name + ")";
     case SolidKind::Transform: {
       const Solid::Node& c = n.children[0].node();
       std::string place = placementSpec(n.xf);
@@ -229,7 +309,8 @@ void checkSimilarity(const Similarity& s) {
       if (std::fabs(d - (i == j ? 1.0 : 0.0)) > 1e-6) throw Error("transform", "rotation matrix is not orthonormal");
     }
   const double* r = s.r;
-  double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) + r[2] * (r[3] * r[7] - r[4] * r[6]);
+  double det =
+      r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) + r[2] * (r[3] * r[7] - r[4] * r[6]);
   if (det < 0) throw Error("transform", "rotation matrix is a reflection (determinant -1)");
 }
 
@@ -363,6 +444,7 @@ Solid operator-(const Solid& a, const Solid& b) {
 
 SolidKind Solid::kind() const { return node_->kind; }
 double Solid::distance(const Vec3& p) const { return distanceOf(*node_, p); }
+void Solid::distances(const Vec3* p, size_t count, double* out) const { distancesOf(*node_, p, count, out); }
 bool Solid::analytic() const { return analyticOf(*node_); }
 BBox Solid::bounds() const { return boundsOf(*node_); }
 std::string Solid::describe() const { return describeOf(*node_); }

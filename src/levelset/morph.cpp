@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
 #include "levelmorph/error.h"
@@ -61,21 +62,23 @@ bool overlap(const SdfGrid& a, const SdfGrid& b) {
   throw Error("morph", msg);
 }
 
-// Frame times: equal pseudo-time steps, or equal steps of the remaining symmetric-difference volume
-// given the sorted arrival times of all changing samples (inf for never).
-std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const std::vector<float>& sortedTimes) {
+// Frame times: equal pseudo-time steps, or equal steps of the remaining symmetric-difference volume, given
+// the arrival times at ranks among the samples that change by tEnd (timesAtRanks).
+using TimesAtRanks = std::function<std::vector<double>(const std::function<std::vector<size_t>(size_t)>&)>;
+std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const TimesAtRanks& timesAtRanks) {
   const int k = opt.frames;
   std::vector<double> t(static_cast<size_t>(k));
   for (int n = 0; n < k; ++n) t[size_t(n)] = tEnd * n / (k - 1);
   t.back() = tEnd;  // exactly: the last probe of the convergence check is this frame
-  if (opt.spacing == FrameSpacing::Time || sortedTimes.empty()) return t;
+  if (opt.spacing == FrameSpacing::Time || !timesAtRanks) return t;
   // remaining(t) = #{T > t}; the n-th frame removes n/(k-1) of what changes by tEnd.
-  const auto changed =
-      size_t(std::upper_bound(sortedTimes.begin(), sortedTimes.end(), float(tEnd)) - sortedTimes.begin());
-  for (int n = 1; n < k - 1; ++n) {
-    const size_t idx = std::min(changed, size_t(std::ceil(double(changed) * n / (k - 1))));
-    t[size_t(n)] = idx == 0 ? 0.0 : std::min(tEnd, double(sortedTimes[idx - 1]));
-  }
+  std::vector<size_t> ranks;
+  const std::vector<double> at = timesAtRanks([&](size_t changed) {
+    for (int n = 1; n < k - 1; ++n)
+      ranks.push_back(std::min(changed, size_t(std::ceil(double(changed) * n / (k - 1)))));
+    return ranks;
+  });
+  for (int n = 1; n < k - 1; ++n) t[size_t(n)] = ranks[size_t(n - 1)] == 0 ? 0.0 : std::min(tEnd, at[size_t(n - 1)]);
   return t;
 }
 
@@ -97,32 +100,14 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
                        const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
   auto clock = std::chrono::steady_clock::now();
-  const detail::ArrivalSolution sol = detail::solveArrival(ga, target, region);
+  const double h = ga.voxelSize(), tol = opt.tolerance * h;
+  const detail::ArrivalSolution sol = detail::solveArrival(ga, target, region, tol);
   res.seconds.push_back({"solve", secondsSince(clock)});
   if (report) report("morph", 0.3);
-  const double h = ga.voxelSize(), tol = opt.tolerance * h;
-  // Converged once the front is within the tolerance of S_B everywhere. Beyond a sample x the front
-  // approaches S_B exponentially (speed = distance, d delta/dt = -delta), so it reaches distance tol
-  // at T(x) + ln(|f_B(x)| / tol); the latest such time over the samples is the end of the morph.
-  double tEnd = 0;
-  size_t stuck = 0;
-  std::vector<float> times;  // sorted arrival times, for frames in equal steps of |T xor B| only
-  const bool wantTimes = opt.frameTimes.empty() && opt.spacing == FrameSpacing::Volume;
-  for (size_t n = 0; n < sol.blocks.size(); ++n) {
-    const float* fb = target.block(sol.blocks[n]);
-    for (int s = 0; s < kBlockVoxels; ++s) {
-      if (sol.cls[n][size_t(s)] != detail::kGrows && sol.cls[n][size_t(s)] != detail::kShrinks) continue;
-      const float T = sol.time[n].v[s];
-      if (wantTimes) times.push_back(T);
-      const double dist = std::fabs(double(fb[s]));
-      if (dist < tol) continue;
-      if (T == std::numeric_limits<float>::infinity())
-        ++stuck;
-      else
-        tEnd = std::max(tEnd, double(T) + std::log(dist / tol));
-    }
-  }
-  std::sort(times.begin(), times.end());
+  // Converged once the front is within the tolerance of S_B everywhere: by the end time of the solve
+  // (the latest T(x) + ln(|f_B(x)| / tol)), unless some of the target is never reached.
+  double tEnd = sol.endTime;
+  const size_t stuck = sol.stuck;
   res.converged = stuck == 0 && tEnd <= opt.maxTime;
   if (stuck > 0) {
     char msg[200];
@@ -165,7 +150,12 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   tEnd = std::min(tEnd, opt.maxTime);
   res.finalTime = tEnd;
   res.seconds.push_back({"probe", secondsSince(clock)});
-  const std::vector<double> ts = opt.frameTimes.empty() ? frameTimes(opt, tEnd, times) : opt.frameTimes;
+  TimesAtRanks timesAtRanks;
+  if (sol.changing > 0)
+    timesAtRanks = [&](const std::function<std::vector<size_t>(size_t)>& ranksFor) {
+      return detail::arrivalTimesAtRanks(ga, sol, tEnd, ranksFor);
+    };
+  const std::vector<double> ts = opt.frameTimes.empty() ? frameTimes(opt, tEnd, timesAtRanks) : opt.frameTimes;
   double sinkSeconds = 0;
   for (size_t n = 0; n < ts.size(); ++n) {
     // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;

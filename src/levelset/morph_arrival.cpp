@@ -10,9 +10,9 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "bucket_queue.h"
-#include "fast_expm1.h"
 #include "levelmorph/block_halo.h"
 
 namespace lm::detail {
@@ -59,16 +59,35 @@ double solveU(double u0, double u1, double u2, double speed) {
   return best;
 }
 
-// The solved blocks as one flat array of samples with 6-neighbour steps across block faces.
+// The code of U = e^{-T} against base u (see CodeBlock): rounded to the nearest step, and kept below 1 / delta
+// so that 1 - c delta stays positive.
+uint16_t encode(double U, double u, double delta) {
+  const double top = std::min(double(kMaxCode), std::ceil(1 / delta) - 1);
+  return uint16_t(std::clamp(std::round((1 - U / u) / delta), 0.0, top));
+}
+
+double decode(uint16_t c, double u, double delta) { return c == kNever ? 0.0 : u * (1 - double(c) * delta); }
+
+// The solved blocks as one flat array of samples with 6-neighbour steps across block faces, and the
+// speed |f_B| of a sample: from the target's cache (meshes), or computed where it is read (analytic
+// targets: a few evaluations per sample cost less than 4 bytes per sample held through the march).
 struct FlatLattice {
   std::vector<int32_t> neighbour;  // [blocks * 6] index in sol.blocks of the -x,+x,-y,+y,-z,+z block, or -1
-  std::vector<const float*> fb;    // [blocks] f_B of each block
-  FlatLattice(const SdfGrid& g, const ArrivalSolution& sol, const TargetField& target)
-      : neighbour(sol.blocks.size() * 6, -1), fb(sol.blocks.size()) {
+  std::vector<Coord> first;        // [blocks] the block's first sample
+  std::vector<const float*> fb;    // [blocks] the target's cached f_B, or nullptr
+  const TargetField& target;
+  double h;
+  FlatLattice(const SdfGrid& g, const ArrivalSolution& sol, const TargetField& t)
+      : neighbour(sol.blocks.size() * 6, -1),
+        first(sol.blocks.size()),
+        fb(sol.blocks.size()),
+        target(t),
+        h(g.voxelSize()) {
     const Coord nb = g.blockDims();
     for (size_t n = 0; n < sol.blocks.size(); ++n) {
       fb[n] = target.block(sol.blocks[n]);
       const Coord b = g.blockCoord(sol.blocks[n]);
+      first[n] = Coord{b.i * kBlockDim, b.j * kBlockDim, b.k * kBlockDim};
       for (int dir = 0; dir < 6; ++dir) {
         Coord c = b;
         c[dir / 2] += dir % 2 ? 1 : -1;
@@ -88,6 +107,14 @@ struct FlatLattice {
       out[2 * axis + 1] = c < 7 ? id + stride : across(block, 2 * axis + 1, id - 7 * stride);
     }
   }
+  // |f_B| at sample `id`, in voxels.
+  double speed(int64_t id) const {
+    const size_t block = size_t(id) / kBlockVoxels;
+    const int l = int(id & (kBlockVoxels - 1));
+    if (fb[block]) return std::fabs(double(fb[block][l])) / h;
+    const Coord& f = first[block];
+    return std::fabs(double(target.sample(Coord{f.i + (l & 7), f.j + ((l >> 3) & 7), f.k + (l >> 6)}))) / h;
+  }
 
  private:
   // The sample of the block beyond face `dir` at the local position of `wrapped` (same block, other face).
@@ -97,39 +124,47 @@ struct FlatLattice {
   }
 };
 
-// Fast marching of the samples of class k, seeded where u (= e^{-T}, in sol.time) is positive, in order
-// of arrival. The bucket width is the least time the front needs to cross one sample at the class's
-// highest speed (|grad T| >= 1 / (F sqrt 3) for the Godunov update in three axes), so a sample's
-// update hardly ever depends on another of its bucket. A sample's class byte (sol.cls) gains bit
-// kAccepted once the march of its class accepts it: one byte per neighbour test. The marches of the two
-// classes share the bytes and write only their own samples' (relaxed atomics: a march reads the other
-// class's bytes only to see that they are not its own); the bit is cleared after both are done.
+// What the solve holds only while it runs: a class byte per sample, and each class's highest speed.
+struct Marching {
+  std::vector<std::array<uint8_t, kBlockVoxels>, UninitialisedAllocator<std::array<uint8_t, kBlockVoxels>>> cls;
+  double fastest[2] = {0, 0};  // voxels, grows and shrinks
+};
+
+// Fast marching of the samples of class k, seeded where they hold a code, in order of arrival. The
+// bucket width is the least time the front needs to cross one sample at the class's highest speed
+// (|grad T| >= 1 / (F sqrt 3) for the Godunov update in three axes), so a sample's update hardly ever
+// depends on another of its bucket. A sample's class byte gains bit kAccepted once the march of its
+// class accepts it: one byte per neighbour test. The marches of the two classes share the bytes and write
+// only their own samples' (relaxed atomics: a march reads the other class's bytes only to see that they
+// are not its own), and each writes only its own base in a block's scale; the bit is cleared after both
+// are done.
 constexpr uint8_t kAccepted = 8;
 
-void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
-  static_assert(sizeof(Block) == kBlockVoxels * sizeof(float) && sizeof(sol.cls[0]) == kBlockVoxels);
-  uint8_t* state = sol.cls.data()->data();  // the blocks' arrays are contiguous: index by sample id
-  float* times = sol.time.data()->v;
-  auto U = [&](int64_t id) -> float& { return times[id]; };
+void march(const FlatLattice& flat, Marching& m, ArrivalSolution& sol, uint8_t k) {
+  static_assert(sizeof(CodeBlock) == kBlockVoxels * sizeof(uint16_t) && sizeof(m.cls[0]) == kBlockVoxels);
+  const int ki = k == kGrows ? 0 : 1;
+  uint8_t* state = m.cls.data()->data();  // the blocks' arrays are contiguous: index by sample id
+  uint16_t* code = sol.code.data()->data();
   auto st = [&](int64_t id) { return std::atomic_ref<uint8_t>(state[size_t(id)]).load(std::memory_order_relaxed); };
-  auto speed = [&](int64_t id) {
-    return std::fabs(double(flat.fb[size_t(id) / kBlockVoxels][id & (kBlockVoxels - 1)])) / h;
+  auto scaleOf = [&](int64_t id) -> BlockScale& { return sol.scale[size_t(id) / kBlockVoxels]; };
+  auto U = [&](int64_t id) {
+    const BlockScale& s = scaleOf(id);
+    return decode(code[id], s.base[ki], s.delta);
   };
-  const int64_t count = int64_t(sol.time.size()) * kBlockVoxels;
+  if (m.fastest[ki] == 0) return;
+  const double width = std::log1p(1 / (m.fastest[ki] * std::sqrt(3.0))), slack = std::exp(width);
+  const int64_t count = int64_t(sol.code.size()) * kBlockVoxels;
+  BucketQueue queue(width);
+  for (int64_t id = 0; id < count; ++id)
+    if (st(id) == k && code[id] != kNever) queue.push(id, -std::log(U(id)));
   const uint8_t accepted = uint8_t(k | kAccepted);
-  double fastest = 0;
-  for (int64_t id = 0; id < count; ++id)
-    if (st(id) == k) fastest = std::max(fastest, speed(id));
-  if (fastest == 0) return;
-  BucketQueue queue(std::log1p(1 / (fastest * std::sqrt(3.0))));
-  for (int64_t id = 0; id < count; ++id)
-    if (st(id) == k && U(id) > 0) queue.push(id, -std::log(double(U(id))));
   // U of an accepted neighbour of this march, or 0 (none, outside, another class, not yet accepted).
-  auto upwind = [&](int64_t q) { return q >= 0 && st(q) == accepted ? double(U(q)) : 0.0; };
+  auto upwind = [&](int64_t q) { return q >= 0 && st(q) == accepted ? U(q) : 0.0; };
   int64_t id, next[6], around[6];
   while (queue.pop(id)) {
     if (st(id) != k) continue;  // an earlier entry of this sample was accepted
     std::atomic_ref<uint8_t>(state[size_t(id)]).store(accepted, std::memory_order_relaxed);
+    const double uid = U(id);
     flat.neighbours(id, next);
     for (int dir = 0; dir < 6; ++dir) {
       const int64_t nid = next[dir];
@@ -138,13 +173,18 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
       flat.neighbours(nid, around);
       const double un =
           solveU(std::max(upwind(around[0]), upwind(around[1])), std::max(upwind(around[2]), upwind(around[3])),
-                 std::max(upwind(around[4]), upwind(around[5])), speed(nid));
-      const float before = U(nid);
-      if (float(un) > before) {
-        U(nid) = float(un);
-        // The pop reads U, so an entry is needed only where the earlier time moves to an earlier bucket.
-        const double t = -std::log(un);
-        if (before == 0 || queue.bucket(t) < queue.bucket(-std::log(double(before)))) queue.push(nid, t);
+                 std::max(upwind(around[4]), upwind(around[5])), flat.speed(nid));
+      BlockScale& s = scaleOf(nid);
+      // The class's first time in this block: every sample it reaches there is accepted after `id`, and
+      // the queue pops buckets in order, so their times are at least T(id) - width.
+      if (s.base[ki] == 0) s.base[ki] = std::nextafter(float(std::min(1.0, uid * slack)), 2.0f);
+      const uint16_t before = code[nid], c = encode(un, s.base[ki], s.delta);
+      if (c < before) {
+        code[nid] = c;
+        // The pop reads the code, so an entry is needed only where the earlier time moves to an earlier bucket.
+        const double t = -std::log(U(nid));
+        if (before == kNever || queue.bucket(t) < queue.bucket(-std::log(decode(before, s.base[ki], s.delta))))
+          queue.push(nid, t);
       }
     }
   }
@@ -152,17 +192,30 @@ void march(const FlatLattice& flat, ArrivalSolution& sol, uint8_t k, double h) {
 
 // A sample's class from its side of S_A and f_B: it may change where A and B disagree, inside the region
 // (if any) and off S_B.
-SampleClass classOf(bool inA, float fb, const SdfGrid* region, const Coord& g) {
+SampleClass sideClass(bool inA, float fb, const SdfGrid* region, const Coord& g) {
   const bool inB = fb < 0;
   if (inA == inB) return kFixed;
   const bool free = (!region || region->value(g) < 0) && fb != 0;
   return !free ? kFrozen : (inB ? kGrows : kShrinks);
 }
 
+// The block's code step, and its classes' highest speeds into `fastest`.
+void scaleBlock(const float* fb, const uint8_t* cls, double h, ArrivalSolution& sol, size_t n, double fastest[2]) {
+  double most = 0;
+  for (int l = 0; l < kBlockVoxels; ++l) {
+    const double f = std::fabs(double(fb[l])) / h;
+    most = std::max(most, f);
+    if (cls[l] == kGrows) fastest[0] = std::max(fastest[0], f);
+    if (cls[l] == kShrinks) fastest[1] = std::max(fastest[1], f);
+  }
+  sol.scale[n] = BlockScale{};
+  sol.scale[n].delta = float(kCodeStep / std::max(1.0, most));
+}
+
 // A block inside a tile of A whose six face neighbours are the same tile (or beyond the domain) has no
 // sample next to S_A: its classes follow from f_B alone, without gathering A's halo (most solved blocks
 // at fine lattices, where A xor B is many blocks thick). False if the block is not such a block.
-bool classifyInsideATile(const SdfGrid& a, const TargetField& target, const SdfGrid* region, ArrivalSolution& sol,
+bool classifyInsideATile(const SdfGrid& a, const float* fb, const SdfGrid* region, Marching& m, ArrivalSolution& sol,
                          size_t n, const Coord& b) {
   const int32_t slot = a.slot(b);
   if (slot >= 0) return false;
@@ -172,27 +225,35 @@ bool classifyInsideATile(const SdfGrid& a, const TargetField& target, const SdfG
     if (q[dir / 2] >= 0 && q[dir / 2] < a.blockDims()[dir / 2] && a.slot(q) != slot) return false;
   }
   const bool inA = slot == SdfGrid::kInsideTile;
-  const float* fbBlock = target.block(sol.blocks[n]);
   for (int l = 0; l < kBlockVoxels; ++l) {
     const Coord g{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)};
-    sol.cls[n][size_t(l)] = classOf(inA, fbBlock[l], region, g);
-    sol.time[n].v[l] = kInf;
+    m.cls[n][size_t(l)] = sideClass(inA, fb[l], region, g);
+    sol.code[n][size_t(l)] = kNever;
   }
   return true;
 }
 
 // Classifies the samples of the solved blocks, and seeds those next to S_A with the time the front needs
-// to get there (sol.time: +inf elsewhere).
-void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region, ArrivalSolution& sol) {
+// to get there (as codes against base 1, i.e. b = 0: every time is at least 0).
+void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region, Marching& m, ArrivalSolution& sol) {
   const size_t nb = sol.blocks.size();
-#pragma omp parallel for schedule(static)
+  const double h = a.voxelSize();
+  double fastGrows = 0, fastShrinks = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(max : fastGrows, fastShrinks)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
-    if (classifyInsideATile(a, target, region, sol, size_t(n), b)) continue;
+    float scratch[kBlockVoxels];
+    const float* fbBlock = target.block(sol.blocks[size_t(n)], scratch);
+    double fastest[2] = {fastGrows, fastShrinks};
+    if (classifyInsideATile(a, fbBlock, region, m, sol, size_t(n), b)) {
+      scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastest);
+      fastGrows = fastest[0], fastShrinks = fastest[1];
+      continue;
+    }
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
     gatherHalo<1>(
         a, b, [&](int32_t t) { return a.leaf(t).v; }, a.background(), -a.background(), p, Edge::Clamp);
-    const float* fbBlock = target.block(sol.blocks[size_t(n)]);
+    double seed[kBlockVoxels];  // U of the seeds, 0 elsewhere
     for (int z = 0; z < kBlockDim; ++z)
       for (int y = 0; y < kBlockDim; ++y)
         for (int x = 0; x < kBlockDim; ++x) {
@@ -200,112 +261,74 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
           const float fa = p[c], fb = fbBlock[l];
           const bool inA = fa < 0;
           const Coord g{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
-          const SampleClass k = classOf(inA, fb, region, g);
-          sol.cls[size_t(n)][size_t(l)] = k;
-          sol.time[size_t(n)].v[l] = kInf;
+          const SampleClass k = sideClass(inA, fb, region, g);
+          m.cls[size_t(n)][size_t(l)] = k;
+          seed[l] = 0;
           if (k != kGrows && k != kShrinks) continue;
           constexpr int sy = kPadded<1>, sz = kPadded<1> * kPadded<1>;
           const bool nextToSA = (p[c - 1] < 0) != inA || (p[c + 1] < 0) != inA || (p[c - sy] < 0) != inA ||
                                 (p[c + sy] < 0) != inA || (p[c - sz] < 0) != inA || (p[c + sz] < 0) != inA;
           // Front at S_A, a distance |fa| away, moving at a speed that grows linearly with the distance
-          // to S_B: it needs ln(1 + |fa| / |fb|) to get here (|fa| / |fb| to first order).
-          if (nextToSA) sol.time[size_t(n)].v[l] = float(std::log1p(std::fabs(fa) / std::fabs(fb)));
+          // to S_B: it needs ln(1 + |fa| / |fb|) to get here, so U = 1 / (1 + |fa| / |fb|).
+          if (nextToSA) seed[l] = 1 / (1 + std::fabs(double(fa)) / std::fabs(double(fb)));
         }
+    scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastest);
+    fastGrows = fastest[0], fastShrinks = fastest[1];
+    BlockScale& s = sol.scale[size_t(n)];
+    for (int l = 0; l < kBlockVoxels; ++l) {
+      sol.code[size_t(n)][size_t(l)] = seed[l] > 0 ? encode(seed[l], 1.0, s.delta) : kNever;
+      if (seed[l] > 0) s.base[m.cls[size_t(n)][size_t(l)] == kGrows ? 0 : 1] = 1.0f;
+    }
   }
+  m.fastest[0] = fastGrows;
+  m.fastest[1] = fastShrinks;
 }
 
 // Whether any sample is frozen (only a region, or a sample exactly on S_B, makes one).
-bool anyFrozen(const ArrivalSolution& sol) {
-  for (const auto& block : sol.cls)
+bool anyFrozen(const Marching& m) {
+  for (const auto& block : m.cls)
     for (uint8_t k : block)
       if (k == kFrozen) return true;
   return false;
 }
 
 // Marks fixed samples with a frozen 6-neighbour as pinned (see SampleClass). Outside the solved blocks
-// A and B agree, so no neighbour there is frozen.
-void pinNextToFrozen(const SdfGrid& a, ArrivalSolution& sol) {
+// A and B agree, so no neighbour there is frozen. The marks go to a bit per sample first, so that the
+// test reads classes that are not being rewritten.
+void pinNextToFrozen(const SdfGrid& a, const ArrivalSolution& sol, Marching& m) {
   const size_t nb = sol.blocks.size();
-  std::vector<uint8_t> pin(nb * kBlockVoxels, 0);
+  std::vector<std::array<uint64_t, kBlockVoxels / 64>> pin(nb);
   const Coord dims = a.blockDims();
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(nb); ++n) {
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
+    pin[size_t(n)].fill(0);
     for (int l = 0; l < kBlockVoxels; ++l) {
-      if (sol.cls[size_t(n)][size_t(l)] != kFixed) continue;
+      if (m.cls[size_t(n)][size_t(l)] != kFixed) continue;
       const int c[3] = {l & 7, (l >> 3) & 7, l >> 6};
-      for (int dir = 0; dir < 6 && !pin[size_t(n) * kBlockVoxels + size_t(l)]; ++dir) {
+      bool frozenNext = false;
+      for (int dir = 0; dir < 6 && !frozenNext; ++dir) {
         const int axis = dir / 2, d = dir % 2 ? 1 : -1;
         int q[3] = {c[0], c[1], c[2]};
         q[axis] += d;
-        int32_t m = int32_t(n);
+        int32_t other = int32_t(n);
         if (q[axis] < 0 || q[axis] >= kBlockDim) {
           Coord nbk = b;
           nbk[axis] += d;
           if (nbk[axis] < 0 || nbk[axis] >= dims[axis]) continue;
-          m = sol.index[size_t(a.blockLinear(nbk))];
-          if (m < 0) continue;
+          other = sol.index[size_t(a.blockLinear(nbk))];
+          if (other < 0) continue;
           q[axis] = (q[axis] + kBlockDim) % kBlockDim;
         }
-        pin[size_t(n) * kBlockVoxels + size_t(l)] = sol.cls[size_t(m)][size_t(localIndex(q[0], q[1], q[2]))] == kFrozen;
+        frozenNext = m.cls[size_t(other)][size_t(localIndex(q[0], q[1], q[2]))] == kFrozen;
       }
+      if (frozenNext) pin[size_t(n)][size_t(l) / 64] |= uint64_t(1) << (l % 64);
     }
   }
   for (size_t n = 0; n < nb; ++n)
     for (int l = 0; l < kBlockVoxels; ++l)
-      if (pin[n * kBlockVoxels + size_t(l)]) sol.cls[n][size_t(l)] = kPinned;
+      if (pin[n][size_t(l) / 64] >> (l % 64) & 1) m.cls[n][size_t(l)] = kPinned;
 }
-
-}  // namespace
-
-ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region) {
-  ArrivalSolution sol;
-  sol.region = region;
-  sol.blocks = changingBlocks(a, target.grid());
-  target.ensure(sol.blocks);
-  sol.index.assign(a.blockCount(), -1);
-  for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
-  const size_t nb = sol.blocks.size();
-  sol.time.resize(nb);
-  sol.cls.resize(nb);
-  const double h = a.voxelSize();
-  classify(a, target, region, sol);
-  if (anyFrozen(sol)) pinNextToFrozen(a, sol);
-
-  // Fast marching in order of arrival, in U = e^{-T}, with the times held in sol.time (as U while
-  // marching). The growing and the shrinking samples never meet (the front does not cross S_B), so the
-  // two classes march independently, in parallel. Each march is sequential and pops in a fixed order,
-  // so the result does not depend on the thread count.
-  const FlatLattice flat(a, sol, target);
-  const int64_t count = int64_t(nb) * kBlockVoxels;
-#pragma omp parallel for schedule(static)
-  for (int64_t id = 0; id < count; ++id) {
-    float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
-    v = v < kInf ? std::exp(-v) : 0.0f;
-  }
-  static_assert(sizeof(sol.cls[0]) == kBlockVoxels);
-  const uint8_t classes[2] = {kGrows, kShrinks};
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int c = 0; c < 2; ++c) march(flat, sol, classes[c], h);
-  size_t changing = 0, unreachable = 0;  // integer sums: the same for any thread count
-#pragma omp parallel for schedule(static) reduction(+ : changing, unreachable)
-  for (int64_t id = 0; id < count; ++id) {
-    float& v = sol.time[size_t(id / kBlockVoxels)].v[id % kBlockVoxels];
-    uint8_t& c = sol.cls[size_t(id / kBlockVoxels)][size_t(id % kBlockVoxels)];
-    const uint8_t k = c &= uint8_t(~kAccepted);
-    if (k == kGrows || k == kShrinks) {
-      ++changing;
-      if (!(v > 0)) ++unreachable;
-    }
-    v = v > 0 ? -std::log(v) : kInf;
-  }
-  sol.changing = changing;
-  sol.unreachable = unreachable;
-  cutBlocks(a, target, sol);
-  return sol;
-}
-
-namespace {
 
 // Whether sample s of block b counts in the measures: inside the region, or everywhere without one.
 bool inRegion(const SdfGrid* region, const Coord& b, int s) {
@@ -324,41 +347,42 @@ float sampleOf(const SdfGrid& a, int32_t slot, int s) {
 // intersection's inside (A n B <= frame <= A u B).
 float boundOf(float vA, float fb) { return vA < 0 ? std::max(vA, fb) : std::min(vA, fb); }
 
-// A frame time: split into float parts so that T - t is taken in float without losing t's low bits,
-// the fixed samples' relaxation factor e^{-t}, and the range T - t is clamped to before e^x - 1
-// (e^30 times a distance is beyond any band; below -80 it is -1 in float). The range is data rather than
-// literals in the loop because, given constant bounds, the compiler duplicates the loop body for the
-// clamped paths and stops vectorising it: build a FrameTime outside the parallel loops and pass it in.
+// A frame time: the fixed samples' relaxation factor e^{-t}, and e^t, from which each block's e^{b - t}
+// is taken once (b its base times).
 struct FrameTime {
-  float hi, lo, decay, minGap = -80.0f, maxGap = 30.0f;
-  explicit FrameTime(double t) : hi(float(t)), lo(float(t - double(float(t)))), decay(float(std::exp(-t))) {}
+  float decay;
+  double growth;
+  explicit FrameTime(double t) : decay(float(std::exp(-t))), growth(std::exp(t)) {}
+  // e^{b - t} for base u = e^{-b} (0 where the class has no time in the block).
+  float ahead(float u) const { return u > 0 ? float(1 / (double(u) * growth)) : 0.0f; }
 };
 
-// The value of a sample in the frame at time t, given A's value there. Branch-free, so that the loop over
-// a block's samples vectorises.
-[[gnu::always_inline]] inline float frameValue(uint8_t k, float T, float vA, float fb, const FrameTime& t, float bg) {
+// The value of a sample in the frame, given its code, A's value there, f_B, and its block's e^{b - t}
+// per class (ahead) and code step. Branch-free, so that the loop over a block's samples vectorises.
+[[gnu::always_inline]] inline float frameValue(uint16_t c, float vA, float fb, float ahead0, float ahead1, float delta,
+                                               float decay, float bg) {
+  const bool inA = vA < 0, inB = fb < 0;
   // Fixed: the frame starts from the bound u (boundOf). Between such a sample and S_B the frame's surface
   // may run through a sliver of A xor B thinner than a voxel, with no sample to carry an arrival time;
   // by the same exponential law its gap to S_B shrinks as e^{-t}, so the distance is
   // f_B + (u - f_B) e^{-t}: u at t = 0, f_B (the target's own value) as the morph converges.
   const float u = boundOf(vA, fb);
-  const float relaxed = std::clamp(fb + (u - fb) * t.decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
+  const float relaxed = std::clamp(fb + (u - fb) * decay, std::min(u, fb), std::max(u, fb));  // no rounding past them
   // Changing: with speed equal to the distance to S_B the front's gap to S_B along the normal decays as
   // e^{-t}, so a sample at |f_B| from S_B reached at time T is (e^{T-t} - 1) |f_B| from the front at time
-  // t (exact for a planar S_B; (T - t) |f_B| to first order near the front).
-  // One select per statement, and the clamps spelt out: nested conditionals keep the compiler from
-  // turning them into vector selects.
-  float x = (T - t.hi) - t.lo;
-  x = x < t.minGap ? t.minGap : x;
-  x = x > t.maxGap ? t.maxGap : x;
-  const float gap = expm1Fast(x) * std::fabs(fb);
-  const float front = k == kGrows ? gap : -gap;
-  const float fixedOrFront = k == kPinned ? u : front;
-  float v = k == kFixed ? relaxed : fixedOrFront;
+  // t (exact for a planar S_B; (T - t) |f_B| to first order near the front). e^{T - t} is the block's
+  // e^{b - t} over the code's 1 - c delta (see CodeBlock).
+  // One select per statement: nested conditionals keep the compiler from turning them into vector selects.
+  const float ahead = inA ? ahead1 : ahead0;
+  const float gap = (ahead / (1.0f - float(c) * delta) - 1.0f) * std::fabs(fb);
+  const float front = inB ? gap : -gap;
+  const float fixedValue = c == kPinnedCode ? u : relaxed;
+  const bool changes = inA != inB;
+  float v = changes ? front : fixedValue;
   v = v < -bg ? -bg : v;
   v = v > bg ? bg : v;
   // Frozen samples, and changing ones the front never reaches, keep A's value.
-  const bool keepsA = (k == kFrozen) | ((T == kInf) & ((k == kGrows) | (k == kShrinks)));
+  const bool keepsA = changes & (c >= kFrozenCode);
   return keepsA ? vA : v;
 }
 
@@ -366,14 +390,12 @@ struct FrameTime {
 // from the closed forms of frameValue: a growing sample sits at +bg until T - ln(1 + bg/F) and at -bg
 // from T - ln(1 - bg/F) on (F = |f_B| > bg); a shrinking one the other way round. The windows are
 // shrunk by a margin so rounding can only make a block be computed that then compacts to the tile.
-BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float* T, const float* fb,
-               const SdfGrid* region) {
-  constexpr float kMargin = 1e-4f;
+BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const double* T, const float* fb,
+               const float* atStart, const SdfGrid* region) {
+  constexpr double kMargin = 1e-4;
   const float bg = a.background();
   BlockCut c;
   bool canOut = true, canIn = true;
-  const int32_t slot = a.slot(b);
-  const FrameTime atStart(0.0);
   for (int s = 0; s < kBlockVoxels; ++s) {
     const double f = std::fabs(double(fb[s]));
     if (!inRegion(region, b, s)) {
@@ -384,15 +406,13 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
       ++c.outB;
       c.wOutB += f;
     }
-    const float vA = sampleOf(a, slot, s);
-    if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || T[s] == kInf) {
-      const float v = frameValue(cls[s], T[s], vA, fb[s], atStart, bg);  // the bound at t = 0 (u)
-      canOut &= v >= bg;
-      canIn &= v <= -bg;
+    if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || std::isinf(T[s])) {
+      canOut &= atStart[s] >= bg;  // these keep their value at t = 0 (the bound u) in every frame
+      canIn &= atStart[s] <= -bg;
       continue;
     }
-    const float before = float(double(T[s]) - std::log1p(bg / f)) - kMargin;
-    const float after = f > bg ? float(double(T[s]) - std::log1p(-bg / f)) + kMargin : kInf;
+    const float before = float(T[s] - std::log1p(bg / f) - kMargin);
+    const float after = f > bg ? float(T[s] - std::log1p(-bg / f) + kMargin) : kInf;
     if (cls[s] == kGrows) {
       c.outHi = std::min(c.outHi, before);
       c.inLo = std::max(c.inLo, after);
@@ -418,11 +438,13 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
   const float bg = a.background();
   const float* vA = from >= 0 ? a.leaf(from).v : v;  // a tile's values are filled into v and read in place
   if (from < 0) std::fill(v, v + kBlockVoxels, from == SdfGrid::kInsideTile ? -bg : bg);
-  const float* fb = target.block(l);
-  const uint8_t* k = sol.cls[n].data();
-  const float* T = sol.time[n].v;
+  float scratch[kBlockVoxels];
+  const float* fb = target.block(l, scratch);
+  const uint16_t* c = sol.code[n].data();
+  const BlockScale& s = sol.scale[n];
+  const float ahead0 = ft.ahead(s.base[0]), ahead1 = ft.ahead(s.base[1]), delta = s.delta, decay = ft.decay;
 #pragma omp simd
-  for (int s = 0; s < kBlockVoxels; ++s) v[s] = frameValue(k[s], T[s], vA[s], fb[s], ft, bg);
+  for (int q = 0; q < kBlockVoxels; ++q) v[q] = frameValue(c[q], vA[q], fb[q], ahead0, ahead1, delta, decay, bg);
   int64_t count = 0;
   double sum = 0;  // the order of this sum is fixed by the code, not by the thread count
   if (!sol.region) {
@@ -430,52 +452,68 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const float
     // vector width either, and is skipped where nothing differs (most blocks).
     int32_t n32 = 0;
 #pragma omp simd reduction(+ : n32)
-    for (int s = 0; s < kBlockVoxels; ++s) n32 += int32_t(v[s] < 0) ^ int32_t(fb[s] < 0);
+    for (int q = 0; q < kBlockVoxels; ++q) n32 += int32_t(v[q] < 0) ^ int32_t(fb[q] < 0);
     count = n32;
-    for (int s = 0; s < kBlockVoxels && n32 > 0; ++s)
-      if ((v[s] < 0) != (fb[s] < 0)) sum += std::fabs(double(fb[s]));
+    for (int q = 0; q < kBlockVoxels && n32 > 0; ++q)
+      if ((v[q] < 0) != (fb[q] < 0)) sum += std::fabs(double(fb[q]));
   } else {
     const Coord bc = a.blockCoord(l);
-    for (int s = 0; s < kBlockVoxels; ++s) {
-      const bool d = (v[s] < 0) != (fb[s] < 0) && inRegion(sol.region, bc, s);
+    for (int q = 0; q < kBlockVoxels; ++q) {
+      const bool d = (v[q] < 0) != (fb[q] < 0) && inRegion(sol.region, bc, q);
       count += d;
-      sum += d ? std::fabs(double(fb[s])) : 0.0;
+      sum += d ? std::fabs(double(fb[q])) : 0.0;
     }
   }
   differ = count;
   weighted = sum;
 }
 
-}  // namespace
-
-void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol) {
+// Per block: its tile windows (sol.cut), whether it is the same in every frame (`constant`), and its
+// part of the end time and of the stuck samples.
+void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, ArrivalSolution& sol) {
   const int64_t nb = int64_t(sol.blocks.size());
   sol.cut.resize(size_t(nb));
   std::vector<uint8_t> constant(size_t(nb), 0);
-#pragma omp parallel for schedule(static)
+  const float bg = a.background();
+  const FrameTime atStart(0.0);
+  double endTime = 0;
+  size_t stuck = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(max : endTime) reduction(+ : stuck)
   for (int64_t n = 0; n < nb; ++n) {
-    const uint8_t* k = sol.cls[size_t(n)].data();
-    const float* T = sol.time[size_t(n)].v;
-    BlockCut& c = sol.cut[size_t(n)];
-    c = cutOf(a, a.blockCoord(sol.blocks[size_t(n)]), k, T, target.block(sol.blocks[size_t(n)]), sol.region);
-    // The block is the same in every frame when no sample changes side and every fixed sample already
-    // holds f_B (its bound u equals f_B up to the band's clamp).
-    const int32_t slot = a.slot(a.blockCoord(sol.blocks[size_t(n)]));
-    const float* fb = target.block(sol.blocks[size_t(n)]);
-    const float bg = a.background();
-    bool still = true;
-    for (int s = 0; s < kBlockVoxels && still; ++s) {
-      if (k[s] == kPinned) {
-        still = true;
-      } else if (k[s] == kFixed) {
-        still = std::clamp(boundOf(sampleOf(a, slot, s), fb[s]), -bg, bg) == std::clamp(fb[s], -bg, bg);
-      } else {
-        still = !((k[s] == kGrows || k[s] == kShrinks) && T[s] != kInf);
+    const Coord bc = a.blockCoord(sol.blocks[size_t(n)]);
+    const int32_t slot = a.slot(bc);
+    float scratch[kBlockVoxels], start[kBlockVoxels];
+    const float* fb = target.block(sol.blocks[size_t(n)], scratch);
+    const uint16_t* code = sol.code[size_t(n)].data();
+    const BlockScale& s = sol.scale[size_t(n)];
+    uint8_t k[kBlockVoxels];
+    double T[kBlockVoxels];
+    bool still = true;  // no sample changes side, and every fixed one already holds f_B (up to the clamp)
+    for (int q = 0; q < kBlockVoxels; ++q) {
+      const float vA = sampleOf(a, slot, q);
+      k[q] = classOf(code[q], vA < 0, fb[q] < 0);
+      T[q] = k[q] == kGrows || k[q] == kShrinks ? arrivalTime(code[q], vA < 0, s) : kInf;
+      start[q] = frameValue(code[q], vA, fb[q], atStart.ahead(s.base[0]), atStart.ahead(s.base[1]), s.delta, 1.0f, bg);
+      if (k[q] == kFixed) still &= std::clamp(boundOf(vA, fb[q]), -bg, bg) == std::clamp(fb[q], -bg, bg);
+      if (k[q] == kGrows || k[q] == kShrinks) {
+        still &= std::isinf(T[q]);
+        const double dist = std::fabs(double(fb[q]));
+        // Beyond the sample the front approaches S_B exponentially (speed = distance, d delta/dt = -delta),
+        // so it reaches distance `tolerance` at T + ln(|f_B| / tolerance).
+        if (dist < tolerance) continue;
+        if (std::isinf(T[q]))
+          ++stuck;
+        else
+          endTime = std::max(endTime, T[q] + std::log(dist / tolerance));
       }
     }
+    BlockCut& c = sol.cut[size_t(n)];
+    c = cutOf(a, bc, k, T, fb, start, sol.region);
     const bool alwaysTile = (c.outLo == -kInf && c.outHi == kInf) || (c.inLo == -kInf && c.inHi == kInf);
     constant[size_t(n)] = still && !alwaysTile;
   }
+  sol.endTime = endTime;
+  sol.stuck = stuck;
   // Such blocks near S_A or S_B are computed once here and copied into every frame.
   sol.constSlot.assign(size_t(nb), -1);
   int32_t slots = 0;
@@ -484,12 +522,56 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol
   sol.constValues.resize(size_t(slots));
   sol.constDiffer.resize(size_t(slots));
   sol.constWeighted.resize(size_t(slots));
-  const FrameTime atStart(0.0);
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < nb; ++n)
     if (const int32_t c = sol.constSlot[size_t(n)]; c >= 0)
       blockValues(a, target, sol, size_t(n), atStart, sol.constValues[size_t(c)].v, sol.constDiffer[size_t(c)],
                   sol.constWeighted[size_t(c)]);
+}
+
+}  // namespace
+
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance) {
+  ArrivalSolution sol;
+  sol.region = region;
+  sol.blocks = changingBlocks(a, target.grid());
+  target.prepare(sol.blocks);
+  sol.index.assign(a.blockCount(), -1);
+  for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
+  const size_t nb = sol.blocks.size();
+  sol.code.resize(nb);
+  sol.scale.resize(nb);
+  {
+    Marching m;
+    m.cls.resize(nb);
+    classify(a, target, region, m, sol);
+    if (anyFrozen(m)) pinNextToFrozen(a, sol, m);
+    // Fast marching in order of arrival, in U = e^{-T}. The growing and the shrinking samples never meet
+    // (the front does not cross S_B), so the two classes march independently, in parallel. Each march is
+    // sequential and pops in a fixed order, so the result does not depend on the thread count.
+    const FlatLattice flat(a, sol, target);
+    const uint8_t classes[2] = {kGrows, kShrinks};
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int c = 0; c < 2; ++c) march(flat, m, sol, classes[c]);
+    // The class bytes go with the march: pinned and frozen samples carry it in their code.
+    size_t changing = 0, unreachable = 0;  // integer sums: the same for any thread count
+#pragma omp parallel for schedule(static) reduction(+ : changing, unreachable)
+    for (int64_t n = 0; n < int64_t(nb); ++n)
+      for (int l = 0; l < kBlockVoxels; ++l) {
+        const uint8_t k = m.cls[size_t(n)][size_t(l)] & uint8_t(~kAccepted);
+        uint16_t& c = sol.code[size_t(n)][size_t(l)];
+        if (k == kGrows || k == kShrinks) {
+          ++changing;
+          unreachable += c == kNever;
+        }
+        if (k == kPinned) c = kPinnedCode;
+        if (k == kFrozen) c = kFrozenCode;
+      }
+    sol.changing = changing;
+    sol.unreachable = unreachable;
+  }
+  cutBlocks(a, target, tolerance, sol);
+  return sol;
 }
 
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
@@ -567,6 +649,55 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   values.resize(kept);
   f.adoptLeaves(std::move(leaves), std::move(values));
   return f;
+}
+
+std::vector<double> arrivalTimesAtRanks(const SdfGrid& a, const ArrivalSolution& sol, double tEnd,
+                                        const std::function<std::vector<size_t>(size_t count)>& ranksFor) {
+  constexpr int kBins = 1 << 16;
+  const double binsPerTime = tEnd > 0 ? kBins / tEnd : 0;
+  // Calls fn(time) for every reached sample with T <= tEnd, block by block (in parallel).
+  auto forEachTime = [&](auto&& fn) {
+#pragma omp parallel for schedule(dynamic, 64)
+    for (int64_t n = 0; n < int64_t(sol.blocks.size()); ++n) {
+      const int32_t slot = a.slotLinear(sol.blocks[size_t(n)]);
+      for (int q = 0; q < kBlockVoxels; ++q) {
+        const uint16_t c = sol.code[size_t(n)][size_t(q)];
+        if (c > kMaxCode) continue;  // only reached changing samples hold a time
+        const double T = arrivalTime(c, sampleOf(a, slot, q) < 0, sol.scale[size_t(n)]);
+        if (T <= tEnd) fn(T);
+      }
+    }
+  };
+  auto binOf = [&](double T) { return std::min(kBins - 1, int(std::max(0.0, T) * binsPerTime)); };
+  std::vector<std::atomic<int64_t>> hist(kBins);
+  forEachTime([&](double T) { hist[size_t(binOf(T))].fetch_add(1, std::memory_order_relaxed); });
+  std::vector<int64_t> below(kBins + 1, 0);  // samples in the bins before each
+  for (int b = 0; b < kBins; ++b) below[size_t(b) + 1] = below[size_t(b)] + hist[size_t(b)].load();
+  const std::vector<size_t> ranks = ranksFor(size_t(below.back()));
+  // The bins that hold the ranks, and their times, sorted (the order of collection does not matter).
+  std::vector<int> binOfRank(ranks.size());
+  std::vector<uint8_t> wanted(kBins, 0);
+  for (size_t r = 0; r < ranks.size(); ++r) {
+    if (ranks[r] < 1 || ranks[r] > size_t(below.back())) continue;
+    binOfRank[r] = int(std::upper_bound(below.begin(), below.end(), int64_t(ranks[r]) - 1) - below.begin()) - 1;
+    wanted[size_t(binOfRank[r])] = 1;
+  }
+  std::vector<std::vector<double>> values(kBins);
+  std::mutex lock;
+  forEachTime([&](double T) {
+    const int b = binOf(T);
+    if (!wanted[size_t(b)]) return;
+    std::lock_guard<std::mutex> guard(lock);
+    values[size_t(b)].push_back(T);
+  });
+  std::vector<double> out(ranks.size(), tEnd);
+  for (size_t r = 0; r < ranks.size(); ++r) {
+    if (ranks[r] < 1 || ranks[r] > size_t(below.back())) continue;
+    std::vector<double>& v = values[size_t(binOfRank[r])];
+    std::sort(v.begin(), v.end());
+    out[r] = v[ranks[r] - 1 - size_t(below[size_t(binOfRank[r])])];
+  }
+  return out;
 }
 
 }  // namespace lm::detail

@@ -1,6 +1,8 @@
 // The arrival-time engine of the morph (see morph.h). Internal to lm_levelset.
 #pragma once
 #include <array>
+#include <cmath>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -15,6 +17,37 @@ namespace lm::detail {
 // its bound instead of relaxing towards f_B.
 enum SampleClass : uint8_t { kFixed = 0, kGrows = 1, kShrinks = 2, kFrozen = 3, kPinned = 4 };
 
+// Arrival times are held as one 16-bit code per sample, which is all the solution keeps per sample (the
+// class follows from the code and the sides of A and B; f_B is computed where it is read, or cached by
+// the target for meshes). Per block and per changing class (0 grows, 1 shrinks), U = e^{-T} is coded
+// against the block's base u = e^{-b}, b a lower bound of the class's times in the block:
+//   U = u (1 - c delta),  c = 0 .. kMaxCode,  delta = kCodeStep / max(1, max |f_B| in voxels over the block).
+// Along the front's path |f_B| shrinks as e^{-(T - b)} from at most (max |f_B| + 1) voxels, so one step of c
+// moves the front's distance by at most about kCodeStep voxels, near S_B (where T grows without bound,
+// and the code saturates only within about 1e-3 voxel of it) as far from it.
+inline constexpr double kCodeStep = 1e-3;   // voxels of front distance per code step
+inline constexpr uint16_t kNever = 0xFFFF;  // fixed samples, and changing ones never reached
+inline constexpr uint16_t kPinnedCode = 0xFFFE, kFrozenCode = 0xFFFD, kMaxCode = 0xFFFC;
+using CodeBlock = std::array<uint16_t, kBlockVoxels>;
+
+struct BlockScale {
+  float base[2] = {0, 0};  // u per class (grows, shrinks); 0 while the class has no time in the block
+  float delta = 0;
+};
+
+// The class of a sample from its code and its sides of A and B.
+inline SampleClass classOf(uint16_t code, bool inA, bool inB) {
+  if (code == kPinnedCode) return kPinned;
+  if (code == kFrozenCode) return kFrozen;
+  return inA == inB ? kFixed : (inB ? kGrows : kShrinks);
+}
+
+// The arrival time of a sample that changes side (+inf when never reached).
+inline double arrivalTime(uint16_t code, bool inA, const BlockScale& s) {
+  if (code > kMaxCode) return std::numeric_limits<double>::infinity();
+  return -std::log(double(s.base[inA ? 1 : 0]) * (1 - double(code) * double(s.delta)));
+}
+
 // What frames need to know of a solved block without visiting its samples: the frame times at which
 // it is wholly an outside or an inside tile ([lo, hi], empty when lo > hi), and its samples on each
 // side of S_B with their summed |f_B| (the symmetric difference and M of a tile block).
@@ -26,11 +59,10 @@ struct BlockCut {
 };
 
 struct ArrivalSolution {
-  std::vector<int64_t> blocks;  // blocks where A and B may differ (+ 1-block margin), sorted
-  std::vector<int32_t> index;   // [grid blockCount] position in `blocks`, or -1
-  LeafArray time;               // arrival time per sample; +inf: never (or fixed)
-  std::vector<std::array<uint8_t, kBlockVoxels>, UninitialisedAllocator<std::array<uint8_t, kBlockVoxels>>>
-      cls;                          // SampleClass per sample
+  std::vector<int64_t> blocks;                                     // blocks where A and B may differ, sorted
+  std::vector<int32_t> index;                                      // [grid blockCount] position in `blocks`, or -1
+  std::vector<CodeBlock, UninitialisedAllocator<CodeBlock>> code;  // per block: the samples' codes
+  std::vector<BlockScale> scale;                                   // per block
   const SdfGrid* region = nullptr;  // the morph region: samples outside it are not measured
   std::vector<BlockCut> cut;        // per block
   // Blocks whose samples never change side and that are not whole tiles: their values, computed once.
@@ -39,6 +71,10 @@ struct ArrivalSolution {
   std::vector<int64_t> constDiffer;
   std::vector<double> constWeighted;
   size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
+  // The time by which the front is within `tolerance` of S_B at every reached sample (by the exponential
+  // law beyond the sample), and the samples farther than that from S_B that it never reaches.
+  double endTime = 0;
+  size_t stuck = 0;
 };
 
 // The symmetric difference of a frame and B, by samples, and M (sum of |f_B| over them).
@@ -49,14 +85,18 @@ struct FrameCounts {
 
 // Solves |grad T| |f_B| = 1 from S_A by fast marching (first-order upwind), through the samples where
 // A and B disagree. `region` (optional, same lattice): only samples with region < 0 may change.
-ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region);
-
-// Fills sol.cut from the solved times.
-void cutBlocks(const SdfGrid& a, const TargetField& target, ArrivalSolution& sol);
+// `tolerance` (world units) sets endTime.
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance);
 
 // The frame at pseudo-time t as a (not yet re-initialised) field on A's lattice; `counts` (optional)
 // receives its difference to B. Only blocks where the frame is not a whole tile are computed.
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
                      FrameCounts* counts = nullptr);
+
+// The arrival times of the samples reached by tEnd, at the ranks (1-based, ascending order of T) that
+// ranksFor gives for their count. Exact order statistics, from a histogram and the values of the bins
+// that hold the ranks, so that no list of all times is built.
+std::vector<double> arrivalTimesAtRanks(const SdfGrid& a, const ArrivalSolution& sol, double tEnd,
+                                        const std::function<std::vector<size_t>(size_t count)>& ranksFor);
 
 }  // namespace lm::detail

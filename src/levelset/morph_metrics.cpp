@@ -93,21 +93,27 @@ double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, in
   const BlockView reg = region ? viewOf(*region, b) : all;
   const BlockView own = viewOf(frame, b);
   BlockView next[3], regNext[3];
-  const float* fbNext[3] = {nullptr, nullptr, nullptr};
   for (int a = 0; a < 3; ++a) {
     Coord n = b;
     n[a] += 1;
     next[a] = viewOf(frame, n);
     regNext[a] = region ? viewOf(*region, n) : all;
-    if (next[a].inDomain) fbNext[a] = target.block(frame.blockLinear(n));
   }
-  const float* fb = target.block(linear);
   const Coord base{b.i * kBlockDim, b.j * kBlockDim, b.k * kBlockDim};
-  double far = 0;
-  // The crossing on the edge from local sample l (value v, f_B fv) to a sample with value w and f_B fw.
-  auto cross = [&](float v, float w, float fv, float fw) {
-    const double theta = double(v) / (double(v) - double(w));
-    far = std::max(far, std::fabs((1 - theta) * fv + theta * fw));
+  // The crossing edges first, then f_B at their ends only (about a quarter of the block's samples:
+  // computing f_B is most of the cost where the target is analytic). An end is a sample of the block
+  // (0..511) or one on the near face of the +x, +y or +z block (512 + 64 a + the face position).
+  constexpr int kEnds = kBlockVoxels + 3 * kBlockDim * kBlockDim;
+  struct Edge {
+    int16_t from, to;
+    double theta;
+  };
+  Edge edges[3 * kBlockVoxels];
+  int count = 0;
+  uint8_t needed[kEnds] = {};
+  auto cross = [&](int from, int to, float v, float w) {
+    edges[count++] = Edge{int16_t(from), int16_t(to), double(v) / (double(v) - double(w))};
+    needed[from] = needed[to] = 1;
   };
   // Whether the sample one step along axis a from local coordinate c lies in the domain.
   auto inside = [&](int a, int c) { return base[a] + c + 1 < dims[a]; };
@@ -136,25 +142,51 @@ double blockCrossingDistance(const SdfGrid& frame, const TargetField& target, in
       for (uint32_t bits = xs; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (x + 1 < kBlockDim)
-          cross(own.at(l), own.at(l + 1), fb[l], fb[l + 1]);
+          cross(l, l + 1, own.at(l), own.at(l + 1));
         else
-          cross(own.at(l), next[0].at(localIndex(0, y, z)), fb[l], fbNext[0][localIndex(0, y, z)]);
+          cross(l, kBlockVoxels + z * kBlockDim + y, own.at(l), next[0].at(localIndex(0, y, z)));
       }
       for (uint32_t bits = ys & ry; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (y + 1 < kBlockDim)
-          cross(own.at(l), own.at(l + kBlockDim), fb[l], fb[l + kBlockDim]);
+          cross(l, l + kBlockDim, own.at(l), own.at(l + kBlockDim));
         else
-          cross(own.at(l), next[1].at(localIndex(x, 0, z)), fb[l], fbNext[1][localIndex(x, 0, z)]);
+          cross(l, kBlockVoxels + 64 + z * kBlockDim + x, own.at(l), next[1].at(localIndex(x, 0, z)));
       }
       for (uint32_t bits = zs & rz; bits; bits &= bits - 1) {
         const int x = __builtin_ctz(bits), l = localIndex(x, y, z);
         if (z + 1 < kBlockDim)
-          cross(own.at(l), own.at(l + kBlockDim * kBlockDim), fb[l], fb[l + kBlockDim * kBlockDim]);
+          cross(l, l + kBlockDim * kBlockDim, own.at(l), own.at(l + kBlockDim * kBlockDim));
         else
-          cross(own.at(l), next[2].at(localIndex(x, y, 0)), fb[l], fbNext[2][localIndex(x, y, 0)]);
+          cross(l, kBlockVoxels + 128 + y * kBlockDim + x, own.at(l), next[2].at(localIndex(x, y, 0)));
       }
     }
+  if (count == 0) return 0;
+  // f_B at the needed ends, as one batch.
+  Coord at[kEnds];
+  int16_t slotOf[kEnds];
+  int wanted = 0;
+  for (int e = 0; e < kEnds; ++e) {
+    if (!needed[e]) continue;
+    slotOf[e] = int16_t(wanted);
+    if (e < kBlockVoxels) {
+      at[wanted++] = Coord{base.i + (e & 7), base.j + ((e >> 3) & 7), base.k + (e >> 6)};
+    } else {
+      const int a = (e - kBlockVoxels) / 64, f = (e - kBlockVoxels) % 64;
+      const int u = f % kBlockDim, w = f / kBlockDim;  // face position: (y, z), (x, z) or (x, y)
+      Coord c = a == 0 ? Coord{base.i + kBlockDim, base.j + u, base.k + w}
+                       : (a == 1 ? Coord{base.i + u, base.j + kBlockDim, base.k + w}
+                                 : Coord{base.i + u, base.j + w, base.k + kBlockDim});
+      at[wanted++] = c;
+    }
+  }
+  float fb[kEnds];
+  target.samples(at, size_t(wanted), fb);
+  double far = 0;
+  for (int e = 0; e < count; ++e) {
+    const double theta = edges[e].theta;
+    far = std::max(far, std::fabs((1 - theta) * fb[slotOf[edges[e].from]] + theta * fb[slotOf[edges[e].to]]));
+  }
   return far;
 }
 
@@ -170,20 +202,22 @@ std::vector<int64_t> crossingBlocks(const SdfGrid& g) {
 
 double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks,
                         const SdfGrid* region) {
-  // The crossings on a block's +x/+y/+z edges reach one sample into the next block.
-  std::vector<int64_t> need = blocks;
   const Coord nb = frame.blockDims();
-  for (int64_t l : blocks) {
-    const Coord c = frame.blockCoord(l);
-    for (int a = 0; a < 3; ++a) {
-      Coord n = c;
-      n[a] += 1;
-      if (n[a] < nb[a]) need.push_back(frame.blockLinear(n));
+  if (!target.analytic()) {  // mesh targets read cached blocks
+    // The crossings on a block's +x/+y/+z edges reach one sample into the next block.
+    std::vector<int64_t> need = blocks;
+    for (int64_t l : blocks) {
+      const Coord c = frame.blockCoord(l);
+      for (int a = 0; a < 3; ++a) {
+        Coord n = c;
+        n[a] += 1;
+        if (n[a] < nb[a]) need.push_back(frame.blockLinear(n));
+      }
     }
+    std::sort(need.begin(), need.end());
+    need.erase(std::unique(need.begin(), need.end()), need.end());
+    target.prepare(need);
   }
-  std::sort(need.begin(), need.end());
-  need.erase(std::unique(need.begin(), need.end()), need.end());
-  target.ensure(need);
   const double h = frame.voxelSize();
   const Coord dims = frame.voxelDims();
   // A crossing's |f_B| is interpolated from a sample of the block and one of a +x/+y/+z neighbour, so
@@ -192,11 +226,11 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
   std::vector<float> bound(blocks.size());
   for (size_t n = 0; n < blocks.size(); ++n) {
     const Coord c = frame.blockCoord(blocks[n]);
-    float m = target.blockMaxAbs(blocks[n]);
+    float m = target.blockBound(blocks[n]);
     for (int a = 0; a < 3; ++a) {
       Coord q = c;
       q[a] += 1;
-      if (q[a] < nb[a]) m = std::max(m, target.blockMaxAbs(frame.blockLinear(q)));
+      if (q[a] < nb[a]) m = std::max(m, target.blockBound(frame.blockLinear(q)));
     }
     bound[n] = m;
   }
@@ -221,7 +255,7 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
 
 void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region) {
   const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
-  target.ensure(blocks);
+  target.prepare(blocks);
   // Per-block partial results, summed in block order afterwards: the report is then identical for any
   // thread count.
   std::vector<int64_t> differ(blocks.size(), 0);
@@ -229,7 +263,8 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, c
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(blocks.size()); ++n) {
     const int32_t slot = frame.slotLinear(blocks[size_t(n)]);
-    const float* fb = target.block(blocks[size_t(n)]);
+    float scratch[kBlockVoxels];
+    const float* fb = target.block(blocks[size_t(n)], scratch);
     const float* v = slot >= 0 ? frame.leaf(slot).v : nullptr;
     const bool tileInside = slot == SdfGrid::kInsideTile;
     const BlockView inRegion =

@@ -1,6 +1,8 @@
 #include "levelmorph/target_field.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "levelmorph/error.h"
 #include "levelmorph/rasterise.h"
@@ -55,6 +57,16 @@ TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
 
 void TargetField::computeBlock(int64_t linear, float* out) const {
   const Coord b = grid_.blockCoord(linear);
+  if (analytic_) {  // one batch: the solid's tree is walked once per block
+    Vec3 p[kBlockVoxels];
+    double d[kBlockVoxels];
+    for (int l = 0; l < kBlockVoxels; ++l)
+      p[l] =
+          grid_.worldOf(Coord{b.i * kBlockDim + (l & 7), b.j * kBlockDim + ((l >> 3) & 7), b.k * kBlockDim + (l >> 6)});
+    solid_.distances(p, kBlockVoxels, d);
+    for (int l = 0; l < kBlockVoxels; ++l) out[l] = float(d[l]);
+    return;
+  }
   const int32_t s = grid_.slotLinear(linear);
   const float bg = grid_.background();
   // hint: an upper bound on this sample's distance, from the previous sample's distance plus the
@@ -67,10 +79,6 @@ void TargetField::computeBlock(int64_t linear, float* out) const {
         const Coord c{b.i * kBlockDim + x, b.j * kBlockDim + y, b.k * kBlockDim + z};
         const Vec3 p = grid_.worldOf(c);
         const int l = localIndex(x, y, z);
-        if (analytic_) {
-          out[l] = float(solid_.distance(p));
-          continue;
-        }
         const float band = s >= 0 ? grid_.leaf(s).v[l] : (s == SdfGrid::kInsideTile ? -bg : bg);
         const double bound = hint + length(p - prev);
         prev = p;
@@ -100,6 +108,48 @@ void TargetField::ensure(const std::vector<int64_t>& blocks) {
     maxAbs_[size_t(todo[size_t(n)])] = m;
   }
   for (size_t n = 0; n < todo.size(); ++n) cache_[size_t(todo[n])] = std::move(fresh[n]);
+}
+
+float TargetField::sample(const Coord& ijk) const {
+  const Coord b{ijk.i >> kBlockLog2, ijk.j >> kBlockLog2, ijk.k >> kBlockLog2};
+  constexpr int m = kBlockDim - 1;
+  const int64_t linear = grid_.blockLinear(b);
+  if (const float* v = block(linear)) return v[localIndex(ijk.i & m, ijk.j & m, ijk.k & m)];
+  if (analytic_) return float(solid_.distance(grid_.worldOf(ijk)));
+  float v[kBlockVoxels];
+  computeBlock(linear, v);
+  return v[localIndex(ijk.i & m, ijk.j & m, ijk.k & m)];
+}
+
+void TargetField::samples(const Coord* ijk, size_t count, float* out) const {
+  if (!analytic_) {
+    for (size_t n = 0; n < count; ++n) out[n] = sample(ijk[n]);
+    return;
+  }
+  constexpr size_t kBatch = 256;
+  Vec3 p[kBatch];
+  double d[kBatch];
+  for (size_t from = 0; from < count; from += kBatch) {
+    const size_t m = std::min(kBatch, count - from);
+    for (size_t n = 0; n < m; ++n) p[n] = grid_.worldOf(ijk[from + n]);
+    solid_.distances(p, m, d);
+    for (size_t n = 0; n < m; ++n) out[from + n] = float(d[n]);
+  }
+}
+
+float TargetField::blockBound(int64_t linear) const {
+  if (cache_[size_t(linear)]) return maxAbs_[size_t(linear)];
+  if (!analytic_) {
+    float v[kBlockVoxels], m = 0;
+    computeBlock(linear, v);
+    for (float x : v) m = std::max(m, std::fabs(x));
+    return m;
+  }
+  const Coord b = grid_.blockCoord(linear);
+  constexpr double half = 0.5 * (kBlockDim - 1);
+  const Vec3 centre = grid_.worldOf(Vec3{b.i * kBlockDim + half, b.j * kBlockDim + half, b.k * kBlockDim + half});
+  const double d = std::fabs(solid_.distance(centre)) + std::sqrt(3.0) * half * grid_.voxelSize();
+  return std::nextafter(float(d), std::numeric_limits<float>::infinity());  // round up: a bound
 }
 
 size_t TargetField::cachedBlocks() const {

@@ -3,30 +3,30 @@
 // brute-force count of the samples that differ from the target.
 #include <gtest/gtest.h>
 
-#include <bit>
 #include <cmath>
 #include <cstdint>
 
-#include "fast_expm1.h"
 #include "levelmorph/rasterise.h"
 #include "morph_arrival.h"
 
 namespace lm::detail {
 namespace {
 
-// The frame formula, written out again independently of arrivalFrame (docs/ALGORITHMS.md).
-float expected(uint8_t k, float T, float vA, float fb, double t, float bg) {
+// The frame formula, written out again independently of arrivalFrame (docs/ALGORITHMS.md), with the
+// sample's class and time from its code (morph_arrival.h).
+float expected(uint16_t code, const BlockScale& scale, float vA, float fb, double t, float bg) {
+  const SampleClass k = classOf(code, vA < 0, fb < 0);
+  const float u = vA < 0 ? std::max(vA, fb) : std::min(vA, fb);
   if (k == kFixed) {
-    const float u = vA < 0 ? std::max(vA, fb) : std::min(vA, fb);
     const float v = std::clamp(fb + (u - fb) * float(std::exp(-t)), std::min(u, fb), std::max(u, fb));
     return std::clamp(v, -bg, bg);
   }
-  if (k == kPinned) return std::clamp(vA < 0 ? std::max(vA, fb) : std::min(vA, fb), -bg, bg);
-  if (k == kFrozen || std::isinf(T)) return vA;
-  // T - t in float from t's two float parts, clamped to [-80, 30], through the engine's e^x - 1 (whose
-  // accuracy is tested below against std::expm1).
-  const float hi = float(t), lo = float(t - double(hi));
-  const float gap = expm1Fast(std::clamp((T - hi) - lo, -80.0f, 30.0f)) * std::fabs(fb);
+  if (k == kPinned) return std::clamp(u, -bg, bg);
+  if (k == kFrozen || code == kNever) return vA;
+  // e^{T - t} = e^{b - t} / (1 - c delta), with e^{b - t} = 1 / (u_k e^t) in double, then float.
+  const float base = scale.base[k == kGrows ? 0 : 1];
+  const float ahead = float(1 / (double(base) * std::exp(t)));
+  const float gap = (ahead / (1.0f - float(code) * scale.delta) - 1.0f) * std::fabs(fb);
   return std::clamp(k == kGrows ? gap : -gap, -bg, bg);
 }
 
@@ -40,7 +40,7 @@ void checkFrames(const Solid& a, const Solid& b) {
   SdfGrid ga = lattice;
   rasteriseSolid(a, ga);
   TargetField target(b, lattice);
-  const ArrivalSolution sol = solveArrival(ga, target, nullptr);
+  const ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
   const float bg = ga.background();
   int tiled = 0;
   for (double t = 0; t < 8; t += 0.3) {  // dense, so that some block's tile window opens or closes near a frame
@@ -50,11 +50,12 @@ void checkFrames(const Solid& a, const Solid& b) {
     double weighted = 0;
     for (size_t n = 0; n < sol.blocks.size(); ++n) {
       const Coord bc = ga.blockCoord(sol.blocks[n]);
-      const float* fb = target.block(sol.blocks[n]);
+      float scratch[kBlockVoxels];
+      const float* fb = target.block(sol.blocks[n], scratch);
       tiled += f.slot(bc) < 0 && target.grid().slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
       for (int s = 0; s < kBlockVoxels; ++s) {
         const Coord g{bc.i * kBlockDim + (s & 7), bc.j * kBlockDim + ((s >> 3) & 7), bc.k * kBlockDim + (s >> 6)};
-        const float want = expected(sol.cls[n][size_t(s)], sol.time[n].v[s], ga.value(g), fb[s], t, bg);
+        const float want = expected(sol.code[n][size_t(s)], sol.scale[n], ga.value(g), fb[s], t, bg);
         // Exact: a tile must stand for values that are all at the clamp, a leaf holds the formula.
         ASSERT_EQ(f.value(g), want) << "t=" << t << " block " << sol.blocks[n] << " sample " << s;
         const bool d = (want < 0) != (fb[s] < 0);
@@ -74,30 +75,6 @@ TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) {
 
 TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) {
   checkFrames(Solid::sphere(0.5), Solid::cube(0.25));
-}
-
-// Every 97th float of either sign with magnitude in [1e-30, 80] (about 22 million values, every binade), and the
-// neighbourhood of the reduction's seams (|x| = k ln2 / 2): within 2 units in the last place of libm's expm1f, which is
-// itself correctly rounded or nearly so. Tolerance: the Taylor truncation (6e-9) and the Cody-Waite
-// reduction each cost under an ulp.
-TEST(ArrivalFrame, FastExpm1IsWithinTwoUlpOfLibm) {
-  auto ulps = [](float a, float b) {
-    const auto ia = std::bit_cast<int32_t>(a), ib = std::bit_cast<int32_t>(b);
-    return (ia < 0) == (ib < 0) ? std::abs(int64_t(ia) - int64_t(ib)) : int64_t(1) << 40;
-  };
-  int64_t worst = 0;
-  float at = 0;
-  auto check = [&](float x) {
-    const int64_t u = ulps(expm1Fast(x), std::expm1(x));
-    if (u > worst) worst = u, at = x;
-  };
-  for (int32_t m = std::bit_cast<int32_t>(1e-30f); m <= std::bit_cast<int32_t>(80.0f); m += 97) {
-    check(std::bit_cast<float>(m));
-    check(-std::bit_cast<float>(m));
-  }
-  for (int k = -100; k <= 100; ++k)
-    for (int d = -64; d <= 64; ++d) check(std::nextafter(float(k * 0.34657359), d < 0 ? -100.0f : 100.0f) + d * 1e-7f);
-  EXPECT_LE(worst, 2) << "at x = " << at;
 }
 
 }  // namespace
