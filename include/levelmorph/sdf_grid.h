@@ -74,6 +74,9 @@ size_t physicalMemoryBytes();
 // Hint for a large array about to be written in full: transparent huge pages and one pre-fault call
 // where Linux offers them (far fewer page faults on virtual machines). Failure is ignored.
 void adviseHugePages(void* p, size_t bytes);
+// Gives the pages of a leaf array's unused capacity (beyond its size) back to the system, without moving
+// its leaves: for an array that was sized for the most leaves it could hold and then squeezed.
+void releaseUnusedCapacity(LeafArray& leaves);
 // Throws lm::Error(source, ...) when `bytes` would not fit in 80% of physical memory.
 void requireMemory(double bytes, const std::string& source, const std::string& what);
 

@@ -23,7 +23,11 @@ class TargetField {
   TargetField(const Solid& target, const SdfGrid& lattice);
 
   // The narrow-band grid of the target (sign everywhere, exact values in the band).
-  const SdfGrid& grid() const { return grid_; }
+  const SdfGrid& grid() const;
+  // Frees the rasterised band of an analytic target, whose values are computed where they are read
+  // (about 1 GB at N = 2000); grid() may not be called afterwards. Mesh targets keep it: their values
+  // and signs come from it.
+  void releaseBand();
   // Computes and caches the full distance for these blocks (linear indices) if not cached yet. The
   // time-stepping engine reads its band blocks every step, so it caches them.
   void ensure(const std::vector<int64_t>& blocks);
@@ -55,6 +59,7 @@ class TargetField {
   void computeBlock(int64_t linear, float* out) const;
   Solid solid_;
   bool analytic_;
+  bool released_ = false;
   SdfGrid grid_;
   TriangleBvh bvh_;  // meshes only
   std::vector<std::unique_ptr<Block>> cache_;

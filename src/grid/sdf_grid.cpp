@@ -51,6 +51,18 @@ void adviseHugePages(void* p, size_t bytes) {
 #endif
 }
 
+void releaseUnusedCapacity(LeafArray& leaves) {
+#if defined(__linux__) && defined(MADV_DONTNEED)
+  constexpr uintptr_t kPage = 4096;
+  const uintptr_t base = uintptr_t(leaves.data());
+  const uintptr_t lo = (base + leaves.size() * sizeof(Block) + kPage - 1) & ~(kPage - 1);
+  const uintptr_t hi = (base + leaves.capacity() * sizeof(Block)) & ~(kPage - 1);
+  if (hi > lo) (void)madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+#else
+  (void)leaves;
+#endif
+}
+
 size_t physicalMemoryBytes() {
   const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
   return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;

@@ -26,7 +26,8 @@ void validate(const TriMesh& in, const std::string& name) {
   const auto n = int64_t(in.vertices.size());
   for (const auto& t : in.triangles)
     for (int32_t i : t)
-      if (i < 0 || i >= n) throw Error(name, "triangle refers to vertex " + std::to_string(i) + " of " + std::to_string(n));
+      if (i < 0 || i >= n)
+        throw Error(name, "triangle refers to vertex " + std::to_string(i) + " of " + std::to_string(n));
 }
 
 // Welds by exact position, keeping first-seen order so the result is deterministic.

@@ -9,8 +9,8 @@
 namespace lm::detail {
 
 struct PreparedMesh {
-  TriMesh mesh;               // welded; no degenerate or duplicate triangles; shells consistently oriented
-  size_t boundaryEdges = 0;   // edges used once (holes, open surfaces)
+  TriMesh mesh;              // welded; no degenerate or duplicate triangles; shells consistently oriented
+  size_t boundaryEdges = 0;  // edges used once (holes, open surfaces)
   size_t nonManifoldEdges = 0;
   size_t droppedDegenerate = 0, droppedDuplicate = 0, flipped = 0;
   bool closed() const { return boundaryEdges == 0 && nonManifoldEdges == 0; }

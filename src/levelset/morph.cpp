@@ -121,12 +121,13 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
   // the frame itself and go on by the same exponential law until its surface is within the tolerance.
   double previous = std::numeric_limits<double>::infinity(), previousVolume = previous;
-  // The last probe is the last frame when it passes: kept so that it is not cut twice.
-  SdfGrid lastProbe;
+  // The last probe is the last frame when it passes: its record is kept so that it is not measured twice
+  // (the frame itself is cut again rather than held through the other frames: at fine lattices it is
+  // the largest of them).
   FrameRecord lastRecord;
   double lastTime = -1;
   for (int tries = 0; tries < 8 && res.converged; ++tries) {
-    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, &lastProbe);
+    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, nullptr);
     lastRecord = probe;
     lastTime = tEnd;
     if (probe.maxDistanceVoxels <= opt.tolerance) break;
@@ -164,9 +165,9 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     FrameRecord rec;
     if (n == 0) {
       frame = ga;
-      detail::measureFrame(frame, target, rec, region);
+      detail::measureFrame(frame, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
     } else if (n + 1 == ts.size() && ts[n] == lastTime) {
-      frame = std::move(lastProbe);
+      frame = detail::arrivalFrame(ga, target, sol, ts[n]);
       rec = lastRecord;
     } else {
       rec = measureArrivalFrame(ga, target, sol, ts[n], &frame);

@@ -468,12 +468,10 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const doubl
   weighted = sum;
 }
 
-// Per block: its tile windows (sol.cut), whether it is the same in every frame (`constant`), and its
-// part of the end time and of the stuck samples.
+// Per block: its tile windows (sol.cut), and its part of the end time and of the stuck samples.
 void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, ArrivalSolution& sol) {
   const int64_t nb = int64_t(sol.blocks.size());
   sol.cut.resize(size_t(nb));
-  std::vector<uint8_t> constant(size_t(nb), 0);
   const float bg = a.background();
   const FrameTime atStart(0.0);
   double endTime = 0;
@@ -488,15 +486,12 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
     const BlockScale& s = sol.scale[size_t(n)];
     uint8_t k[kBlockVoxels];
     double T[kBlockVoxels];
-    bool still = true;  // no sample changes side, and every fixed one already holds f_B (up to the clamp)
     for (int q = 0; q < kBlockVoxels; ++q) {
       const float vA = sampleOf(a, slot, q);
       k[q] = classOf(code[q], vA < 0, fb[q] < 0);
       T[q] = k[q] == kGrows || k[q] == kShrinks ? arrivalTime(code[q], vA < 0, s) : kInf;
       start[q] = frameValue(code[q], vA, fb[q], atStart.ahead(s.base[0]), atStart.ahead(s.base[1]), s.delta, 1.0f, bg);
-      if (k[q] == kFixed) still &= std::clamp(boundOf(vA, fb[q]), -bg, bg) == std::clamp(fb[q], -bg, bg);
       if (k[q] == kGrows || k[q] == kShrinks) {
-        still &= std::isinf(T[q]);
         const double dist = std::fabs(double(fb[q]));
         // Beyond the sample the front approaches S_B exponentially (speed = distance, d delta/dt = -delta),
         // so it reaches distance `tolerance` at T + ln(|f_B| / tolerance).
@@ -507,26 +502,10 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
           endTime = std::max(endTime, T[q] + std::log(dist / tolerance));
       }
     }
-    BlockCut& c = sol.cut[size_t(n)];
-    c = cutOf(a, bc, k, T, fb, start, sol.region);
-    const bool alwaysTile = (c.outLo == -kInf && c.outHi == kInf) || (c.inLo == -kInf && c.inHi == kInf);
-    constant[size_t(n)] = still && !alwaysTile;
+    sol.cut[size_t(n)] = cutOf(a, bc, k, T, fb, start, sol.region);
   }
   sol.endTime = endTime;
   sol.stuck = stuck;
-  // Such blocks near S_A or S_B are computed once here and copied into every frame.
-  sol.constSlot.assign(size_t(nb), -1);
-  int32_t slots = 0;
-  for (int64_t n = 0; n < nb; ++n)
-    if (constant[size_t(n)]) sol.constSlot[size_t(n)] = slots++;
-  sol.constValues.resize(size_t(slots));
-  sol.constDiffer.resize(size_t(slots));
-  sol.constWeighted.resize(size_t(slots));
-#pragma omp parallel for schedule(static)
-  for (int64_t n = 0; n < nb; ++n)
-    if (const int32_t c = sol.constSlot[size_t(n)]; c >= 0)
-      blockValues(a, target, sol, size_t(n), atStart, sol.constValues[size_t(c)].v, sol.constDiffer[size_t(c)],
-                  sol.constWeighted[size_t(c)]);
 }
 
 }  // namespace
@@ -535,6 +514,7 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   ArrivalSolution sol;
   sol.region = region;
   sol.blocks = changingBlocks(a, target.grid());
+  target.releaseBand();  // from here on only f_B itself is read
   target.prepare(sol.blocks);
   sol.index.assign(a.blockCount(), -1);
   for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
@@ -608,10 +588,6 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
     float* v = values[size_t(s)].v;
     if (n < 0) {  // A's leaf outside the changing region
       std::copy(a.leaf(a.slotLinear(l)).v, a.leaf(a.slotLinear(l)).v + kBlockVoxels, v);
-    } else if (const int32_t cs = sol.constSlot[size_t(n)]; cs >= 0) {
-      std::copy(sol.constValues[size_t(cs)].v, sol.constValues[size_t(cs)].v + kBlockVoxels, v);
-      differ[size_t(n)] = sol.constDiffer[size_t(cs)];
-      weighted[size_t(n)] = sol.constWeighted[size_t(cs)];
     } else {
       blockValues(a, target, sol, size_t(n), ft, v, differ[size_t(n)], weighted[size_t(n)]);
     }
@@ -647,6 +623,7 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   }
   leaves.resize(kept);
   values.resize(kept);
+  releaseUnusedCapacity(values);  // the candidates that came out as tiles
   f.adoptLeaves(std::move(leaves), std::move(values));
   return f;
 }

@@ -63,13 +63,8 @@ struct ArrivalSolution {
   std::vector<int32_t> index;                                      // [grid blockCount] position in `blocks`, or -1
   std::vector<CodeBlock, UninitialisedAllocator<CodeBlock>> code;  // per block: the samples' codes
   std::vector<BlockScale> scale;                                   // per block
-  const SdfGrid* region = nullptr;  // the morph region: samples outside it are not measured
-  std::vector<BlockCut> cut;        // per block
-  // Blocks whose samples never change side and that are not whole tiles: their values, computed once.
-  std::vector<int32_t> constSlot;  // per block: index below, or -1
-  std::vector<Block> constValues;
-  std::vector<int64_t> constDiffer;
-  std::vector<double> constWeighted;
+  const SdfGrid* region = nullptr;       // the morph region: samples outside it are not measured
+  std::vector<BlockCut> cut;             // per block
   size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
   // The time by which the front is within `tolerance` of S_B at every reached sample (by the exponential
   // law beyond the sample), and the samples farther than that from S_B that it never reaches.
@@ -85,7 +80,7 @@ struct FrameCounts {
 
 // Solves |grad T| |f_B| = 1 from S_A by fast marching (first-order upwind), through the samples where
 // A and B disagree. `region` (optional, same lattice): only samples with region < 0 may change.
-// `tolerance` (world units) sets endTime.
+// `tolerance` (world units) sets endTime. Releases the target's band (see TargetField::releaseBand).
 ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance);
 
 // The frame at pseudo-time t as a (not yet re-initialised) field on A's lattice; `counts` (optional)

@@ -253,8 +253,9 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
   return far;
 }
 
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region) {
-  const std::vector<int64_t> blocks = differingBlocks(frame, target.grid());
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region,
+                  const std::vector<int64_t>* known) {
+  const std::vector<int64_t> blocks = known ? *known : differingBlocks(frame, target.grid());
   target.prepare(blocks);
   // Per-block partial results, summed in block order afterwards: the report is then identical for any
   // thread count.

@@ -9,7 +9,10 @@ namespace lm::detail {
 // (M = integral over T xor B of |f_B|, see docs/ALGORITHMS.md) and record.maxDistanceVoxels (max |f_B|
 // over the zero crossings of the frame on lattice edges, which are the marching-cubes vertices).
 // With a region (same lattice), only samples inside it count: the rest of A is kept by design.
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record, const SdfGrid* region = nullptr);
+// `blocks` (optional): the blocks where frame and target may differ, when already known (and the
+// target's band has been released).
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record, const SdfGrid* region = nullptr,
+                  const std::vector<int64_t>* blocks = nullptr);
 
 // Max |f_B| over the zero crossings of `frame` on lattice edges that start in `blocks`, in voxels.
 double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks,

@@ -190,7 +190,7 @@ template <bool Weno>
 // is read before it is written). Returns max |F| over the samples that are on.
 template <bool Weno, bool Raw>
 [[gnu::always_inline]] inline float stageBlockBody(const float* p, const float* fb, float bg, float invh,
-                                                  const float* u, float alpha, float beta, float dt, float* out) {
+                                                   const float* u, float alpha, float beta, float dt, float* out) {
   constexpr int sy = kP, sz = kP * kP;
   Row speed{};
   for (int z = 0; z < kBlockDim; ++z)
@@ -211,7 +211,8 @@ template <bool Weno, bool Raw>
       }
       const Row f = load(fb + l);
       const Row sg = f < 0.0f ? Row{} + 1.0f : Row{} - 1.0f;  // +1 where F = -f_B > 0 (the front expands)
-      const Row gx = upwind<Weno>(r, 1, invh, sg), gy = upwind<Weno>(r, sy, invh, sg), gz = upwind<Weno>(r, sz, invh, sg);
+      const Row gx = upwind<Weno>(r, 1, invh, sg), gy = upwind<Weno>(r, sy, invh, sg),
+                gz = upwind<Weno>(r, sz, invh, sg);
       const Row g2 = on ? gx * gx + gy * gy + gz * gz : Row{};
       Row L;
       for (int x = 0; x < kBlockDim; ++x) L[x] = f[x] * std::sqrt(g2[x]);  // scalar: sqrt sets errno
@@ -242,7 +243,9 @@ float stageBlockBase(const float* p, const float* fb, float bg, float invh, cons
                      float dt, float* out) {
   return stageBlockBody<Weno, Raw>(p, fb, bg, invh, u, alpha, beta, dt, out);
 }
-void eulerBlockBase(const float* u, const float* k, float dt, float bg, float* out) { eulerBlockBody(u, k, dt, bg, out); }
+void eulerBlockBase(const float* u, const float* k, float dt, float bg, float* out) {
+  eulerBlockBody(u, k, dt, bg, out);
+}
 #if defined(__x86_64__) || defined(__i386__)
 #define LM_PDE_AVX2 1
 template <bool Weno, bool Raw>
@@ -308,7 +311,8 @@ float frontBlock(const float* p, const float* q) {
 }
 
 void gatherSpeed(const SdfGrid& g, int32_t s, const SpeedField& sp, float* q) {
-  gatherHalo<1>(g, g.leafBlock(s), [&](int32_t t) { return sp.fb[size_t(t)]; }, 0.0f, 0.0f, q, Edge::Fill);
+  gatherHalo<1>(
+      g, g.leafBlock(s), [&](int32_t t) { return sp.fb[size_t(t)]; }, 0.0f, 0.0f, q, Edge::Fill);
 }
 
 // Per-leaf stage buffers, left uninitialised (every stage writes a whole block before it is read).
@@ -365,7 +369,8 @@ double advanceImpl(SdfGrid& phi, TargetField& target, const SdfGrid* region, con
       float p[kP3], q[kP13];
       gatherHalo<kH>(phi, phi.leafBlock(int32_t(s)), fromGrid, bg, -bg, p, Edge::Clamp);
       gatherSpeed(phi, int32_t(s), sp, q);
-      maxF = std::max(maxF, stageBlock<Weno, true>(p, sp.fb[size_t(s)], bg, invh, nullptr, 0, 0, 0, buf.k[size_t(s)].v));
+      maxF =
+          std::max(maxF, stageBlock<Weno, true>(p, sp.fb[size_t(s)], bg, invh, nullptr, 0, 0, 0, buf.k[size_t(s)].v));
       front = std::max(front, frontBlock<kH>(p, q));
     }
     if (double(front) / h <= tolerance) break;
@@ -381,7 +386,8 @@ double advanceImpl(SdfGrid& phi, TargetField& target, const SdfGrid* region, con
     const bool euler = opt.time == TimeScheme::Euler;
 #pragma omp parallel for schedule(static)
     for (int64_t s = 0; s < nl; ++s)
-      eulerBlock(phi.leaf(int32_t(s)).v, buf.k[size_t(s)].v, dtf, bg, euler ? phi.leaf(int32_t(s)).v : buf.phi1[size_t(s)].v);
+      eulerBlock(phi.leaf(int32_t(s)).v, buf.k[size_t(s)].v, dtf, bg,
+                 euler ? phi.leaf(int32_t(s)).v : buf.phi1[size_t(s)].v);
     if (opt.time == TimeScheme::Rk2) {
       // phi = 1/2 phi0 + 1/2 (phi1 + dt L(phi1))
       stage(fromPhi1, 0.5f, 0.5f, dtf, [&](int64_t s) { return phi.leaf(int32_t(s)).v; });

@@ -34,8 +34,8 @@ struct TriData {
   bool prism = false;
   Vec3 m[3], edge[3];
   double planeOff = 0, sideOff[3] = {}, invLen2[3] = {};
-  Vec3 inv[5];        // componentwise reciprocals of n, -n, m[0], m[1], m[2] (used where nonzero)
-  Vec3 centre;        // bounding ball (centroid, radius to the farthest corner): dist >= |p - centre| - radius
+  Vec3 inv[5];  // componentwise reciprocals of n, -n, m[0], m[1], m[2] (used where nonzero)
+  Vec3 centre;  // bounding ball (centroid, radius to the farthest corner): dist >= |p - centre| - radius
   double radius = 0;
 };
 
@@ -75,7 +75,8 @@ std::vector<TriData> triangleData(const TriMesh& m, const SdfGrid& g, double ban
       for (int k = 0; k < 5; ++k)
         for (int ax = 0; ax < 3; ++ax) td.inv[k][ax] = A[k][ax] != 0 ? 1.0 / A[k][ax] : 0.0;
       td.centre = (td.a + td.b + td.c) / 3.0;
-      td.radius = std::sqrt(std::max({length2(td.a - td.centre), length2(td.b - td.centre), length2(td.c - td.centre)}));
+      td.radius =
+          std::sqrt(std::max({length2(td.a - td.centre), length2(td.b - td.centre), length2(td.c - td.centre)}));
     }
   }
   return out;
@@ -200,7 +201,8 @@ void leafDistances(const Coord& block, const std::vector<TriData>& tris, const B
     const Vec3 ctr = td.centre;
     double zl = std::max(double(base.k + lo.k), ctr.z - reach), zh = std::min(double(base.k + hi.k), ctr.z + reach);
     for (int k = 0; k < 5; ++k)
-      clip(std::min(A[k].x * gx0, A[k].x * gx1) + std::min(A[k].y * gy0, A[k].y * gy1) - off[k], A[k].z, td.inv[k].z, zl, zh);
+      clip(std::min(A[k].x * gx0, A[k].x * gx1) + std::min(A[k].y * gy0, A[k].y * gy1) - off[k], A[k].z, td.inv[k].z,
+           zl, zh);
     if (!(zl <= zh)) continue;
     const Vec3 n = td.n, m0 = td.m[0], m1 = td.m[1], m2 = td.m[2];
     for (int gzi = ceilNonNegative(zl), gzEnd = int(zh); gzi <= gzEnd; ++gzi) {
@@ -210,7 +212,8 @@ void leafDistances(const Coord& block, const std::vector<TriData>& tris, const B
       if (!(rz2 >= 0)) continue;
       const double ry = std::sqrt(rz2);
       double yl = std::max(gy0, ctr.y - ry), yh = std::min(gy1, ctr.y + ry);
-      for (int k = 0; k < 5; ++k) clip(std::min(A[k].x * gx0, A[k].x * gx1) + A[k].z * gz - off[k], A[k].y, td.inv[k].y, yl, yh);
+      for (int k = 0; k < 5; ++k)
+        clip(std::min(A[k].x * gx0, A[k].x * gx1) + A[k].z * gz - off[k], A[k].y, td.inv[k].y, yl, yh);
       if (!(yl <= yh)) continue;
       for (int gyi = ceilNonNegative(yl), gyEnd = int(yh); gyi <= gyEnd; ++gyi) {
         const double gy = double(gyi);
@@ -282,8 +285,10 @@ class SignOracle {
         bool valid;
         axes_[0]->windingAlong(Coord{0, y, z}, xs + c0, nc, w, &valid);
         for (int k = 0; k < nc; ++k)
-          out[c0 + k] = valid ? w[k] != 0
-                              : std::fabs(detail::generalisedWinding(mesh_, Vec3{double(xs[c0 + k]), double(y), double(z)})) >= 0.5;
+          out[c0 + k] =
+              valid
+                  ? w[k] != 0
+                  : std::fabs(detail::generalisedWinding(mesh_, Vec3{double(xs[c0 + k]), double(y), double(z)})) >= 0.5;
       }
       return;
     }

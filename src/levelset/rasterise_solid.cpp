@@ -151,9 +151,12 @@ void combine(SdfGrid& a, const SdfGrid& b, GridCsg op) {
   auto tileValue = [bg](int32_t slot) { return slot == SdfGrid::kInsideTile ? -bg : bg; };
   auto f = [op](float x, float y) {
     switch (op) {
-      case GridCsg::Union: return std::min(x, y);
-      case GridCsg::Intersect: return std::max(x, y);
-      default: return std::max(x, -y);
+      case GridCsg::Union:
+        return std::min(x, y);
+      case GridCsg::Intersect:
+        return std::max(x, y);
+      default:
+        return std::max(x, -y);
     }
   };
 

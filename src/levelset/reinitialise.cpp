@@ -10,8 +10,8 @@
 #include "levelmorph/reinitialise.h"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <limits>
 
 #include "levelmorph/block_halo.h"
@@ -122,7 +122,8 @@ std::vector<int64_t> bandBlocks(const SdfGrid& g) {
     for (int bit = 0; bit < 27; ++bit) {
       if (!(need[s] >> bit & 1)) continue;
       const Coord n{b.i + bit % 3 - 1, b.j + (bit / 3) % 3 - 1, b.k + bit / 9 - 1};
-      if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k) keep[size_t(g.blockLinear(n))] = 1;
+      if (n.i >= 0 && n.j >= 0 && n.k >= 0 && n.i < nb.i && n.j < nb.j && n.k < nb.k)
+        keep[size_t(g.blockLinear(n))] = 1;
     }
   }
   std::vector<int64_t> out;
@@ -174,7 +175,8 @@ void reinitialise(SdfGrid& g) {
       changed[size_t(s)] = 0;
       if (!active[size_t(s)]) continue;
       float p[kPadded<1> * kPadded<1> * kPadded<1>];
-      gatherHalo<1>(g, g.leafBlock(int32_t(s)), [&](int32_t t) { return dist[size_t(t)].v; }, kInf, kInf, p);
+      gatherHalo<1>(
+          g, g.leafBlock(int32_t(s)), [&](int32_t t) { return dist[size_t(t)].v; }, kInf, kInf, p);
       bool any = false;
       for (int z = 0; z < kBlockDim; ++z)
         for (int y = 0; y < kBlockDim; ++y)

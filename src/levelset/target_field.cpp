@@ -55,6 +55,17 @@ TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
   }
 }
 
+const SdfGrid& TargetField::grid() const {
+  if (released_) throw Error("morph", "internal: the target's band was released");
+  return grid_;
+}
+
+void TargetField::releaseBand() {
+  if (!analytic_) return;
+  grid_ = SdfGrid(grid_.origin(), grid_.voxelSize(), grid_.blockDims(), grid_.bandwidth());  // the lattice only
+  released_ = true;
+}
+
 void TargetField::computeBlock(int64_t linear, float* out) const {
   const Coord b = grid_.blockCoord(linear);
   if (analytic_) {  // one batch: the solid's tree is walked once per block

@@ -140,7 +140,8 @@ int ScanlineWinding::windingAt(const Coord& ijk, bool* valid) const {
   *valid = valid_[size_t(line)] != 0;
   const float x = float(ijk[axis_]);
   int w = 0;
-  for (int64_t n = offset_[size_t(line)]; n < offset_[size_t(line + 1)] && pos_[size_t(n)] < x; ++n) w += delta_[size_t(n)];
+  for (int64_t n = offset_[size_t(line)]; n < offset_[size_t(line + 1)] && pos_[size_t(n)] < x; ++n)
+    w += delta_[size_t(n)];
   return w;
 }
 

@@ -114,7 +114,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
   const int threads = omp_get_max_threads();
   try {
     // Each frame's surface is analysed and written by a worker while the next frame is cut (one frame
-    // in flight, so at most two meshes are held); its statistics join the record once it is done. The
+    // in flight, and one mesh); its statistics join the record once it is done. The
     // worker hands its mesh back, and the next extraction and analysis reuse that storage and the
     // analysis buffers: fresh arrays for every frame cost more in page faults than the work in them.
     struct Done {
@@ -138,8 +138,9 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
     MorphResult res = morph(
         a, b, opt,
         [&](const SdfGrid& frame, FrameRecord& rec) {
-          // The previous frame's worker is usually done by now: then the extraction gets every thread.
-          if (pending.valid() && pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready) collect();
+          // The previous frame's worker overlaps the cut of this frame, not its extraction: so one mesh
+          // is held at a time (at N = 2000 a frame's mesh and its analysis take about 2 GB).
+          collect();
           TriMesh m = std::move(spare);
           extractSurface(frame, m);
           const fs::path f = partial / "frames";
@@ -148,7 +149,6 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
             reinitialise(g);
             writeVdb((f / frameName(rec.index, "vdb")).string(), g);
           }
-          collect();
           pending = std::async(std::launch::async, [&out, &buffers, f, index = rec.index, m = std::move(m)]() mutable {
             const MeshStats s = analyse(m, buffers);
             if (out.stl) writeStl((f / frameName(index, "stl")).string(), m);

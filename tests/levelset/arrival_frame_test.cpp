@@ -40,6 +40,7 @@ void checkFrames(const Solid& a, const Solid& b) {
   SdfGrid ga = lattice;
   rasteriseSolid(a, ga);
   TargetField target(b, lattice);
+  const SdfGrid gb = target.grid();  // the solve releases the target's band
   const ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
   const float bg = ga.background();
   int tiled = 0;
@@ -52,7 +53,7 @@ void checkFrames(const Solid& a, const Solid& b) {
       const Coord bc = ga.blockCoord(sol.blocks[n]);
       float scratch[kBlockVoxels];
       const float* fb = target.block(sol.blocks[n], scratch);
-      tiled += f.slot(bc) < 0 && target.grid().slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
+      tiled += f.slot(bc) < 0 && gb.slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
       for (int s = 0; s < kBlockVoxels; ++s) {
         const Coord g{bc.i * kBlockDim + (s & 7), bc.j * kBlockDim + ((s >> 3) & 7), bc.k * kBlockDim + (s >> 6)};
         const float want = expected(sol.code[n][size_t(s)], sol.scale[n], ga.value(g), fb[s], t, bg);
