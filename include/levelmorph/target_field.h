@@ -39,12 +39,15 @@ class TargetField {
   }
   // The 512 values of a block: the cached ones, or computed into `scratch` (512 floats).
   const float* block(int64_t linear, float* scratch) const {
-    if (cache_[size_t(linear)]) return cache_[size_t(linear)]->v;
+    if (const Block* c = cached(linear)) return c->v;
     computeBlock(linear, scratch);
     return scratch;
   }
   // The values of a cached block, or nullptr.
-  const float* block(int64_t linear) const { return cache_[size_t(linear)] ? cache_[size_t(linear)]->v : nullptr; }
+  const float* block(int64_t linear) const {
+    const Block* c = cached(linear);
+    return c ? c->v : nullptr;
+  }
   // Full signed distance at one sample (world units): cached, or computed (the same float as block()).
   float sample(const Coord& ijk) const;
   // sample() at `count` samples at once (analytic targets evaluate them as one batch).
@@ -57,13 +60,14 @@ class TargetField {
 
  private:
   void computeBlock(int64_t linear, float* out) const;
+  const Block* cached(int64_t linear) const { return cache_.empty() ? nullptr : cache_[size_t(linear)].get(); }
   Solid solid_;
   bool analytic_;
   bool released_ = false;
   SdfGrid grid_;
-  TriangleBvh bvh_;  // meshes only
-  std::vector<std::unique_ptr<Block>> cache_;
-  std::vector<float> maxAbs_;  // per block, once cached
+  TriangleBvh bvh_;                            // meshes only
+  std::vector<std::unique_ptr<Block>> cache_;  // per block once anything is cached (12 B a block: 190 MB at N = 2000)
+  std::vector<float> maxAbs_;                  // per block, once cached
 };
 
 }  // namespace lm

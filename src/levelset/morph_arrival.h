@@ -22,9 +22,11 @@ enum SampleClass : uint8_t { kFixed = 0, kGrows = 1, kShrinks = 2, kFrozen = 3, 
 // the target for meshes). Per block and per changing class (0 grows, 1 shrinks), U = e^{-T} is coded
 // against the block's base u = e^{-b}, b a lower bound of the class's times in the block:
 //   U = u (1 - c delta),  c = 0 .. kMaxCode,  delta = kCodeStep / max(1, max |f_B| in voxels over the block).
-// Along the front's path |f_B| shrinks as e^{-(T - b)} from at most (max |f_B| + 1) voxels, so one step of c
-// moves the front's distance by at most about kCodeStep voxels, near S_B (where T grows without bound,
-// and the code saturates only within about 1e-3 voxel of it) as far from it.
+// One step of c moves the front's distance at the sample by kCodeStep e^{T - b} |f_B| / max(1, max |f_B|)
+// voxels. Where the front approaches S_B along its normal, |f_B| shrinks as e^{-(T - b)} from at most
+// max |f_B| + 1 and that is about kCodeStep, near S_B (where T grows without bound, and the code saturates
+// only within about 1e-3 voxel of it) as far from it. Where the front runs along S_B inside one block it
+// is more: at most 0.04 voxel in the tests (arrival_frame_test), against a convergence tolerance of 0.5.
 inline constexpr double kCodeStep = 1e-3;   // voxels of front distance per code step
 inline constexpr uint16_t kNever = 0xFFFF;  // fixed samples, and changing ones never reached
 inline constexpr uint16_t kPinnedCode = 0xFFFE, kFrozenCode = 0xFFFD, kMaxCode = 0xFFFC;

@@ -38,11 +38,7 @@ bool meshOnly(const Solid& s) {
 }  // namespace
 
 TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
-    : solid_(target),
-      analytic_(target.analytic()),
-      grid_(lattice),
-      cache_(lattice.blockCount()),
-      maxAbs_(lattice.blockCount(), 0.0f) {
+    : solid_(target), analytic_(target.analytic()), grid_(lattice) {
   rasteriseSolid(target, grid_);
   if (!analytic_) {
     if (!meshOnly(target))
@@ -105,6 +101,11 @@ void TargetField::computeBlock(int64_t linear, float* out) const {
 }
 
 void TargetField::ensure(const std::vector<int64_t>& blocks) {
+  if (blocks.empty()) return;
+  if (cache_.empty()) {
+    cache_.resize(grid_.blockCount());
+    maxAbs_.assign(grid_.blockCount(), 0.0f);
+  }
   std::vector<int64_t> todo;
   for (int64_t l : blocks)
     if (!cache_[size_t(l)]) todo.push_back(l);
@@ -149,7 +150,7 @@ void TargetField::samples(const Coord* ijk, size_t count, float* out) const {
 }
 
 float TargetField::blockBound(int64_t linear) const {
-  if (cache_[size_t(linear)]) return maxAbs_[size_t(linear)];
+  if (cached(linear)) return maxAbs_[size_t(linear)];
   if (!analytic_) {
     float v[kBlockVoxels], m = 0;
     computeBlock(linear, v);

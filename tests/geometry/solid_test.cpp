@@ -1,5 +1,7 @@
 // Analytic solids: exact primitive distances against independent references, transforms, CSG,
 // bounds, descriptions, parameter validation and mesh leaves.
+#include "levelmorph/solid.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,7 +12,6 @@
 #include <vector>
 
 #include "levelmorph/error.h"
-#include "levelmorph/solid.h"
 #include "test_support.h"
 
 namespace lm {
@@ -222,11 +223,11 @@ TEST(SolidPrimitives, ExactSpotValues) {
 
   const Solid box = Solid::box({0.8, 0.4, 0.2});
   EXPECT_NEAR(box.distance({0, 0, 0}), -0.1, e);
-  EXPECT_NEAR(box.distance({0.5, 0, 0}), 0.1, e);                      // off the +x face
-  EXPECT_NEAR(box.distance({0.35, 0, 0}), -0.05, e);                   // inside, nearest the +x face
-  EXPECT_NEAR(box.distance({0.5, 0.3, 0.2}), std::sqrt(0.03), e);      // off the corner
-  EXPECT_NEAR(box.distance({0.4, 0.2, 0.1}), 0.0, e);                  // the corner
-  EXPECT_NEAR(box.distance({0.5, 0.3, 0}), std::sqrt(0.02), e);        // off an edge
+  EXPECT_NEAR(box.distance({0.5, 0, 0}), 0.1, e);                  // off the +x face
+  EXPECT_NEAR(box.distance({0.35, 0, 0}), -0.05, e);               // inside, nearest the +x face
+  EXPECT_NEAR(box.distance({0.5, 0.3, 0.2}), std::sqrt(0.03), e);  // off the corner
+  EXPECT_NEAR(box.distance({0.4, 0.2, 0.1}), 0.0, e);              // the corner
+  EXPECT_NEAR(box.distance({0.5, 0.3, 0}), std::sqrt(0.02), e);    // off an edge
 
   const Solid tor = Solid::torus(0.4, 0.1);
   EXPECT_NEAR(tor.distance({0.4, 0, 0}), -0.1, e);  // tube centre
@@ -237,9 +238,9 @@ TEST(SolidPrimitives, ExactSpotValues) {
   EXPECT_NEAR(tor.distance({0.5, 0, 0}), 0.0, e);
 
   const Solid cone = Solid::cone(0.5, 1.0);
-  EXPECT_NEAR(cone.distance({0, 0, 0.5}), 0.0, e);    // apex
-  EXPECT_NEAR(cone.distance({0, 0, 1.0}), 0.5, e);    // above the apex: the apex is nearest
-  EXPECT_NEAR(cone.distance({0.5, 0, -0.5}), 0.0, e); // base rim
+  EXPECT_NEAR(cone.distance({0, 0, 0.5}), 0.0, e);     // apex
+  EXPECT_NEAR(cone.distance({0, 0, 1.0}), 0.5, e);     // above the apex: the apex is nearest
+  EXPECT_NEAR(cone.distance({0.5, 0, -0.5}), 0.0, e);  // base rim
   EXPECT_NEAR(cone.distance({0, 0.5, -0.5}), 0.0, e);
   EXPECT_NEAR(cone.distance({0, 0, -0.7}), 0.2, e);   // below the base centre
   EXPECT_NEAR(cone.distance({0, 0, -0.4}), -0.1, e);  // just inside the base
@@ -256,11 +257,11 @@ TEST(SolidPrimitives, ExactSpotValues) {
   const double side = 0.5, rc = side / std::sqrt(3.0), ri = rc / 2;
   const Solid pr = Solid::prism(side, 2.0);
   EXPECT_NEAR(pr.distance({0, 0, 0}), -ri, e);
-  EXPECT_NEAR(pr.distance({rc, 0, 0}), 0.0, e);          // the +x vertex
-  EXPECT_NEAR(pr.distance({rc + 0.1, 0, 0}), 0.1, e);    // beyond the vertex
-  EXPECT_NEAR(pr.distance({-ri - 0.05, 0, 0}), 0.05, e); // beyond the opposite edge
+  EXPECT_NEAR(pr.distance({rc, 0, 0}), 0.0, e);                              // the +x vertex
+  EXPECT_NEAR(pr.distance({rc + 0.1, 0, 0}), 0.1, e);                        // beyond the vertex
+  EXPECT_NEAR(pr.distance({-ri - 0.05, 0, 0}), 0.05, e);                     // beyond the opposite edge
   EXPECT_NEAR(pr.distance({-ri - 0.05, 0, 1.1}), std::hypot(0.05, 0.1), e);  // beyond the edge and the cap
-  EXPECT_NEAR(pr.distance({0, 0, 0.95}), -0.05, e);      // inside near a cap
+  EXPECT_NEAR(pr.distance({0, 0, 0.95}), -0.05, e);                          // inside near a cap
 
   const Solid cap = Solid::capsule(0.2, 0.6);
   EXPECT_NEAR(cap.distance({0, 0, 0.5}), 0.0, e);
@@ -518,6 +519,34 @@ TEST(SolidMesh, LeafHasNoClosedFormDistance) {
   // Copies share the mesh.
   const Solid copy = s;
   EXPECT_EQ(copy.node().mesh.get(), s.node().mesh.get());
+}
+
+// The batch evaluation is the same function as the point-wise one: exactly equal values, for every
+// primitive, under transforms and through each CSG operator (the morph reads f_B through both).
+TEST(SolidBatch, DistancesEqualDistanceExactly) {
+  const std::vector<Solid> solids = {
+      Solid::sphere(0.4),
+      Solid::box({0.8, 0.5, 0.3}),
+      Solid::cylinder(0.3, 0.7),
+      Solid::cone(0.35, 0.6),
+      Solid::torus(0.3, 0.1),
+      Solid::prism(0.6, 0.4),
+      Solid::capsule(0.2, 0.5),
+      Solid::cube(0.5).rotatedDeg({10, 20, 30}).translated({0.1, -0.05, 0.02}).scaled(1.3),
+      (Solid::sphere(0.4) | Solid::cube(0.5).translated({0.3, 0, 0})) & Solid::cylinder(0.45, 0.9),
+      Solid::cube(0.7) - Solid::sphere(0.4) - Solid::cylinder(0.1, 2.0),
+  };
+  std::vector<Vec3> p;
+  for (int i = 0; i < 3000; ++i)  // a deterministic cloud around the solids, through their surfaces
+    p.push_back(Vec3{0.8 * std::sin(1.7 * i), 0.8 * std::cos(0.9 * i + 0.3), 0.8 * std::sin(0.41 * i + 1.1)});
+  for (const Solid& s : solids) {
+    std::vector<double> batch(p.size());
+    s.distances(p.data(), p.size(), batch.data());
+    for (size_t i = 0; i < p.size(); ++i) ASSERT_EQ(batch[i], s.distance(p[i])) << s.describe() << " at " << i;
+  }
+  const Solid withMesh = Solid::sphere(0.5) | Solid::mesh(test::boxMesh({0, 0, 0}, {1, 1, 1}), "part.stl");
+  double out[1];
+  EXPECT_THROW(withMesh.distances(p.data(), 1, out), Error);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 
 #include "levelmorph/rasterise.h"
 #include "morph_arrival.h"
@@ -76,6 +77,56 @@ TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaGrowing) {
 
 TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) {
   checkFrames(Solid::sphere(0.5), Solid::cube(0.25));
+}
+
+// The 16-bit codes resolve the front's position finely (morph_arrival.h): one code step at a reached
+// sample moves its arrival time by dT, and the front's distance there by dT |f_B|. That is
+// kCodeStep e^{T - b} |f_B| / max(1, max |f_B|) voxels: about kCodeStep where the front approaches S_B along
+// its normal (|f_B| shrinks as e^{-(T - b)}), more where it runs along S_B inside one block (T - b grows
+// while |f_B| does not shrink): a few hundredths of a voxel at the cube's edges here. Bound: 0.05 voxel, a
+// tenth of the default convergence tolerance. And no reached sample sits at the top code (saturated)
+// except within 0.01 voxel of S_B.
+void checkCodes(const Solid& a, const Solid& b, int n) {
+  BBox box = a.bounds();
+  box.add(b.bounds());
+  LatticeOptions lo;
+  lo.resolution = n;
+  const SdfGrid lattice = makeLattice(box, lo);
+  SdfGrid ga = lattice;
+  rasteriseSolid(a, ga);
+  TargetField target(b, lattice);
+  const double h = ga.voxelSize();
+  const ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * h);
+  double worst = 0;
+  int64_t reached = 0;
+  for (size_t m = 0; m < sol.blocks.size(); ++m) {
+    float scratch[kBlockVoxels];
+    const float* fb = target.block(sol.blocks[m], scratch);
+    const Coord bc = ga.blockCoord(sol.blocks[m]);
+    for (int s = 0; s < kBlockVoxels; ++s) {
+      const uint16_t c = sol.code[m][size_t(s)];
+      if (c > kMaxCode) continue;
+      const Coord g{bc.i * kBlockDim + (s & 7), bc.j * kBlockDim + ((s >> 3) & 7), bc.k * kBlockDim + (s >> 6)};
+      const bool inA = ga.value(g) < 0;
+      const double f = std::fabs(double(fb[s])) / h;
+      ++reached;
+      if (c == kMaxCode || double(c + 1) * sol.scale[m].delta >= 1) {
+        EXPECT_LT(f, 0.01) << "saturated code " << c << " at " << f << " voxels from S_B";
+        continue;
+      }
+      const double step = arrivalTime(uint16_t(c + 1), inA, sol.scale[m]) - arrivalTime(c, inA, sol.scale[m]);
+      worst = std::max(worst, step * f);
+    }
+  }
+  EXPECT_GT(reached, 10000);
+  EXPECT_LE(worst, 0.05) << "front resolution of one code step, voxels";
+  std::printf("front resolution of one code step: %.3g voxels (over %lld samples)\n", worst, (long long)reached);
+}
+
+TEST(ArrivalFrame, CodesResolveTheFrontToAFewHundredthsOfAVoxel) {
+  checkCodes(Solid::sphere(0.5), Solid::cube(0.8), 64);
+  checkCodes(Solid::sphere(0.15), Solid::cube(0.8), 64);
+  checkCodes(Solid::cube(0.8), Solid::sphere(0.1), 64);
 }
 
 }  // namespace
