@@ -101,7 +101,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
   MorphResult res;
   auto clock = std::chrono::steady_clock::now();
   const double h = ga.voxelSize(), tol = opt.tolerance * h;
-  const detail::ArrivalSolution sol = detail::solveArrival(ga, target, region, tol);
+  detail::ArrivalSolution sol = detail::solveArrival(ga, target, region, tol);
   res.seconds.push_back({"solve", secondsSince(clock)});
   if (report) report("morph", 0.3);
   // Converged once the front is within the tolerance of S_B everywhere: by the end time of the solve
@@ -163,9 +163,10 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     // sinks that need a distance field away from it (OpenVDB output, new parents) re-initialise.
     SdfGrid frame;
     FrameRecord rec;
+    // Frames come in order of time: the codes no later frame reads go back to the system first.
+    if (n > 0) detail::releaseSettledCodes(sol, ts[n], ts.back());
     if (n == 0) {
-      frame = ga;
-      detail::measureFrame(frame, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
+      detail::measureFrame(ga, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
     } else if (n + 1 == ts.size() && ts[n] == lastTime) {
       frame = detail::arrivalFrame(ga, target, sol, ts[n]);
       rec = lastRecord;
@@ -175,7 +176,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     rec.index = int(n);
     rec.time = ts[n];
     auto sinkStart = std::chrono::steady_clock::now();
-    if (sink) sink(frame, rec);
+    if (sink) sink(n == 0 ? ga : frame, rec);  // frame 0 is A itself
     sinkSeconds += secondsSince(sinkStart);
     res.frames.push_back(rec);
     if (report) report("morph", 0.3 + 0.7 * double(n + 1) / double(ts.size()));

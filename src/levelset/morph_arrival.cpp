@@ -12,8 +12,11 @@
 #include <limits>
 #include <mutex>
 
+#include <sys/mman.h>
+
 #include "bucket_queue.h"
 #include "levelmorph/block_halo.h"
+#include "levelmorph/error.h"
 
 namespace lm::detail {
 
@@ -556,6 +559,7 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
 
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
                      FrameCounts* counts) {
+  if (t < sol.releasedBefore) throw Error("morph", "internal: a frame before the released codes' time");
   // Per solved block: 1 outside tile, 2 inside tile, 0 computed.
   const size_t nb = sol.blocks.size();
   std::vector<uint8_t> tile(nb, 0);
@@ -626,6 +630,36 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   releaseUnusedCapacity(values);  // the candidates that came out as tiles
   f.adoptLeaves(std::move(leaves), std::move(values));
   return f;
+}
+
+void releaseSettledCodes(ArrivalSolution& sol, double t, double tEnd) {
+  const size_t nb = sol.blocks.size();
+  sol.settled.resize(nb, 0);
+  auto tileThrough = [&](const BlockCut& c) {
+    return (c.outLo <= t && tEnd <= c.outHi) || (c.inLo <= t && tEnd <= c.inHi);
+  };
+  for (size_t n = 0; n < nb; ++n) sol.settled[n] |= uint8_t(tileThrough(sol.cut[n]));
+#if defined(__linux__) && defined(MADV_DONTNEED)
+  // Pages wholly made of settled blocks (4 KiB holds 4 blocks' codes); given back again harmlessly.
+  constexpr size_t kPage = 4096;
+  const uintptr_t base = uintptr_t(sol.code.data()), end = base + nb * sizeof(CodeBlock);
+  for (uintptr_t page = (base + kPage - 1) & ~(kPage - 1); page + kPage <= end;) {
+    const size_t first = (page - base) / sizeof(CodeBlock), last = (page + kPage - 1 - base) / sizeof(CodeBlock);
+    bool all = true;
+    for (size_t n = first; n <= last && all; ++n) all = sol.settled[n];
+    uintptr_t to = page + kPage;  // extend the run of settled pages, one madvise per run
+    while (all && to + kPage <= end) {
+      const size_t f = (to - base) / sizeof(CodeBlock), l = (to + kPage - 1 - base) / sizeof(CodeBlock);
+      bool next = true;
+      for (size_t n = f; n <= l && next; ++n) next = sol.settled[n];
+      if (!next) break;
+      to += kPage;
+    }
+    if (all) (void)madvise(reinterpret_cast<void*>(page), to - page, MADV_DONTNEED);
+    page = to;
+  }
+#endif
+  sol.releasedBefore = t;
 }
 
 std::vector<double> arrivalTimesAtRanks(const SdfGrid& a, const ArrivalSolution& sol, double tEnd,

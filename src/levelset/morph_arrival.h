@@ -67,6 +67,8 @@ struct ArrivalSolution {
   std::vector<BlockScale> scale;                                   // per block
   const SdfGrid* region = nullptr;       // the morph region: samples outside it are not measured
   std::vector<BlockCut> cut;             // per block
+  std::vector<uint8_t> settled;  // per block: its codes were given back (releaseSettledCodes)
+  double releasedBefore = -std::numeric_limits<double>::infinity();
   size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
   // The time by which the front is within `tolerance` of S_B at every reached sample (by the exponential
   // law beyond the sample), and the samples farther than that from S_B that it never reaches.
@@ -89,6 +91,12 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
 // receives its difference to B. Only blocks where the frame is not a whole tile are computed.
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
                      FrameCounts* counts = nullptr);
+
+// Gives the memory of the codes of blocks that are one tile through [t, tEnd] back to the system (whole
+// pages of them): frames at times in [t, tEnd] do not read them (their tile windows are intervals). For
+// frames cut in order of time, from the first one after the probes; at fine lattices most of the changing
+// volume is behind the front after a few frames. arrivalFrame then refuses times before t.
+void releaseSettledCodes(ArrivalSolution& sol, double t, double tEnd);
 
 // The arrival times of the samples reached by tEnd, at the ranks (1-based, ascending order of T) that
 // ranksFor gives for their count. Exact order statistics, from a histogram and the values of the bins
