@@ -164,7 +164,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     SdfGrid frame;
     FrameRecord rec;
     // Frames come in order of time: the codes no later frame reads go back to the system first.
-    if (n > 0) detail::releaseSettledCodes(sol, ts[n], ts.back());
+    detail::releaseSettledCodes(sol, ts, n);
     if (n == 0) {
       detail::measureFrame(ga, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
     } else if (n + 1 == ts.size() && ts[n] == lastTime) {

@@ -6,13 +6,13 @@
 // exactly as the time-stepping front never reaches them.
 #include "morph_arrival.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <mutex>
-
-#include <sys/mman.h>
 
 #include "bucket_queue.h"
 #include "levelmorph/block_halo.h"
@@ -559,7 +559,9 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
 
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
                      FrameCounts* counts) {
-  if (t < sol.releasedBefore) throw Error("morph", "internal: a frame before the released codes' time");
+  if (!sol.frameTimes.empty() &&
+      std::find(sol.frameTimes.begin() + long(sol.firstFrame), sol.frameTimes.end(), t) == sol.frameTimes.end())
+    throw Error("morph", "internal: a frame at a time other than those its codes were kept for");
   // Per solved block: 1 outside tile, 2 inside tile, 0 computed.
   const size_t nb = sol.blocks.size();
   std::vector<uint8_t> tile(nb, 0);
@@ -632,34 +634,45 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   return f;
 }
 
-void releaseSettledCodes(ArrivalSolution& sol, double t, double tEnd) {
+void releaseSettledCodes(ArrivalSolution& sol, const std::vector<double>& times, size_t from) {
   const size_t nb = sol.blocks.size();
-  sol.settled.resize(nb, 0);
-  auto tileThrough = [&](const BlockCut& c) {
-    return (c.outLo <= t && tEnd <= c.outHi) || (c.inLo <= t && tEnd <= c.inHi);
-  };
-  for (size_t n = 0; n < nb; ++n) sol.settled[n] |= uint8_t(tileThrough(sol.cut[n]));
-#if defined(__linux__) && defined(MADV_DONTNEED)
-  // Pages wholly made of settled blocks (4 KiB holds 4 blocks' codes); given back again harmlessly.
-  constexpr size_t kPage = 4096;
-  const uintptr_t base = uintptr_t(sol.code.data()), end = base + nb * sizeof(CodeBlock);
-  for (uintptr_t page = (base + kPage - 1) & ~(kPage - 1); page + kPage <= end;) {
-    const size_t first = (page - base) / sizeof(CodeBlock), last = (page + kPage - 1 - base) / sizeof(CodeBlock);
-    bool all = true;
-    for (size_t n = first; n <= last && all; ++n) all = sol.settled[n];
-    uintptr_t to = page + kPage;  // extend the run of settled pages, one madvise per run
-    while (all && to + kPage <= end) {
-      const size_t f = (to - base) / sizeof(CodeBlock), l = (to + kPage - 1 - base) / sizeof(CodeBlock);
-      bool next = true;
-      for (size_t n = f; n <= l && next; ++n) next = sol.settled[n];
-      if (!next) break;
-      to += kPage;
+  if (sol.frameTimes != times) {  // the last of these times at which each block is not a whole tile
+    sol.frameTimes = times;
+    sol.lastLeaf.assign(nb, -1);
+#pragma omp parallel for schedule(static)
+    for (int64_t n = 0; n < int64_t(nb); ++n) {
+      const BlockCut& c = sol.cut[size_t(n)];
+      for (size_t k = times.size(); k-- > 0;) {
+        const double t = times[k];
+        if (!((c.outLo <= t && t <= c.outHi) || (c.inLo <= t && t <= c.inHi))) {
+          sol.lastLeaf[size_t(n)] = int32_t(k);
+          break;
+        }
+      }
     }
-    if (all) (void)madvise(reinterpret_cast<void*>(page), to - page, MADV_DONTNEED);
+  }
+  sol.firstFrame = from;
+#if defined(__linux__) && defined(MADV_DONTNEED)
+  // Pages wholly made of such blocks (4 KiB holds 4 blocks' codes), one madvise per run of them; a page
+  // given back again costs nothing.
+  auto settled = [&](uintptr_t page, uintptr_t base) {
+    const size_t first = (page - base) / sizeof(CodeBlock), last = (page + 4095 - base) / sizeof(CodeBlock);
+    for (size_t n = first; n <= last; ++n)
+      if (sol.lastLeaf[n] >= int32_t(from)) return false;
+    return true;
+  };
+  const uintptr_t base = uintptr_t(sol.code.data()), end = base + nb * sizeof(CodeBlock);
+  for (uintptr_t page = (base + 4095) & ~uintptr_t(4095); page + 4096 <= end;) {
+    if (!settled(page, base)) {
+      page += 4096;
+      continue;
+    }
+    uintptr_t to = page + 4096;
+    while (to + 4096 <= end && settled(to, base)) to += 4096;
+    (void)madvise(reinterpret_cast<void*>(page), to - page, MADV_DONTNEED);
     page = to;
   }
 #endif
-  sol.releasedBefore = t;
 }
 
 std::vector<double> arrivalTimesAtRanks(const SdfGrid& a, const ArrivalSolution& sol, double tEnd,

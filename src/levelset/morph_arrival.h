@@ -65,10 +65,13 @@ struct ArrivalSolution {
   std::vector<int32_t> index;                                      // [grid blockCount] position in `blocks`, or -1
   std::vector<CodeBlock, UninitialisedAllocator<CodeBlock>> code;  // per block: the samples' codes
   std::vector<BlockScale> scale;                                   // per block
-  const SdfGrid* region = nullptr;       // the morph region: samples outside it are not measured
-  std::vector<BlockCut> cut;             // per block
-  std::vector<uint8_t> settled;  // per block: its codes were given back (releaseSettledCodes)
-  double releasedBefore = -std::numeric_limits<double>::infinity();
+  const SdfGrid* region = nullptr;  // the morph region: samples outside it are not measured
+  std::vector<BlockCut> cut;        // per block
+  // Set by releaseSettledCodes: the frame times, per block the last of them at which it is not a whole
+  // tile (-1: none), and the first frame still to come.
+  std::vector<double> frameTimes;
+  std::vector<int32_t> lastLeaf;
+  size_t firstFrame = 0;
   size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
   // The time by which the front is within `tolerance` of S_B at every reached sample (by the exponential
   // law beyond the sample), and the samples farther than that from S_B that it never reaches.
@@ -92,11 +95,11 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
 SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalSolution& sol, double t,
                      FrameCounts* counts = nullptr);
 
-// Gives the memory of the codes of blocks that are one tile through [t, tEnd] back to the system (whole
-// pages of them): frames at times in [t, tEnd] do not read them (their tile windows are intervals). For
-// frames cut in order of time, from the first one after the probes; at fine lattices most of the changing
-// volume is behind the front after a few frames. arrivalFrame then refuses times before t.
-void releaseSettledCodes(ArrivalSolution& sol, double t, double tEnd);
+// Gives the memory of the codes of blocks that are a whole tile at every frame time from times[from] on
+// back to the system (whole pages of them): the front passes most blocks between two frames, and at fine
+// lattices most of the changing volume is behind it after a few frames. For frames cut in order of time;
+// arrivalFrame then refuses other times.
+void releaseSettledCodes(ArrivalSolution& sol, const std::vector<double>& times, size_t from);
 
 // The arrival times of the samples reached by tEnd, at the ranks (1-based, ascending order of T) that
 // ranksFor gives for their count. Exact order statistics, from a histogram and the values of the bins

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "levelmorph/error.h"
 #include "levelmorph/rasterise.h"
 #include "morph_arrival.h"
 
@@ -127,6 +128,47 @@ TEST(ArrivalFrame, CodesResolveTheFrontToAFewHundredthsOfAVoxel) {
   checkCodes(Solid::sphere(0.5), Solid::cube(0.8), 64);
   checkCodes(Solid::sphere(0.15), Solid::cube(0.8), 64);
   checkCodes(Solid::cube(0.8), Solid::sphere(0.1), 64);
+}
+
+// Frames cut in order of time after their settled codes are given back are the frames cut from the
+// whole solution, value for value (a settled block read by mistake would read zeros); a frame before
+// the released time is refused.
+TEST(ArrivalFrame, ReleasedCodesAreNeverRead) {
+  const Solid a = Solid::sphere(0.15), b = Solid::cube(0.8);  // a thick growing region
+  BBox box = a.bounds();
+  box.add(b.bounds());
+  LatticeOptions lo;
+  lo.resolution = 128;
+  const SdfGrid lattice = makeLattice(box, lo);
+  SdfGrid ga = lattice;
+  rasteriseSolid(a, ga);
+  TargetField target(b, lattice);
+  ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
+  const ArrivalSolution whole = sol;
+  const double tEnd = sol.endTime;
+  std::vector<double> times;
+  for (int n = 0; n <= 12; ++n) times.push_back(tEnd * n / 12);
+  for (size_t n = 0; n < times.size(); ++n) {
+    const double t = times[n];
+    releaseSettledCodes(sol, times, n);
+    const SdfGrid f = arrivalFrame(ga, target, sol, t), g = arrivalFrame(ga, target, whole, t);
+    ASSERT_EQ(f.leafCount(), g.leafCount()) << "t=" << t;
+    for (size_t l = 0; l < f.blockCount(); ++l) {
+      ASSERT_EQ(f.slotLinear(int64_t(l)) >= 0, g.slotLinear(int64_t(l)) >= 0);
+      if (f.slotLinear(int64_t(l)) < 0) {
+        ASSERT_EQ(f.slotLinear(int64_t(l)), g.slotLinear(int64_t(l)));
+        continue;
+      }
+      const Block &x = f.leaf(f.slotLinear(int64_t(l))), &y = g.leaf(g.slotLinear(int64_t(l)));
+      for (int s = 0; s < kBlockVoxels; ++s) ASSERT_EQ(x.v[s], y.v[s]) << "t=" << t << " block " << l;
+    }
+  }
+  // The growing region is several blocks thick: much of it is a leaf of no frame after the first half
+  // (44 % of the blocks here; the rest lie near S_B, a leaf of every late frame).
+  size_t settled = 0;
+  for (int32_t k : sol.lastLeaf) settled += k < 6;
+  EXPECT_GT(settled, sol.blocks.size() / 4);
+  EXPECT_THROW(arrivalFrame(ga, target, sol, tEnd / 2), Error);  // not one of the frame times kept
 }
 
 }  // namespace
