@@ -96,7 +96,8 @@ FrameRecord measureArrivalFrame(const SdfGrid& ga, TargetField& target, const de
   return rec;
 }
 
-MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
+// Gives A's leaves back as the frames pass (releaseSettledLeaves): `ga` is not used after it.
+MorphResult runArrival(SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
                        const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
   auto clock = std::chrono::steady_clock::now();
@@ -165,6 +166,7 @@ MorphResult runArrival(const SdfGrid& ga, TargetField& target, const SdfGrid* re
     FrameRecord rec;
     // Frames come in order of time: the codes no later frame reads go back to the system first.
     detail::releaseSettledCodes(sol, ts, n);
+    if (n > 0) detail::releaseSettledLeaves(sol, ga);  // after frame 0, which is A itself
     if (n == 0) {
       detail::measureFrame(ga, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
     } else if (n + 1 == ts.size() && ts[n] == lastTime) {

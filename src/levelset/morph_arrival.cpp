@@ -634,6 +634,33 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
   return f;
 }
 
+// Gives back the pages of an array of `count` items of `size` bytes that hold only items settled(i) says
+// no later frame reads, one madvise per run of such pages; a page given back again costs nothing.
+template <class Settled>
+void releasePages(const void* data, size_t count, size_t size, const Settled& settled) {
+#if defined(__linux__) && defined(MADV_DONTNEED)
+  constexpr uintptr_t kPage = 4096;
+  const uintptr_t base = uintptr_t(data), end = base + count * size;
+  auto free = [&](uintptr_t page) {
+    for (size_t i = (page - base) / size; i <= (page + kPage - 1 - base) / size; ++i)
+      if (!settled(i)) return false;
+    return true;
+  };
+  for (uintptr_t page = (base + kPage - 1) & ~(kPage - 1); page + kPage <= end;) {
+    if (!free(page)) {
+      page += kPage;
+      continue;
+    }
+    uintptr_t to = page + kPage;
+    while (to + kPage <= end && free(to)) to += kPage;
+    (void)madvise(reinterpret_cast<void*>(page), to - page, MADV_DONTNEED);
+    page = to;
+  }
+#else
+  (void)data, (void)count, (void)size, (void)settled;
+#endif
+}
+
 void releaseSettledCodes(ArrivalSolution& sol, const std::vector<double>& times, size_t from) {
   const size_t nb = sol.blocks.size();
   if (sol.frameTimes != times) {  // the last of these times at which each block is not a whole tile
@@ -652,27 +679,15 @@ void releaseSettledCodes(ArrivalSolution& sol, const std::vector<double>& times,
     }
   }
   sol.firstFrame = from;
-#if defined(__linux__) && defined(MADV_DONTNEED)
-  // Pages wholly made of such blocks (4 KiB holds 4 blocks' codes), one madvise per run of them; a page
-  // given back again costs nothing.
-  auto settled = [&](uintptr_t page, uintptr_t base) {
-    const size_t first = (page - base) / sizeof(CodeBlock), last = (page + 4095 - base) / sizeof(CodeBlock);
-    for (size_t n = first; n <= last; ++n)
-      if (sol.lastLeaf[n] >= int32_t(from)) return false;
-    return true;
-  };
-  const uintptr_t base = uintptr_t(sol.code.data()), end = base + nb * sizeof(CodeBlock);
-  for (uintptr_t page = (base + 4095) & ~uintptr_t(4095); page + 4096 <= end;) {
-    if (!settled(page, base)) {
-      page += 4096;
-      continue;
-    }
-    uintptr_t to = page + 4096;
-    while (to + 4096 <= end && settled(to, base)) to += 4096;
-    (void)madvise(reinterpret_cast<void*>(page), to - page, MADV_DONTNEED);
-    page = to;
-  }
-#endif
+  releasePages(sol.code.data(), nb, sizeof(CodeBlock), [&](size_t n) { return sol.lastLeaf[n] < int32_t(from); });
+}
+
+void releaseSettledLeaves(const ArrivalSolution& sol, SdfGrid& a) {
+  if (a.leafCount() == 0) return;
+  releasePages(&a.leaf(0), a.leafCount(), sizeof(Block), [&](size_t s) {
+    const int32_t n = sol.index[size_t(a.leafLinear(int32_t(s)))];
+    return n >= 0 && sol.lastLeaf[size_t(n)] < int32_t(sol.firstFrame);
+  });
 }
 
 std::vector<double> arrivalTimesAtRanks(const SdfGrid& a, const ArrivalSolution& sol, double tEnd,

@@ -100,6 +100,9 @@ SdfGrid arrivalFrame(const SdfGrid& a, const TargetField& target, const ArrivalS
 // lattices most of the changing volume is behind it after a few frames. For frames cut in order of time;
 // arrivalFrame then refuses other times.
 void releaseSettledCodes(ArrivalSolution& sol, const std::vector<double>& times, size_t from);
+// The same for A's leaves (read by frames through the same blocks), after releaseSettledCodes and once
+// A itself (frame 0) is done with: `a` is then only good for frames at the remaining times.
+void releaseSettledLeaves(const ArrivalSolution& sol, SdfGrid& a);
 
 // The arrival times of the samples reached by tEnd, at the ranks (1-based, ascending order of T) that
 // ranksFor gives for their count. Exact order statistics, from a histogram and the values of the bins

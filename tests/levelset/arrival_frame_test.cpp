@@ -32,18 +32,32 @@ float expected(uint16_t code, const BlockScale& scale, float vA, float fb, doubl
   return std::clamp(k == kGrows ? gap : -gap, -bg, bg);
 }
 
+// A's grid, the target and the arrival solution of a morph at n samples across, with B's band kept
+// apart (the solve releases the target's own).
+struct Solved {
+  SdfGrid ga, gb;
+  TargetField target;
+  ArrivalSolution sol;
+  Solved(const Solid& a, const Solid& b, int n) : ga(latticeOf(a, b, n)), target(b, ga) {
+    rasteriseSolid(a, ga);
+    gb = target.grid();
+    sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
+  }
+  static SdfGrid latticeOf(const Solid& a, const Solid& b, int n) {
+    BBox box = a.bounds();
+    box.add(b.bounds());
+    LatticeOptions lo;
+    lo.resolution = n;
+    return makeLattice(box, lo);
+  }
+};
+
 // Thick growing and shrinking regions, so that many blocks are whole tiles for some frames.
 void checkFrames(const Solid& a, const Solid& b) {
-  BBox box = a.bounds();
-  box.add(b.bounds());
-  LatticeOptions lo;
-  lo.resolution = 48;
-  const SdfGrid lattice = makeLattice(box, lo);
-  SdfGrid ga = lattice;
-  rasteriseSolid(a, ga);
-  TargetField target(b, lattice);
-  const SdfGrid gb = target.grid();  // the solve releases the target's band
-  const ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
+  Solved c(a, b, 48);
+  const SdfGrid& ga = c.ga;
+  const TargetField& target = c.target;
+  const ArrivalSolution& sol = c.sol;
   const float bg = ga.background();
   int tiled = 0;
   for (double t = 0; t < 8; t += 0.3) {  // dense, so that some block's tile window opens or closes near a frame
@@ -55,7 +69,7 @@ void checkFrames(const Solid& a, const Solid& b) {
       const Coord bc = ga.blockCoord(sol.blocks[n]);
       float scratch[kBlockVoxels];
       const float* fb = target.block(sol.blocks[n], scratch);
-      tiled += f.slot(bc) < 0 && gb.slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
+      tiled += f.slot(bc) < 0 && c.gb.slot(bc) >= 0 ? 0 : (f.slot(bc) < 0 && t > 0);
       for (int s = 0; s < kBlockVoxels; ++s) {
         const Coord g{bc.i * kBlockDim + (s & 7), bc.j * kBlockDim + ((s >> 3) & 7), bc.k * kBlockDim + (s >> 6)};
         const float want = expected(sol.code[n][size_t(s)], sol.scale[n], ga.value(g), fb[s], t, bg);
@@ -88,21 +102,15 @@ TEST(ArrivalFrame, TilesAndCountsMatchThePerSampleFormulaShrinking) {
 // tenth of the default convergence tolerance. And no reached sample sits at the top code (saturated)
 // except within 0.01 voxel of S_B.
 void checkCodes(const Solid& a, const Solid& b, int n) {
-  BBox box = a.bounds();
-  box.add(b.bounds());
-  LatticeOptions lo;
-  lo.resolution = n;
-  const SdfGrid lattice = makeLattice(box, lo);
-  SdfGrid ga = lattice;
-  rasteriseSolid(a, ga);
-  TargetField target(b, lattice);
+  Solved c(a, b, n);
+  const SdfGrid& ga = c.ga;
+  const ArrivalSolution& sol = c.sol;
   const double h = ga.voxelSize();
-  const ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * h);
   double worst = 0;
   int64_t reached = 0;
   for (size_t m = 0; m < sol.blocks.size(); ++m) {
     float scratch[kBlockVoxels];
-    const float* fb = target.block(sol.blocks[m], scratch);
+    const float* fb = c.target.block(sol.blocks[m], scratch);
     const Coord bc = ga.blockCoord(sol.blocks[m]);
     for (int s = 0; s < kBlockVoxels; ++s) {
       const uint16_t c = sol.code[m][size_t(s)];
@@ -130,28 +138,25 @@ TEST(ArrivalFrame, CodesResolveTheFrontToAFewHundredthsOfAVoxel) {
   checkCodes(Solid::cube(0.8), Solid::sphere(0.1), 64);
 }
 
-// Frames cut in order of time after their settled codes are given back are the frames cut from the
-// whole solution, value for value (a settled block read by mistake would read zeros); a frame before
-// the released time is refused.
+// Frames cut in order of time after their settled codes and A's leaves are given back are the frames cut
+// from the whole solution and A, value for value (a settled block read by mistake would read zeros); a
+// frame at another time is refused.
 TEST(ArrivalFrame, ReleasedCodesAreNeverRead) {
   const Solid a = Solid::sphere(0.15), b = Solid::cube(0.8);  // a thick growing region
-  BBox box = a.bounds();
-  box.add(b.bounds());
-  LatticeOptions lo;
-  lo.resolution = 128;
-  const SdfGrid lattice = makeLattice(box, lo);
-  SdfGrid ga = lattice;
-  rasteriseSolid(a, ga);
-  TargetField target(b, lattice);
-  ArrivalSolution sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
+  Solved c(a, b, 128);
+  const SdfGrid& ga = c.ga;
+  const TargetField& target = c.target;
+  ArrivalSolution& sol = c.sol;
   const ArrivalSolution whole = sol;
+  SdfGrid released = ga;  // A, whose leaves go as well
   const double tEnd = sol.endTime;
   std::vector<double> times;
   for (int n = 0; n <= 12; ++n) times.push_back(tEnd * n / 12);
   for (size_t n = 0; n < times.size(); ++n) {
     const double t = times[n];
     releaseSettledCodes(sol, times, n);
-    const SdfGrid f = arrivalFrame(ga, target, sol, t), g = arrivalFrame(ga, target, whole, t);
+    if (n > 0) releaseSettledLeaves(sol, released);
+    const SdfGrid f = arrivalFrame(released, target, sol, t), g = arrivalFrame(ga, target, whole, t);
     ASSERT_EQ(f.leafCount(), g.leafCount()) << "t=" << t;
     for (size_t l = 0; l < f.blockCount(); ++l) {
       ASSERT_EQ(f.slotLinear(int64_t(l)) >= 0, g.slotLinear(int64_t(l)) >= 0);
