@@ -391,12 +391,14 @@ struct FrameTime {
 
 // When the whole block is a tile (every value at +bg or at -bg) and its samples on each side of S_B,
 // from the closed forms of frameValue: a growing sample sits at +bg until T - ln(1 + bg/F) and at -bg
-// from T - ln(1 - bg/F) on (F = |f_B| > bg); a shrinking one the other way round. The windows are
+// from T - ln(1 - bg/F) on (F = |f_B| > bg); a shrinking one the other way round; a fixed one is past
+// the band once its relaxation towards f_B has taken it there. The windows are
 // shrunk by a margin so rounding can only make a block be computed that then compacts to the tile.
 BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const double* T, const float* fb,
-               const float* atStart, const SdfGrid* region) {
+               const float* atStart, const float* bound, const SdfGrid* region) {
   constexpr double kMargin = 1e-4;
   const float bg = a.background();
+  const double past = double(bg) * (1 + 1e-4);  // surely beyond the band after float rounding
   BlockCut c;
   bool canOut = true, canIn = true;
   for (int s = 0; s < kBlockVoxels; ++s) {
@@ -409,8 +411,26 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const doubl
       ++c.outB;
       c.wOutB += f;
     }
-    if (cls[s] == kFixed || cls[s] == kPinned || cls[s] == kFrozen || std::isinf(T[s])) {
-      canOut &= atStart[s] >= bg;  // these keep their value at t = 0 (the bound u) in every frame
+    if (cls[s] == kFixed) {
+      // f_B + (u - f_B) e^{-t} runs from u to f_B (same side): beyond the band from the start if u is,
+      // or once it has relaxed past it if f_B is, at ln((u - f_B) / (-band - f_B)) inside.
+      const double u = bound[s], g = fb[s];
+      if (u < bg) {
+        if (g > past && u >= 0)
+          c.outLo = std::max(c.outLo, float(std::log((g - u) / (g - past)) + kMargin));
+        else
+          canOut = false;
+      }
+      if (u > -bg) {
+        if (g < -past && u <= 0)
+          c.inLo = std::max(c.inLo, float(std::log((u - g) / (-past - g)) + kMargin));
+        else
+          canIn = false;
+      }
+      continue;
+    }
+    if (cls[s] == kPinned || cls[s] == kFrozen || std::isinf(T[s])) {
+      canOut &= atStart[s] >= bg;  // these keep their value at t = 0 in every frame
       canIn &= atStart[s] <= -bg;
       continue;
     }
@@ -483,7 +503,7 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
   for (int64_t n = 0; n < nb; ++n) {
     const Coord bc = a.blockCoord(sol.blocks[size_t(n)]);
     const int32_t slot = a.slot(bc);
-    float scratch[kBlockVoxels], start[kBlockVoxels];
+    float scratch[kBlockVoxels], start[kBlockVoxels], bound[kBlockVoxels];
     const float* fb = target.block(sol.blocks[size_t(n)], scratch);
     const uint16_t* code = sol.code[size_t(n)].data();
     const BlockScale& s = sol.scale[size_t(n)];
@@ -493,6 +513,7 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
       const float vA = sampleOf(a, slot, q);
       k[q] = classOf(code[q], vA < 0, fb[q] < 0);
       T[q] = k[q] == kGrows || k[q] == kShrinks ? arrivalTime(code[q], vA < 0, s) : kInf;
+      bound[q] = boundOf(vA, fb[q]);
       start[q] = frameValue(code[q], vA, fb[q], atStart.ahead(s.base[0]), atStart.ahead(s.base[1]), s.delta, 1.0f, bg);
       if (k[q] == kGrows || k[q] == kShrinks) {
         const double dist = std::fabs(double(fb[q]));
@@ -505,7 +526,7 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
           endTime = std::max(endTime, T[q] + std::log(dist / tolerance));
       }
     }
-    sol.cut[size_t(n)] = cutOf(a, bc, k, T, fb, start, sol.region);
+    sol.cut[size_t(n)] = cutOf(a, bc, k, T, fb, start, bound, sol.region);
   }
   sol.endTime = endTime;
   sol.stuck = stuck;
