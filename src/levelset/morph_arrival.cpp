@@ -539,7 +539,14 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
   sol.region = region;
   sol.blocks = changingBlocks(a, target.grid());
   target.releaseBand();  // from here on only f_B itself is read
-  target.prepare(sol.blocks);
+  // Small lattices cache f_B of the solved blocks even where it is analytic: every frame reads it again,
+  // and below this size the cache costs less than recomputing it (N = 400: 80 MB). Above it, memory
+  // rules (N = 2000 would need 6 GB).
+  constexpr size_t kCacheBytes = size_t(256) << 20;
+  if (sol.blocks.size() * sizeof(Block) <= kCacheBytes)
+    target.ensure(sol.blocks);
+  else
+    target.prepare(sol.blocks);
   sol.index.assign(a.blockCount(), -1);
   for (size_t n = 0; n < sol.blocks.size(); ++n) sol.index[size_t(sol.blocks[n])] = int32_t(n);
   const size_t nb = sol.blocks.size();

@@ -134,7 +134,7 @@ float TargetField::sample(const Coord& ijk) const {
 }
 
 void TargetField::samples(const Coord* ijk, size_t count, float* out) const {
-  if (!analytic_) {
+  if (!analytic_ || !cache_.empty()) {  // from the cache where it is there
     for (size_t n = 0; n < count; ++n) out[n] = sample(ijk[n]);
     return;
   }

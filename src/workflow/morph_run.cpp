@@ -138,9 +138,13 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
     MorphResult res = morph(
         a, b, opt,
         [&](const SdfGrid& frame, FrameRecord& rec) {
-          // The previous frame's worker overlaps the cut of this frame, not its extraction: so one mesh
-          // is held at a time (at N = 2000 a frame's mesh and its analysis take about 2 GB).
-          collect();
+          // The previous frame's worker overlaps the cut of this frame, and its extraction too where the
+          // frame is small; a large one waits for it, so that one mesh is held at a time (at N = 2000 a
+          // frame's mesh and its analysis take about 2 GB).
+          constexpr size_t kLargeFrame = size_t(64) << 10;  // leaves: 128 MB
+          if (frame.leafCount() > kLargeFrame ||
+              (pending.valid() && pending.wait_for(std::chrono::seconds(0)) == std::future_status::ready))
+            collect();
           TriMesh m = std::move(spare);
           extractSurface(frame, m);
           const fs::path f = partial / "frames";
@@ -149,6 +153,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
             reinitialise(g);
             writeVdb((f / frameName(rec.index, "vdb")).string(), g);
           }
+          collect();
           pending = std::async(std::launch::async, [&out, &buffers, f, index = rec.index, m = std::move(m)]() mutable {
             const MeshStats s = analyse(m, buffers);
             if (out.stl) writeStl((f / frameName(index, "stl")).string(), m);
