@@ -203,13 +203,14 @@ SampleClass sideClass(bool inA, float fb, const SdfGrid* region, const Coord& g)
 }
 
 // The block's code step, and its classes' highest speeds into `fastest`.
-void scaleBlock(const float* fb, const uint8_t* cls, double h, ArrivalSolution& sol, size_t n, double fastest[2]) {
+void scaleBlock(const float* fb, const uint8_t* cls, double h, ArrivalSolution& sol, size_t n, double& fastGrows,
+                double& fastShrinks) {
   double most = 0;
   for (int l = 0; l < kBlockVoxels; ++l) {
     const double f = std::fabs(double(fb[l])) / h;
     most = std::max(most, f);
-    if (cls[l] == kGrows) fastest[0] = std::max(fastest[0], f);
-    if (cls[l] == kShrinks) fastest[1] = std::max(fastest[1], f);
+    if (cls[l] == kGrows) fastGrows = std::max(fastGrows, f);
+    if (cls[l] == kShrinks) fastShrinks = std::max(fastShrinks, f);
   }
   sol.scale[n] = BlockScale{};
   sol.scale[n].delta = float(kCodeStep / std::max(1.0, most));
@@ -247,10 +248,8 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
     const Coord b = a.blockCoord(sol.blocks[size_t(n)]);
     float scratch[kBlockVoxels];
     const float* fbBlock = target.block(sol.blocks[size_t(n)], scratch);
-    double fastest[2] = {fastGrows, fastShrinks};
     if (classifyInsideATile(a, fbBlock, region, m, sol, size_t(n), b)) {
-      scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastest);
-      fastGrows = fastest[0], fastShrinks = fastest[1];
+      scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastGrows, fastShrinks);
       continue;
     }
     float p[kPadded<1> * kPadded<1> * kPadded<1>];
@@ -275,8 +274,7 @@ void classify(const SdfGrid& a, const TargetField& target, const SdfGrid* region
           // to S_B: it needs ln(1 + |fa| / |fb|) to get here, so U = 1 / (1 + |fa| / |fb|).
           if (nextToSA) seed[l] = 1 / (1 + std::fabs(double(fa)) / std::fabs(double(fb)));
         }
-    scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastest);
-    fastGrows = fastest[0], fastShrinks = fastest[1];
+    scaleBlock(fbBlock, m.cls[size_t(n)].data(), h, sol, size_t(n), fastGrows, fastShrinks);
     BlockScale& s = sol.scale[size_t(n)];
     for (int l = 0; l < kBlockVoxels; ++l) {
       sol.code[size_t(n)][size_t(l)] = seed[l] > 0 ? encode(seed[l], 1.0, s.delta) : kNever;
