@@ -12,6 +12,7 @@
 #include "levelmorph/error.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
+#include "foam_files.h"
 
 namespace lm {
 
@@ -109,28 +110,11 @@ CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
 
 namespace {
 
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-std::string vec(const Vec3& v) { return "(" + num(v.x) + " " + num(v.y) + " " + num(v.z) + ")"; }
-
-std::string header(const std::string& cls, const std::string& object, const std::string& location = "") {
-  std::string s =
-      "/*--------------------------------*- C++ -*----------------------------------*\\\n"
-      "  Written by levelmorph for OpenFOAM v1912 (Debian's package). Edit freely; rerun with ./Allrun.\n"
-      "\\*---------------------------------------------------------------------------*/\n"
-      "FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       " +
-      cls + ";\n";
-  if (!location.empty()) s += "    location    \"" + location + "\";\n";
-  s += "    object      " + object + ";\n}\n\n";
-  return s;
-}
-
-void writeText(const fs::path& path, const std::string& text) {
-  writeStreamAtomically(path.string(), [&](std::ostream& o) { o << text; });
-}
+using foam::header;
+using foam::num;
+using foam::vec;
+using foam::writeScript;
+using foam::writeText;
 
 std::string blockMeshDict(const CasePlan& p) {
   const Vec3 lo = p.domain.lo, hi = p.domain.hi;
@@ -333,10 +317,6 @@ std::string allclean() {
          "postProcessing log.* [1-9]* 0\n";
 }
 
-void writeScript(const fs::path& path, const std::string& text) {
-  writeText(path, text);
-  ::chmod(path.c_str(), 0755);
-}
 
 }  // namespace
 

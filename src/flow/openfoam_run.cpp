@@ -20,6 +20,7 @@
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
+#include "foam_files.h"
 
 extern char** environ;
 
@@ -110,100 +111,12 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
 
 namespace {
 
-std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using foam::fatalMessage;
+using foam::fmt;
+using foam::onPath;
+using foam::readFile;
 
-bool onPath(const std::string& exe) {
-  const char* path = std::getenv("PATH");
-  std::stringstream ss(path ? path : "/usr/bin:/bin");
-  std::string dir;
-  while (std::getline(ss, dir, ':'))
-    if (!dir.empty() && access((fs::path(dir) / exe).c_str(), X_OK) == 0) return true;
-  return false;
-}
-
-// The "FOAM FATAL ERROR" message of a log, on one line (or its last non-empty line).
-std::string fatalMessage(const std::string& log) {
-  std::istringstream in(log);
-  std::string l, msg, last;
-  bool in_fatal = false;
-  int taken = 0;
-  while (std::getline(in, l)) {
-    if (l.find("FOAM FATAL") != std::string::npos) {
-      in_fatal = true;
-      msg.clear();
-      taken = 0;
-      continue;
-    }
-    const size_t a = l.find_first_not_of(" \t");
-    if (a == std::string::npos) continue;
-    last = l.substr(a);
-    if (in_fatal && taken < 3) {
-      if (l.find("From function") != std::string::npos) {
-        in_fatal = false;
-        continue;
-      }
-      msg += (msg.empty() ? "" : " ") + l.substr(a);
-      ++taken;
-    }
-  }
-  return msg.empty() ? last : msg;
-}
-
-std::string fmt(double v, const char* f = "%.4g") {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-struct Pipeline {
-  const OpenFoamOptions& opt;
-  fs::path dir;
-  Clock::time_point start = Clock::now();
-  Evaluation& ev;
-  std::vector<std::string> env;
-
-  double remaining() const {
-    return opt.timeoutSeconds - std::chrono::duration<double>(Clock::now() - start).count();
-  }
-  // Runs one step; on failure fills ev and returns false.
-  bool step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out = nullptr) {
-    const double left = remaining();
-    if (left <= 0) {
-      ev.reason = "timeout: the evaluation took longer than " + fmt(opt.timeoutSeconds, "%.0f") + " s (before " +
-                  argv[0] + ")";
-      return false;
-    }
-    const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env);
-    if (out) *out = r;
-    if (r.timedOut) {
-      ev.reason = "timeout: " + logName + " was killed after the evaluation's limit of " +
-                  fmt(opt.timeoutSeconds, "%.0f") + " s (see log." + logName + ")";
-      return false;
-    }
-    if (r.exitCode == 0 && r.signal == 0) return true;
-    const std::string log = readFile(dir / ("log." + logName));
-    if (r.signal == SIGFPE || log.find("signal 8") != std::string::npos ||
-        log.find("Floating point exception") != std::string::npos) {
-      const SolverReport s = parseSolverLog(log);
-      ev.reason = logName + " diverged: floating-point exception (signal 8) at iteration " +
-                  std::to_string(s.lastIteration) + " (see log." + logName + ")";
-      return false;
-    }
-    ev.reason = logName + " failed (" +
-                (r.signal ? "signal " + std::to_string(r.signal) : "exit " + std::to_string(r.exitCode)) +
-                "): " + fatalMessage(log);
-    return false;
-  }
-};
-
-void writeTextFile(const fs::path& p, const std::string& text) {
-  writeStreamAtomically(p.string(), [&](std::ostream& o) { o << text; });
-}
+void writeTextFile(const fs::path& p, const std::string& text) { foam::writeText(p, text); }
 
 nlohmann::json toJson(const Evaluation& e) {
   nlohmann::json j;
@@ -233,7 +146,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   Evaluation ev;
   ev.workDir = workDir;
   const auto t0 = Clock::now();
-  Pipeline pl{opt, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
+  foam::Pipeline pl{opt.timeoutSeconds, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
   auto finish = [&]() -> Evaluation {
     ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     std::error_code ec;
@@ -318,13 +231,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   const bool parallel = opt.np > 1;
   if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
   auto solve = [&](const std::string& logName) {
-    std::vector<std::string> argv = {"simpleFoam"};
-    if (parallel) {
-      argv = {"mpirun"};
-      if (geteuid() == 0) argv.push_back("--allow-run-as-root");
-      argv.insert(argv.end(), {"--oversubscribe", "-np", std::to_string(opt.np), "-x", "WM_PROJECT_DIR",
-                               "simpleFoam", "-parallel"});
-    }
+    const std::vector<std::string> argv = foam::Pipeline::solverCommand("simpleFoam", opt.np);
     if (!pl.step(logName, argv)) return false;
     if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return false;
     return true;

@@ -1,0 +1,184 @@
+// Film-cooling holes (GT2018-76862, "Gas turbine film cooling holes", figures 15-19, table 2): the domain,
+// the parent hole shapes, an OpenFOAM compressible RANS case for one hole shape, and the evaluator that
+// scores it by adiabatic effectiveness (eq. 6) and coolant mass flow.
+//
+// Coordinates, in metres: x streamwise, y normal to the plate (the plate's hot face is y = 0, the
+// cross-flow channel is y > 0, the plenum is below y = -t), z across the row of holes. The hole's axis lies
+// in the x-y plane, inclined `inclinationDeg` to the plate and pointing downstream; its exit centre on y = 0
+// is the origin. The half model (figure 15) spans z in [0, P/2]: a symmetry plane through the hole centre
+// (z = 0) and one at half pitch (a row of holes).
+//
+// A *hole shape* is a closed solid that pierces the plate (an STL, or a Solid): the fluid passage through the
+// plate is the plate minus the hole. Only the part of it inside the plate matters; it is used as if it were
+// mirror symmetric about z = 0 (the half model sees z >= 0). The plenum, the channel and the plate outside
+// the hole's column stay fixed for every shape, so all shapes share one background mesh.
+//
+// See docs/FLOW.md ("The film-cooling case") for each setting and where its value comes from.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "levelmorph/evaluate.h"
+#include "levelmorph/solid.h"
+#include "levelmorph/trimesh.h"
+
+namespace lm {
+
+// The domain, in multiples of the hole diameter D unless stated.
+struct FilmCoolingGeometry {
+  double diameter = 1e-3;      // D [m]: with table 2's pressures, Re_D = 1e4 gives U_inf ~ 200 m/s (Ma 0.25)
+  double inclinationDeg = 35;  // hole axis to the plate (the paper's figure 15; Sinha et al. 1991)
+  double lengthOverD = 3.5;    // hole length along its axis, L/D; plate thickness t = L sin(inclination)
+  double pitchOverD = 3;       // P/D: the half model is P/2 wide
+  double upstream = 10;        // cross-flow inlet this far upstream of the exit centre
+  double downstream = 25;      // outlet this far downstream of the exit's trailing edge
+  double channelHeight = 5;    // cross-flow channel height above the plate (its top is a slip plane)
+  double plenumHeight = 3;     // plenum depth below the plate; its inlet is the bottom face
+  double columnMargin = 1;     // the hole's column reaches this far beyond the round hole's ends, in x
+  double plenumMargin = 2;     // the plenum reaches this far beyond the column, in x
+  double exitFraction = 0.5;   // the morphed exit part: this fraction of the plate thickness, from y = 0 down
+  double testLength = 15;      // the test surface: 0 <= x/D <= testLength from the trailing edge
+};
+
+// Table 2 of the seed, and the turbulence at the inlets.
+struct FilmCoolingConditions {
+  double crossflowTotalTemperature = 1600;   // K
+  double crossflowTotalPressure = 13.128e5;  // Pa
+  double plenumTotalTemperature = 700;       // K
+  double plenumTotalPressure = 13.44e5;      // Pa
+  double reynolds = 1e4;                     // mainstream rho U D / mu: sets the outlet static pressure
+  double turbulenceIntensity = 0.01;         // both inlets
+  double viscosityRatio = 10;                // nut / nu at the inlets, sets omega
+};
+
+struct FilmCoolingMesh {
+  double cellsPerD = 4;      // background cells across D in x and z (and in the hole's column)
+  int channelCellsY = 14;    // background cells across the channel height, graded towards the plate
+  double wallGrading = 8;    // last / first cell height of the channel's y grading
+  int surfaceLevel = 2;      // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
+  int jetLevel = 1;          // level of the box along the jet (exit to x/D = jetLength)
+  double jetLength = 8;      // jet box from the column's start to this far downstream of the trailing edge
+  double jetHeight = 1.5;    // jet box height above the plate, in D
+  int holeLayers = 0;        // boundary layers on the hole's walls (0: wall functions only)
+};
+
+// Named settings: "tiny" (a few thousand cells, for the quick tests), "coarse" (this machine, 2 cores),
+// "fine" (about the paper's 1.2 M cells, for Slurm + MPI). Throws lm::Error naming the known presets.
+void applyFilmCoolingPreset(FilmCoolingMesh& mesh, const std::string& name);
+std::vector<std::string> filmCoolingPresetNames();
+
+struct FilmCoolingOptions {
+  FilmCoolingGeometry geometry;
+  FilmCoolingConditions conditions;
+  FilmCoolingMesh mesh;
+  int iterations = 1000;         // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
+  bool doubleIfNotConverged = true;
+  int averageWindow = 200;       // the objectives are averaged over the last this many iterations
+  double tolerance = 0.01;       // converged when each objective's (max - min) / |mean| over the window is below
+  int np = 1;                    // MPI ranks (decomposePar hierarchical; 1 = serial)
+  double timeoutSeconds = 3600;  // whole evaluation; the process group is killed past it
+  std::string foamDir = "/usr/share/openfoam";
+};
+
+// The hole parents of the paper, of equal area pi D^2 / 4 in their cross-section: "circle", "square",
+// "triangle" (equilateral, a vertex pointing upstream, its base at the trailing edge). `exitOnly`: the
+// shape is that cross-section in the exit part only and round below it (the metering part), as the parents
+// of the optimisation are; otherwise the whole hole has that cross-section. Throws lm::Error for another name.
+Solid filmCoolingHole(const FilmCoolingGeometry& g, const std::string& shape, bool exitOnly = true);
+std::vector<std::string> filmCoolingHoleShapes();
+// The morphed region (figure 15, red): the exit part of the plate inside the hole's column, for
+// MorphOptions::region.
+Solid filmCoolingRegion(const FilmCoolingGeometry& g);
+
+// Every number the case is built from, derived once from the options.
+struct FilmCoolingPlan {
+  double D = 0, t = 0, sinA = 0, cosA = 0;
+  double xTrailing = 0;        // x of the round exit's trailing edge (x/D = 0 of the test surface)
+  double x0 = 0, x1 = 0;       // channel inlet and outlet
+  double colA = 0, colB = 0;   // the hole's column
+  double xTestEnd = 0;         // end of the test surface
+  double halfPitch = 0, height = 0, plenumDepth = 0;
+  double plenumA = 0, plenumB = 0;  // the plenum's extent in x (beyond the column)
+  // Mainstream from the cross-flow totals and Re (isentropic): the outlet's static pressure.
+  double machInf = 0, uInf = 0, tInf = 0, pInf = 0, rhoInf = 0, muInf = 0;
+  // Ideal jet (plenum totals expanded to pInf), for the estimates of k and omega at the plenum inlet.
+  double uJetIdeal = 0, rhoJetIdeal = 0, massFlowIdeal = 0;  // mass flow of the half hole, kg/s
+  double plenumInletVelocity = 0;
+  int cellsX[4] = {0, 0, 0, 0};  // channel blocks: upstream, column, test surface, downstream
+  int cellsXPlenum[2] = {0, 0};  // plenum blocks upstream and downstream of the column
+  int cellsZ = 0, cellsYChannel = 0, cellsYColumn = 0, cellsYPlenum = 0;
+  double h = 0;                  // background cell size in x and z
+  double wallGradingY = 1;       // channel cells: last / first height (towards the plate)
+};
+
+constexpr double kGasConstantAir = 287.05;  // J/(kg K)
+constexpr double kGammaAir = 1.4;
+constexpr double kCpAir = kGammaAir * kGasConstantAir / (kGammaAir - 1);  // 1004.7 J/(kg K), constant
+// Sutherland's law for air (As = 1.458e-6 kg/(m s K^0.5), Ts = 110.4 K), as the case's thermophysics.
+double sutherlandViscosity(double temperature);
+
+// Throws lm::Error naming the field for an inconsistent geometry or condition.
+FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt);
+
+// The surface snappyHexMesh carves the hole's column with: the plate inside the column (slightly wider in
+// x and z) minus the hole, rasterised on a lattice of D / `voxelsPerD` and extracted. Its top and bottom
+// faces lie exactly on the plate's faces. Throws lm::Error when the hole does not cross both faces of the
+// plate inside the column.
+TriMesh filmCoolingPlatePiece(const TriMesh& hole, const FilmCoolingPlan& plan, int voxelsPerD = 32);
+
+// Writes the whole case into `dir`: constant/triSurface/plate.stl, system/*, constant/*, 0.orig/*,
+// Allrun, Allclean, case.foam and levelmorph_case.json (the plan and options).
+void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, const FilmCoolingOptions& opt,
+                          const FilmCoolingPlan& plan);
+
+// --- Reading the results ---
+
+// surfaceFieldValue's output (postProcessing/<name>/<start>/surfaceFieldValue.dat, restarts appended):
+// the columns by header name, e.g. "areaAverage(T)" or "sum(phi)".
+struct FieldValueTable {
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+  std::vector<double> column(const std::string& name) const;
+};
+FieldValueTable parseFieldValueDat(const std::string& text);
+FieldValueTable readFieldValues(const std::string& caseDir, const std::string& name);
+
+// Effectiveness on the test surface from a sampled surface of wall temperatures (faces with their T):
+// the area average, the laterally averaged and centreline eta against x/D, and the extremes.
+struct SurfaceFaces {
+  std::vector<Vec3> centres;
+  std::vector<double> areas, values;
+};
+// Legacy-VTK polydata (POINTS, POLYGONS, a CELL_DATA scalar field) as the `surfaces` function object
+// writes it. Throws lm::Error naming the file when it is not such a file.
+SurfaceFaces readVtkSurface(const std::string& path, const std::string& field);
+struct EffectivenessProfile {
+  double areaAverage = 0, min = 0, max = 0;  // over 0 <= x/D <= testLength
+  double area = 0;
+  std::vector<double> xOverD, lateral, centreline;  // bins of width binOverD
+};
+// eta = (T_inf,0 - T_w) / (T_inf,0 - T_c,0) (eq. 6, total temperatures of table 2).
+EffectivenessProfile effectiveness(const SurfaceFaces& wallT, const FilmCoolingPlan& plan,
+                                   const FilmCoolingOptions& opt, double binOverD = 0.5);
+
+// Writes the hole shape's case and runs it: objectives {"eta", "mdot"} (area-averaged effectiveness over the
+// test surface, coolant mass flow through the half hole in kg/s); diagnostics: blowing_ratio,
+// density_ratio, momentum_flux_ratio, velocity_ratio, discharge_coefficient, reynolds, mass_imbalance,
+// energy_imbalance, eta_min, eta_max, cells, iterations, converged, seconds_mesh, seconds_solve; the
+// eta(x/D) curves in eta_profile.csv of the work folder.
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
+                              const FilmCoolingOptions& opt);
+
+class FilmCoolingEvaluator : public Evaluator {
+ public:
+  explicit FilmCoolingEvaluator(FilmCoolingOptions opt = {});
+  std::string name() const override;
+  std::vector<std::string> objectiveNames() const override { return {"eta", "mdot"}; }
+  Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
+  const FilmCoolingOptions& options() const { return opt_; }
+
+ private:
+  FilmCoolingOptions opt_;
+};
+
+}  // namespace lm

@@ -1,0 +1,236 @@
+// Running a film-cooling case: mesh, solve (doubled once when the objectives have not settled), and the
+// objectives and side figures of eq. 6 read back.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "foam_files.h"
+#include "levelmorph/error.h"
+#include "levelmorph/film_cooling.h"
+#include "levelmorph/mesh_io.h"
+
+namespace lm {
+
+std::string filmCoolingControlDict(int endTime);  // film_cooling_case.cpp
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using foam::fmt;
+using foam::readFile;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
+  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "topoSet",
+                                   "createPatch", "checkMesh", "setFields", "rhoSimpleFoam"};
+  if (opt.np > 1) need.insert(need.end(), {"decomposePar", "reconstructPar", "mpirun"});
+  for (const auto& n : need)
+    if (!foam::onPath(n))
+      throw Error("openfoam", n + " not found on PATH; run scripts/setup (installs Debian's openfoam and openmpi-bin)");
+  if (!fs::exists(fs::path(opt.foamDir) / "etc" / "controlDict"))
+    throw Error("openfoam", opt.foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
+}
+
+double lastOf(const std::vector<double>& v) { return v.empty() ? NAN : v.back(); }
+
+// The flux of cp T + |U|^2 / 2 through a patch at the last iteration (J/s; inflow negative).
+double enthalpyFlux(const std::string& dir, const std::string& patch) {
+  const FieldValueTable t = readFieldValues(dir, "enthalpyFlux_" + patch);
+  return kCpAir * lastOf(t.column("weightedSum(T)")) + 0.5 * lastOf(t.column("weightedSum(magSqr(U))"));
+}
+
+}  // namespace
+
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
+                              const FilmCoolingOptions& opt) {
+  Evaluation ev;
+  ev.workDir = workDir;
+  const auto t0 = Clock::now();
+  foam::Pipeline pl{opt.timeoutSeconds, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
+  auto finish = [&]() -> Evaluation {
+    ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    return ev;
+  };
+  requireFilmCoolingTools(opt);  // a configuration problem: thrown, not a failed shape
+  const FilmCoolingPlan plan = planFilmCooling(opt);
+
+  try {
+    const TriMesh hole = readMesh(holePath);
+    writeFilmCoolingCase(workDir, filmCoolingPlatePiece(hole, plan), opt, plan);
+  } catch (const Error& e) {
+    ev.reason = std::string("case set-up: ") + e.what();
+    return finish();
+  }
+
+  // --- Mesh ---
+  const auto tm = Clock::now();
+  for (const auto& argv : std::vector<std::vector<std::string>>{{"blockMesh"},
+                                                                {"surfaceFeatureExtract"},
+                                                                {"snappyHexMesh", "-overwrite"},
+                                                                {"topoSet"},
+                                                                {"createPatch", "-overwrite"}})
+    if (!pl.step(argv[0], argv)) return finish();
+  const auto patches = parseBoundary(readFile(pl.dir / "constant/polyMesh/boundary"));
+  auto faces = [&](const std::string& name) -> long {
+    long n = 0;
+    for (const auto& [p, f] : patches)
+      if (p == name || (name == "plate" && p.rfind("plate", 0) == 0 && p != "plateUpstream" && p != "plateDownstream"))
+        n += f;
+    return n;
+  };
+  // snappyHexMesh keeps the cells connected to the channel: a plenum without faces means the hole does not
+  // join it to the channel.
+  for (const char* p : {"crossflowInlet", "outlet", "plenumInlet", "testSurface", "plate"})
+    if (faces(p) == 0) {
+      ev.reason = std::string("mesh: no faces on the ") + p + " patch" +
+                  (std::string(p) == "plenumInlet" ? " (the hole does not join the plenum to the channel)" : "");
+      return finish();
+    }
+  if (!pl.step("checkMesh", {"checkMesh"})) return finish();
+  const CheckMeshReport check = parseCheckMesh(readFile(pl.dir / "log.checkMesh"));
+  ev.diagnostics["cells"] = double(check.cells);
+  ev.diagnostics["max_non_orthogonality"] = check.maxNonOrtho;
+  ev.diagnostics["max_skewness"] = check.maxSkewness;
+  if (!check.ok) {
+    std::string what;
+    for (const auto& e : check.errors) what += (what.empty() ? "" : "; ") + e;
+    ev.reason = "mesh: checkMesh failed " + std::to_string(check.failedChecks) + " check(s)" +
+                (what.empty() ? "" : ": " + what);
+    return finish();
+  }
+  {
+    std::error_code ec;
+    fs::create_directories(pl.dir / "0", ec);
+    for (const auto& e : fs::directory_iterator(pl.dir / "0.orig", ec))
+      fs::copy_file(e.path(), pl.dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
+  }
+  if (!pl.step("setFields", {"setFields"})) return finish();
+  ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
+
+  // --- Solve, continued once to twice the iterations when eta or the mass flow has not settled ---
+  const auto ts = Clock::now();
+  const bool parallel = opt.np > 1;
+  if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
+  const double tHot = opt.conditions.crossflowTotalTemperature, tCold = opt.conditions.plenumTotalTemperature;
+  std::vector<double> eta, mdot;
+  CdStatistics etaStats, mdotStats;
+  for (int round = 0; round < 2; ++round) {
+    const std::string logName = round == 0 ? "rhoSimpleFoam" : "rhoSimpleFoam.continued";
+    if (!pl.step(logName, foam::Pipeline::solverCommand("rhoSimpleFoam", opt.np))) return finish();
+    const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
+    eta.clear();
+    for (double T : readFieldValues(workDir, "wallTemperature").column("areaAverage(T)"))
+      eta.push_back((tHot - T) / (tHot - tCold));
+    mdot.clear();
+    for (double f : readFieldValues(workDir, "massFlux_plenumInlet").column("sum(phi)")) mdot.push_back(-f);
+    if (eta.empty() || mdot.empty()) {
+      ev.reason = "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "
+                  "massFlux_plenumInlet)";
+      return finish();
+    }
+    etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
+    mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
+    if (s.nan || !etaStats.finite || !mdotStats.finite || std::isnan(s.maxInitialResidual)) {
+      ev.reason = "solver diverged: NaN in the residuals or the objectives at iteration " +
+                  std::to_string(s.lastIteration);
+      return finish();
+    }
+    for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
+    const bool settled = etaStats.converged && mdotStats.converged;
+    if (settled || !opt.doubleIfNotConverged || round == 1) break;
+    if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
+    try {
+      foam::writeText(pl.dir / "system/controlDict", filmCoolingControlDict(2 * opt.iterations));
+    } catch (const Error& e) {
+      ev.reason = e.what();
+      return finish();
+    }
+  }
+  if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
+  ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
+  ev.diagnostics["iterations"] = double(eta.size());
+  const bool converged = etaStats.converged && mdotStats.converged;
+  ev.diagnostics["converged"] = converged ? 1 : 0;
+  ev.diagnostics["eta_spread"] = etaStats.max - etaStats.min;
+  ev.diagnostics["mdot_spread"] = mdotStats.max - mdotStats.min;
+
+  // --- The side figures ---
+  const double mIn = -lastOf(readFieldValues(workDir, "massFlux_crossflowInlet").column("sum(phi)"));
+  const double mOut = lastOf(readFieldValues(workDir, "massFlux_outlet").column("sum(phi)"));
+  const double mCool = mdot.back();
+  ev.diagnostics["crossflow_mass_flow"] = mIn;
+  ev.diagnostics["mass_imbalance"] = std::fabs(mIn + mCool - mOut) / (mIn + mCool);
+  const double eIn = -(enthalpyFlux(workDir, "crossflowInlet") + enthalpyFlux(workDir, "plenumInlet"));
+  const double eOut = enthalpyFlux(workDir, "outlet");
+  ev.diagnostics["energy_imbalance"] = std::fabs(eIn - eOut) / eIn;
+  const double gInf = mIn / (plan.height * plan.halfPitch);  // mainstream mass flux rho U at the inlet
+  const double gJet = mdotStats.mean / (0.125 * kPi * plan.D * plan.D);
+  const double M = gJet / gInf, DR = plan.tInf / opt.conditions.plenumTotalTemperature;
+  ev.diagnostics["blowing_ratio"] = M;
+  ev.diagnostics["density_ratio"] = DR;
+  ev.diagnostics["momentum_flux_ratio"] = M * M / DR;
+  ev.diagnostics["velocity_ratio"] = M / DR;
+  ev.diagnostics["discharge_coefficient"] = mdotStats.mean / plan.massFlowIdeal;
+  ev.diagnostics["reynolds"] = gInf * plan.D / plan.muInf;
+
+  // eta on every face of the test surface, at the last iteration: the extremes and the curves.
+  try {
+    std::string vtk;
+    std::error_code ec;
+    for (const auto& t : fs::directory_iterator(pl.dir / "postProcessing/wallSurface", ec))
+      for (const auto& f : fs::directory_iterator(t.path(), ec))
+        if (f.path().extension() == ".vtk" && (vtk.empty() || f.path().string() > vtk)) vtk = f.path().string();
+    if (vtk.empty()) throw Error("postProcessing/wallSurface", "no sampled test surface was written");
+    const EffectivenessProfile prof = effectiveness(readVtkSurface(vtk, "T"), plan, opt);
+    ev.diagnostics["eta_min"] = prof.min;
+    ev.diagnostics["eta_max"] = prof.max;
+    ev.diagnostics["eta_last"] = prof.areaAverage;
+    ev.diagnostics["test_area"] = prof.area;
+    std::string csv = "x_over_d,eta_lateral,eta_centreline\n";
+    for (size_t i = 0; i < prof.xOverD.size(); ++i)
+      csv += fmt(prof.xOverD[i], "%.4g") + "," + fmt(prof.lateral[i], "%.6g") + "," + fmt(prof.centreline[i], "%.6g") +
+             "\n";
+    foam::writeText(pl.dir / "eta_profile.csv", csv);
+  } catch (const Error& e) {
+    ev.reason = std::string("post-processing: ") + e.what();
+    return finish();
+  }
+
+  ev.objectives["eta"] = etaStats.mean;
+  ev.objectives["mdot"] = mdotStats.mean;
+  ev.status = Evaluation::Status::Done;
+  if (!converged)
+    ev.note = "not converged after " + std::to_string(eta.size()) + " iterations (spread over the last " +
+              std::to_string(etaStats.samples) + ": eta " +
+              fmt(100 * (etaStats.max - etaStats.min) / std::fabs(etaStats.mean), "%.2g") + "%, mass flow " +
+              fmt(100 * (mdotStats.max - mdotStats.min) / std::fabs(mdotStats.mean), "%.2g") + "%)";
+  return finish();
+}
+
+FilmCoolingEvaluator::FilmCoolingEvaluator(FilmCoolingOptions opt) : opt_(std::move(opt)) {
+  (void)planFilmCooling(opt_);  // a bad setting is a configuration error, reported once
+}
+
+std::string FilmCoolingEvaluator::name() const {
+  const FilmCoolingGeometry& g = opt_.geometry;
+  const FilmCoolingConditions& c = opt_.conditions;
+  const FilmCoolingMesh& m = opt_.mesh;
+  char s[320];
+  // The settings that change the numbers, so a run store refuses to mix them.
+  std::snprintf(s, sizeof s,
+                "openfoam:film-cooling:D=%g:a=%g:L=%g:P=%g:Tc=%g/%g:pt=%g/%g:re=%g:mesh=%g/%d/%g/%d/%d/%d:it=%d",
+                g.diameter, g.inclinationDeg, g.lengthOverD, g.pitchOverD, c.crossflowTotalTemperature,
+                c.plenumTotalTemperature, c.crossflowTotalPressure, c.plenumTotalPressure, c.reynolds, m.cellsPerD,
+                m.channelCellsY, m.wallGrading, m.surfaceLevel, m.jetLevel, m.holeLayers, opt_.iterations);
+  return s;
+}
+
+Evaluation FilmCoolingEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {
+  return runFilmCoolingCase(stlPath, workDir, opt_);
+}
+
+}  // namespace lm

@@ -1,0 +1,140 @@
+// What every OpenFOAM case writer and runner of the flow layer shares (foam_files.h).
+#include "foam_files.h"
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "levelmorph/atomic_file.h"
+
+namespace lm::foam {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string vec(const Vec3& v) { return "(" + num(v.x) + " " + num(v.y) + " " + num(v.z) + ")"; }
+
+std::string fmt(double v, const char* f) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string header(const std::string& cls, const std::string& object, const std::string& location) {
+  std::string s =
+      "/*--------------------------------*- C++ -*----------------------------------*\\\n"
+      "  Written by levelmorph for OpenFOAM v1912 (Debian's package). Edit freely; rerun with ./Allrun.\n"
+      "\\*---------------------------------------------------------------------------*/\n"
+      "FoamFile\n{\n    version     2.0;\n    format      ascii;\n    class       " +
+      cls + ";\n";
+  if (!location.empty()) s += "    location    \"" + location + "\";\n";
+  s += "    object      " + object + ";\n}\n\n";
+  return s;
+}
+
+void writeText(const fs::path& path, const std::string& text) {
+  writeStreamAtomically(path.string(), [&](std::ostream& o) { o << text; });
+}
+
+void writeScript(const fs::path& path, const std::string& text) {
+  writeText(path, text);
+  ::chmod(path.c_str(), 0755);
+}
+
+std::string readFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool onPath(const std::string& exe) {
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(ss, dir, ':'))
+    if (!dir.empty() && access((fs::path(dir) / exe).c_str(), X_OK) == 0) return true;
+  return false;
+}
+
+std::string fatalMessage(const std::string& log) {
+  std::istringstream in(log);
+  std::string l, msg, last;
+  bool in_fatal = false;
+  int taken = 0;
+  while (std::getline(in, l)) {
+    if (l.find("FOAM FATAL") != std::string::npos) {
+      in_fatal = true;
+      msg.clear();
+      taken = 0;
+      continue;
+    }
+    const size_t a = l.find_first_not_of(" \t");
+    if (a == std::string::npos) continue;
+    last = l.substr(a);
+    if (in_fatal && taken < 3) {
+      if (l.find("From function") != std::string::npos) {
+        in_fatal = false;
+        continue;
+      }
+      msg += (msg.empty() ? "" : " ") + l.substr(a);
+      ++taken;
+    }
+  }
+  return msg.empty() ? last : msg;
+}
+
+double Pipeline::remaining() const {
+  return timeoutSeconds - std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+bool Pipeline::step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out) {
+  const double left = remaining();
+  if (left <= 0) {
+    ev.reason = "timeout: the evaluation took longer than " + fmt(timeoutSeconds, "%.0f") + " s (before " + argv[0] +
+                ")";
+    return false;
+  }
+  const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env);
+  if (out) *out = r;
+  if (r.timedOut) {
+    ev.reason = "timeout: " + logName + " was killed after the evaluation's limit of " + fmt(timeoutSeconds, "%.0f") +
+                " s (see log." + logName + ")";
+    return false;
+  }
+  if (r.exitCode == 0 && r.signal == 0) return true;
+  const std::string log = readFile(dir / ("log." + logName));
+  if (r.signal == SIGFPE || log.find("signal 8") != std::string::npos ||
+      log.find("Floating point exception") != std::string::npos) {
+    const SolverReport s = parseSolverLog(log);
+    ev.reason = logName + " diverged: floating-point exception (signal 8) at iteration " +
+                std::to_string(s.lastIteration) + " (see log." + logName + ")";
+    return false;
+  }
+  ev.reason = logName + " failed (" +
+              (r.signal ? "signal " + std::to_string(r.signal) : "exit " + std::to_string(r.exitCode)) +
+              "): " + fatalMessage(log);
+  return false;
+}
+
+std::vector<std::string> Pipeline::solverCommand(const std::string& solver, int np) {
+  if (np <= 1) return {solver};
+  std::vector<std::string> argv = {"mpirun"};
+  if (geteuid() == 0) argv.push_back("--allow-run-as-root");
+  argv.insert(argv.end(),
+              {"--oversubscribe", "-np", std::to_string(np), "-x", "WM_PROJECT_DIR", solver, "-parallel"});
+  return argv;
+}
+
+}  // namespace lm::foam

@@ -1,0 +1,49 @@
+// Internal to the flow layer: what every OpenFOAM case writer and runner shares. Dictionary text
+// (numbers, vectors, the FoamFile header), atomic case files, reading logs, and the pipeline that runs one
+// OpenFOAM program after another within an evaluation's time limit, turning failures into reasons.
+#pragma once
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "levelmorph/evaluate.h"
+#include "levelmorph/openfoam.h"
+#include "levelmorph/vec.h"
+
+namespace lm::foam {
+
+// A number as a dictionary writes it (10 significant digits), and a vector "(x y z)".
+std::string num(double v);
+std::string vec(const Vec3& v);
+// A short figure for messages ("%.4g" by default).
+std::string fmt(double v, const char* f = "%.4g");
+// The FoamFile header of a dictionary or field file.
+std::string header(const std::string& cls, const std::string& object, const std::string& location = "");
+// Case files are written to a temporary name and renamed (lm::Error naming the file on failure).
+void writeText(const std::filesystem::path& path, const std::string& text);
+void writeScript(const std::filesystem::path& path, const std::string& text);  // executable
+// The whole file; empty when it cannot be read.
+std::string readFile(const std::filesystem::path& p);
+// True when `exe` is an executable on PATH.
+bool onPath(const std::string& exe);
+// The "FOAM FATAL ERROR" message of a log, on one line (or its last non-empty line).
+std::string fatalMessage(const std::string& log);
+
+// Runs one OpenFOAM program after another in the case folder, each logged to log.<name>, all within one
+// time limit counted from `start`. A failing step fills ev.reason (timeout, divergence by SIGFPE, exit
+// status with the fatal message) and returns false.
+struct Pipeline {
+  double timeoutSeconds;
+  std::filesystem::path dir;
+  std::chrono::steady_clock::time_point start;
+  Evaluation& ev;
+  std::vector<std::string> env;
+
+  double remaining() const;
+  bool step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out = nullptr);
+  // The solver, serial or as `mpirun -np N ... -parallel`.
+  static std::vector<std::string> solverCommand(const std::string& solver, int np);
+};
+
+}  // namespace lm::foam

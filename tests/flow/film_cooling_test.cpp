@@ -1,0 +1,208 @@
+// Film-cooling domain and case: the flow conditions against isentropic relations, the parent holes against
+// their areas, the plate piece against the plate's faces, and the result readers on canned output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+#include "flow_test_util.h"
+#include "levelmorph/error.h"
+#include "levelmorph/film_cooling.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_check.h"
+#include "levelmorph/rasterise.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+using std::numbers::pi;
+
+TEST(FilmCoolingPlan, MainstreamHasTheReynoldsNumberAndIsentropicState) {
+  const FilmCoolingOptions o;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  // Re = rho U D / mu to the bisection's precision; the static state is isentropic from table 2's totals.
+  EXPECT_NEAR(p.rhoInf * p.uInf * p.D / sutherlandViscosity(p.tInf), 1e4, 1e-6);
+  EXPECT_NEAR(p.tInf * (1 + 0.2 * p.machInf * p.machInf), 1600, 1e-9);
+  EXPECT_NEAR(p.pInf * std::pow(1600 / p.tInf, 3.5), 13.128e5, 1e-6);
+  EXPECT_NEAR(p.uInf, p.machInf * std::sqrt(1.4 * kGasConstantAir * p.tInf), 1e-9);
+  // D = 1 mm at 13 bar and 1600 K: about 195 m/s, Ma 0.245 (hand calculation with Sutherland's mu).
+  EXPECT_NEAR(p.uInf, 195.3, 0.5);
+  // Table 2: the density ratio at equal static pressure is T_inf / T_c = 2.26 (the issue: about 2.3).
+  EXPECT_NEAR(p.tInf / 700, 2.26, 0.01);
+  // The ideal jet expands the plenum's totals to the outlet pressure: energy is conserved.
+  const double tJet = p.pInf / (kGasConstantAir * p.rhoJetIdeal);
+  EXPECT_NEAR(kCpAir * tJet + 0.5 * p.uJetIdeal * p.uJetIdeal, kCpAir * 700, 1e-6);
+  EXPECT_NEAR(p.t, 3.5e-3 * std::sin(35 * pi / 180), 1e-15);
+  EXPECT_LT(p.colA, -p.t / std::tan(35 * pi / 180) - p.xTrailing);
+  EXPECT_GT(p.colB, p.xTrailing);
+  EXPECT_GT(p.xTestEnd, p.colB);
+}
+
+TEST(FilmCoolingPlan, BadSettingsNameTheField) {
+  auto fails = [](auto edit, const std::string& field) {
+    FilmCoolingOptions o;
+    edit(o);
+    try {
+      planFilmCooling(o);
+      ADD_FAILURE() << "no error for " << field;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.source(), field) << e.what();
+    }
+  };
+  fails([](FilmCoolingOptions& o) { o.geometry.diameter = -1; }, "diameter");
+  fails([](FilmCoolingOptions& o) { o.geometry.inclinationDeg = 5; }, "inclination");
+  fails([](FilmCoolingOptions& o) { o.geometry.pitchOverD = 1; }, "pitch");
+  fails([](FilmCoolingOptions& o) { o.geometry.downstream = 10; }, "downstream");
+  fails([](FilmCoolingOptions& o) { o.conditions.plenumTotalTemperature = 1700; }, "plenum_total_temperature");
+  fails([](FilmCoolingOptions& o) { o.conditions.plenumTotalPressure = 12e5; }, "plenum_total_pressure");
+  fails([](FilmCoolingOptions& o) { o.conditions.reynolds = 1e7; }, "reynolds");
+  fails([](FilmCoolingOptions& o) { o.conditions.reynolds = NAN; }, "reynolds");
+  fails([](FilmCoolingOptions& o) { o.mesh.surfaceLevel = 9; }, "surface_level");
+  fails([](FilmCoolingOptions& o) { o.iterations = 0; }, "iterations");
+  FilmCoolingMesh m;
+  EXPECT_THROW(applyFilmCoolingPreset(m, "huge"), Error);
+}
+
+// Volume of a solid inside the plate (0 >= y >= -t), rasterised at D/40.
+double volumeInPlate(const Solid& hole, const FilmCoolingPlan& p) {
+  const Solid slab = Solid::box({0.05, p.t, 0.05}).translated({0, -0.5 * p.t, 0});
+  LatticeOptions lat;
+  lat.voxel = p.D / 40;
+  return analyse(extractSurface(rasterise(hole & slab, lat))).volume;
+}
+
+TEST(FilmCoolingHole, ParentsHaveTheRoundHolesArea) {
+  // Between the plate's two parallel faces an oblique prism of cross-section A along the axis holds
+  // A * L, whatever its inclination. Tolerance 1%: the extracted surface of a D/40 lattice, whose error
+  // at a curved or sharp edge is a fraction of a voxel over the hole's perimeter.
+  const FilmCoolingOptions o;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  const double expected = 0.25 * pi * p.D * p.D * 3.5 * p.D;
+  for (const auto& s : filmCoolingHoleShapes())
+    EXPECT_NEAR(volumeInPlate(filmCoolingHole(o.geometry, s, false), p), expected, 0.01 * expected) << s;
+  // With the shape only in the exit part, the volume is the same: the areas are equal.
+  for (const auto& s : filmCoolingHoleShapes())
+    EXPECT_NEAR(volumeInPlate(filmCoolingHole(o.geometry, s, true), p), expected, 0.01 * expected) << s;
+  EXPECT_THROW(filmCoolingHole(o.geometry, "hexagon"), Error);
+}
+
+TEST(FilmCoolingHole, TriangleVertexPointsUpstreamAndTheHoleIsSymmetric) {
+  // On y = 0 a cross-section offset u across the axis (in the x-y plane) lands at x = -u / sin(a): the
+  // triangle's vertex (u = 2 r_in upstream-up) at -1.356 D, its base (u = -r_in) at +0.678 D.
+  const FilmCoolingOptions o;
+  const double D = o.geometry.diameter, s = std::sqrt(pi / std::sqrt(3.0)) * D, rin = s / (2 * std::sqrt(3.0));
+  const double sa = std::sin(35 * pi / 180);
+  const Solid tri = filmCoolingHole(o.geometry, "triangle", false);
+  const Solid skin = Solid::box({0.05, D / 40, 0.05}).translated({0, -D / 80, 0});  // a thin layer under y = 0
+  LatticeOptions lat;
+  lat.voxel = D / 80;
+  const TriMesh m = extractSurface(rasterise(tri & skin, lat));
+  const BBox b = m.bounds();
+  EXPECT_NEAR(b.lo.x, -2 * rin / sa, 0.05 * D);  // 0.05 D: the layer's thickness at 35 degrees, plus voxels
+  EXPECT_NEAR(b.hi.x, rin / sa, 0.05 * D);
+  EXPECT_NEAR(b.lo.z, -b.hi.z, 0.02 * D);
+}
+
+TEST(FilmCoolingPlatePiece, FacesLieOnThePlateAndTheHoleIsCut) {
+  FilmCoolingOptions o;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  LatticeOptions lat;
+  lat.voxel = p.D / 32;
+  const TriMesh hole = extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat));
+  const TriMesh piece = filmCoolingPlatePiece(hole, p);
+  const MeshStats st = analyse(piece);
+  EXPECT_TRUE(st.watertight());
+  EXPECT_EQ(st.genus, 1);  // a slab with one hole through it
+  // Every vertex lies inside the plate; the top and bottom faces are exact planes (float rounding of
+  // the samples: 1e-6 of a voxel is far below snappyHexMesh's merge tolerance).
+  long top = 0, bottom = 0;
+  for (const Vec3& v : piece.vertices) {
+    EXPECT_GE(v.y, -p.t - 1e-9);
+    EXPECT_LE(v.y, 1e-9);
+    top += std::fabs(v.y) < 1e-6 * lat.voxel;
+    bottom += std::fabs(v.y + p.t) < 1e-6 * lat.voxel;
+  }
+  EXPECT_GT(top, 100);
+  EXPECT_GT(bottom, 100);
+  // Its volume is the box's less the hole's A * L (1%, as above).
+  const BBox b = piece.bounds();
+  const Vec3 s = b.size();
+  const double holeVolume = 0.25 * pi * p.D * p.D * 3.5 * p.D;
+  EXPECT_NEAR(st.volume, s.x * s.y * s.z - holeVolume, 0.01 * holeVolume);
+}
+
+TEST(FilmCoolingPlatePiece, HolesThatDoNotCrossThePlateOrLeaveTheColumnAreRefused) {
+  const FilmCoolingOptions o;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  const TriMesh shallow = test::boxMesh({-0.5 * p.D, -0.5 * p.t, 0}, {0.5 * p.D, p.D, 0.5 * p.D});
+  EXPECT_THROW(filmCoolingPlatePiece(shallow, p), Error);
+  const TriMesh wide = test::boxMesh({p.colA - p.D, -2 * p.t, -0.5 * p.D}, {p.colB, p.D, 0.5 * p.D});
+  EXPECT_THROW(filmCoolingPlatePiece(wide, p), Error);
+  EXPECT_THROW(filmCoolingPlatePiece(TriMesh{}, p), Error);
+}
+
+TEST(FilmCoolingResults, FieldValueHistoriesAcrossRestarts) {
+  const std::string dir = test::tempDir("fc_fieldvalue");
+  for (const char* t : {"0", "1000"}) {
+    std::filesystem::create_directories(dir + "/postProcessing/wallTemperature/" + t);
+    std::ofstream f(dir + "/postProcessing/wallTemperature/" + t + "/surfaceFieldValue.dat");
+    f << "# Region type : patch testSurface\n# Faces  : 120\n# Area   : 1.2e-05\n# Time          \tareaAverage(T)\n";
+    if (std::string(t) == "0")
+      f << "1\t1500\n2\t1490.5\n1000\t1450\n";
+    else
+      f << "1000\t1450\n1001\t1449\n";
+  }
+  const FieldValueTable t = readFieldValues(dir, "wallTemperature");
+  ASSERT_EQ(t.columns.size(), 2u);
+  const auto T = t.column("areaAverage(T)");
+  ASSERT_EQ(T.size(), 4u);  // the restart's first line repeats iteration 1000: kept once
+  EXPECT_DOUBLE_EQ(T[1], 1490.5);
+  EXPECT_DOUBLE_EQ(T[3], 1449);
+  EXPECT_TRUE(t.column("sum(phi)").empty());
+}
+
+TEST(FilmCoolingResults, EffectivenessFromASampledSurface) {
+  // Two rows of D x D squares (z in [0, D] and [D, 2D]) from the trailing edge to x/D = 16, with eta =
+  // (1600 - T) / 900 of 0.5 on the centre row and 0.1 on the other.
+  FilmCoolingOptions o;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  const std::string path = test::tempDir("fc_vtk") + "/T_testSurface.vtk";
+  {
+    std::ofstream f(path);
+    f.precision(17);
+    const int nx = 16;
+    f << "# vtk DataFile Version 2.0\nsampled\nASCII\nDATASET POLYDATA\nPOINTS " << (nx + 1) * 3 << " float\n";
+    for (int k = 0; k < 3; ++k)
+      for (int i = 0; i <= nx; ++i) f << p.xTrailing + i * p.D << " 0 " << k * p.D << "\n";
+    f << "POLYGONS " << 2 * nx << " " << 2 * nx * 5 << "\n";
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < nx; ++i) {
+        const int a = k * (nx + 1) + i;
+        f << "4 " << a << " " << a + 1 << " " << a + nx + 2 << " " << a + nx + 1 << "\n";
+      }
+    f << "CELL_DATA " << 2 * nx << "\nFIELD attributes 1\nT 1 " << 2 * nx << " float\n";
+    for (int k = 0; k < 2; ++k)
+      for (int i = 0; i < nx; ++i) f << (k == 0 ? 1600 - 0.5 * 900 : 1600 - 0.1 * 900) << "\n";
+  }
+  const SurfaceFaces s = readVtkSurface(path, "T");
+  ASSERT_EQ(s.areas.size(), 32u);
+  EXPECT_NEAR(s.areas[0], p.D * p.D, 1e-12 * p.D * p.D);  // double rounding only
+  const EffectivenessProfile e = effectiveness(s, p, o, 1.0);
+  // x/D in [0, 15]: faces whose centres lie in it (15 of each row), area weighted.
+  EXPECT_NEAR(e.areaAverage, 0.3, 1e-9);
+  EXPECT_NEAR(e.area, 30 * p.D * p.D, 1e-12 * p.D * p.D);
+  EXPECT_NEAR(e.min, 0.1, 1e-9);
+  EXPECT_NEAR(e.max, 0.5, 1e-9);
+  ASSERT_EQ(e.xOverD.size(), 15u);
+  for (size_t i = 0; i < e.xOverD.size(); ++i) {
+    EXPECT_NEAR(e.lateral[i], 0.3, 1e-9);
+    EXPECT_NEAR(e.centreline[i], 0.5, 1e-9);
+  }
+  EXPECT_THROW(readVtkSurface(path, "U"), Error);
+  EXPECT_THROW(readVtkSurface(path + ".missing", "T"), Error);
+}
+
+}  // namespace
+}  // namespace lm
