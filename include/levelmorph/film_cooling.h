@@ -52,14 +52,14 @@ struct FilmCoolingConditions {
 };
 
 struct FilmCoolingMesh {
-  double cellsPerD = 4;      // background cells across D in x and z (and in the hole's column)
-  int channelCellsY = 14;    // background cells across the channel height, graded towards the plate
-  double wallGrading = 8;    // last / first cell height of the channel's y grading
-  int surfaceLevel = 2;      // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
-  int jetLevel = 1;          // level of the box along the jet (exit to x/D = jetLength)
-  double jetLength = 8;      // jet box from the column's start to this far downstream of the trailing edge
-  double jetHeight = 1.5;    // jet box height above the plate, in D
-  int holeLayers = 0;        // boundary layers on the hole's walls (0: wall functions only)
+  double cellsPerD = 4;    // background cells across D in x and z (and in the hole's column)
+  int channelCellsY = 14;  // background cells across the channel height, graded towards the plate
+  double wallGrading = 8;  // last / first cell height of the channel's y grading
+  int surfaceLevel = 2;    // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
+  int jetLevel = 1;        // level of the box along the jet (exit to x/D = jetLength)
+  double jetLength = 8;    // jet box from the column's start to this far downstream of the trailing edge
+  double jetHeight = 1.5;  // jet box height above the plate, in D
+  int holeLayers = 0;      // boundary layers on the hole's walls (0: wall functions only)
 };
 
 // Named settings: "tiny" (a few thousand cells, for the quick tests), "coarse" (this machine, 2 cores),
@@ -71,7 +71,7 @@ struct FilmCoolingOptions {
   FilmCoolingGeometry geometry;
   FilmCoolingConditions conditions;
   FilmCoolingMesh mesh;
-  int iterations = 1000;         // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
+  int iterations = 1000;  // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
   bool doubleIfNotConverged = true;
   int averageWindow = 200;       // the objectives are averaged over the last this many iterations
   double tolerance = 0.01;       // converged when each objective's (max - min) / |mean| over the window is below
@@ -93,10 +93,10 @@ Solid filmCoolingRegion(const FilmCoolingGeometry& g);
 // Every number the case is built from, derived once from the options.
 struct FilmCoolingPlan {
   double D = 0, t = 0, sinA = 0, cosA = 0;
-  double xTrailing = 0;        // x of the round exit's trailing edge (x/D = 0 of the test surface)
-  double x0 = 0, x1 = 0;       // channel inlet and outlet
-  double colA = 0, colB = 0;   // the hole's column
-  double xTestEnd = 0;         // end of the test surface
+  double xTrailing = 0;       // x of the round exit's trailing edge (x/D = 0 of the test surface)
+  double x0 = 0, x1 = 0;      // channel inlet and outlet
+  double colA = 0, colB = 0;  // the hole's column
+  double xTestEnd = 0;        // end of the test surface
   double halfPitch = 0, height = 0, plenumDepth = 0;
   double plenumA = 0, plenumB = 0;  // the plenum's extent in x (beyond the column)
   // Mainstream from the cross-flow totals and Re (isentropic): the outlet's static pressure.
@@ -107,8 +107,8 @@ struct FilmCoolingPlan {
   int cellsX[4] = {0, 0, 0, 0};  // channel blocks: upstream, column, test surface, downstream
   int cellsXPlenum[2] = {0, 0};  // plenum blocks upstream and downstream of the column
   int cellsZ = 0, cellsYChannel = 0, cellsYColumn = 0, cellsYPlenum = 0;
-  double h = 0;                  // background cell size in x and z
-  double wallGradingY = 1;       // channel cells: last / first height (towards the plate)
+  double h = 0;             // background cell size in x and z
+  double wallGradingY = 1;  // channel cells: last / first height (towards the plate)
 };
 
 constexpr double kGasConstantAir = 287.05;  // J/(kg K)
@@ -166,8 +166,7 @@ EffectivenessProfile effectiveness(const SurfaceFaces& wallT, const FilmCoolingP
 // density_ratio, momentum_flux_ratio, velocity_ratio, discharge_coefficient, reynolds, mass_imbalance,
 // energy_imbalance, eta_min, eta_max, cells, iterations, converged, seconds_mesh, seconds_solve; the
 // eta(x/D) curves in eta_profile.csv of the work folder.
-Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
-                              const FilmCoolingOptions& opt);
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt);
 
 class FilmCoolingEvaluator : public Evaluator {
  public:

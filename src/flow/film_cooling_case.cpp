@@ -102,8 +102,7 @@ std::string blockMeshDict(const FilmCoolingPlan& p) {
     << patch("symmetryCentre", "symmetry", centre) << patch("symmetryPitch", "symmetry", pitch)
     << patch("plateUpstream", "wall", {face(channel[0], 2)})
     << patch("plateDownstream", "wall", {face(channel[2], 2), face(channel[3], 2)})
-    << patch("plenumWalls", "wall",
-             {face(plenum[0], 0), face(plenum[2], 1), face(plenum[0], 3), face(plenum[2], 3)})
+    << patch("plenumWalls", "wall", {face(plenum[0], 0), face(plenum[2], 1), face(plenum[0], 3), face(plenum[2], 3)})
     << patch("columnSides", "wall", {face(column, 0), face(column, 1)});
   o << ");\n\nmergePatchPairs\n(\n);\n";
   return o.str();
@@ -114,8 +113,8 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
   const std::string lvl = std::to_string(m.surfaceLevel);
   // A point in the channel, off every cell face of any refinement level.
   const Vec3 inside{p.x0 + 0.4321 * (p.colA - p.x0) + 0.0123 * p.h, 0.6173 * p.height, 0.4567 * p.halfPitch};
-  const Vec3 jetLo{p.colA, -p.t - 0.5 * p.D, -p.D}, jetHi{p.xTrailing + m.jetLength * p.D, m.jetHeight * p.D,
-                                                     p.halfPitch + p.D};
+  const Vec3 jetLo{p.colA, -p.t - 0.5 * p.D, -p.D},
+      jetHi{p.xTrailing + m.jetLength * p.D, m.jetHeight * p.D, p.halfPitch + p.D};
   std::ostringstream o;
   o << header("dictionary", "snappyHexMeshDict", "system");
   o << "castellatedMesh true;\nsnap            true;\naddLayers       " << (m.holeLayers > 0 ? "true" : "false")
@@ -155,7 +154,8 @@ std::string topoSetDict(const FilmCoolingPlan& p) {
   const Vec3 lo{p.xTrailing, -eps, -p.halfPitch}, hi{p.xTestEnd, eps, 2 * p.halfPitch};
   return header("dictionary", "topoSetDict", "system") +
          "actions\n(\n    {\n        name    testFaces;\n        type    faceSet;\n        action  new;\n"
-         "        source  patchToFace;\n        sourceInfo\n        {\n            name \"(plate.*|plateDownstream)\";\n"
+         "        source  patchToFace;\n        sourceInfo\n        {\n            name "
+         "\"(plate.*|plateDownstream)\";\n"
          "        }\n    }\n    {\n        name    testFaces;\n        type    faceSet;\n        action  subset;\n"
          "        source  boxToFace;\n        sourceInfo\n        {\n            box " +
          vec(lo) + " " + vec(hi) + ";\n        }\n    }\n);\n";
@@ -186,10 +186,12 @@ std::string controlDict(int endTime) {
       "        type            surfaceFieldValue;\n        libs            (\"libfieldFunctionObjects.so\");\n"
       "        writeControl    timeStep;\n        writeInterval   1;\n        log             false;\n"
       "        writeFields     false;\n        regionType      patch;\n";
-  o << "    wallTemperature\n    {\n" << common
+  o << "    wallTemperature\n    {\n"
+    << common
     << "        name            testSurface;\n        operation       areaAverage;\n        fields          (T);\n"
        "    }\n";
-  o << "    kineticEnergy\n    {\n        type            magSqr;\n        libs            (\"libfieldFunctionObjects.so\");\n"
+  o << "    kineticEnergy\n    {\n        type            magSqr;\n        libs            "
+       "(\"libfieldFunctionObjects.so\");\n"
        "        field           U;\n        writeControl    none;\n        log             false;\n    }\n";
   for (const char* patch : kFlowPatches) {
     o << "    massFlux_" << patch << "\n    {\n"
@@ -234,7 +236,8 @@ std::string fvSolution() {
   return header("dictionary", "fvSolution", "system") +
          "solvers\n{\n    p\n    {\n        solver          GAMG;\n        smoother        GaussSeidel;\n"
          "        tolerance       1e-8;\n        relTol          0.05;\n    }\n\n"
-         "    \"(U|h|k|omega)\"\n    {\n        solver          smoothSolver;\n        smoother        symGaussSeidel;\n"
+         "    \"(U|h|k|omega)\"\n    {\n        solver          smoothSolver;\n        smoother        "
+         "symGaussSeidel;\n"
          "        tolerance       1e-9;\n        relTol          0.1;\n    }\n}\n\n"
          "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent      no;\n    transonic       no;\n"
          "    pMinFactor      0.8;\n    pMaxFactor      1.2;\n}\n\n"
@@ -256,13 +259,14 @@ std::string thermophysicalProperties() {
          "    specie          specie;\n    energy          sensibleEnthalpy;\n}\n\n"
          "mixture\n{\n    specie\n    {\n        molWeight       " +
          num(8314.47 / kGasConstantAir) + ";\n    }\n    thermodynamics\n    {\n        Cp              " +
-         num(kCpAir) + ";\n        Hf              0;\n    }\n    transport\n    {\n        As              1.458e-06;\n"
+         num(kCpAir) +
+         ";\n        Hf              0;\n    }\n    transport\n    {\n        As              1.458e-06;\n"
          "        Ts              110.4;\n    }\n}\n";
 }
 
 // One field file with its boundary conditions: `entries` maps a patch name or regex to its entry body.
-std::string field(const std::string& cls, const std::string& name, const std::string& dims,
-                  const std::string& internal, const std::vector<std::pair<std::string, std::string>>& entries) {
+std::string field(const std::string& cls, const std::string& name, const std::string& dims, const std::string& internal,
+                  const std::vector<std::pair<std::string, std::string>>& entries) {
   std::string s = header(cls, name, "0") + "dimensions      " + dims + ";\n\ninternalField   " + internal +
                   ";\n\nboundaryField\n{\n";
   for (const auto& [patch, body] : entries) s += "    " + patch + "\n    {\n" + body + "    }\n";
@@ -336,12 +340,11 @@ void writeFields(const fs::path& d, const FilmCoolingOptions& opt, const FilmCoo
                         {{"\"(crossflowInlet|plenumInlet|outlet)\"", calc},
                          {kSymmetry, sym},
                          {kWalls, line("type", "nutUSpaldingWallFunction") + line("value", "uniform 0")}}));
-  foam::writeText(d / "0.orig/alphat",
-                  field("volScalarField", "alphat", "[1 -1 -1 0 0 0 0]", "uniform 0",
-                        {{"\"(crossflowInlet|plenumInlet|outlet)\"", calc},
-                         {kSymmetry, sym},
-                         {kWalls, line("type", "compressible::alphatWallFunction") + line("Prt", "0.85") +
-                                      line("value", "uniform 0")}}));
+  foam::writeText(d / "0.orig/alphat", field("volScalarField", "alphat", "[1 -1 -1 0 0 0 0]", "uniform 0",
+                                             {{"\"(crossflowInlet|plenumInlet|outlet)\"", calc},
+                                              {kSymmetry, sym},
+                                              {kWalls, line("type", "compressible::alphatWallFunction") +
+                                                           line("Prt", "0.85") + line("value", "uniform 0")}}));
   // The channel starts at the mainstream's state, the plenum and the hole at rest at the plenum's totals:
   // from one uniform state the plenum inlet's pressure step drove the first iterations' velocity to
   // thousands of m/s.
@@ -437,12 +440,12 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
 
   nlohmann::json j;
   const FilmCoolingGeometry& g = opt.geometry;
-  j["geometry"] = {{"diameter", g.diameter},          {"inclination_deg", g.inclinationDeg},
-                   {"length_over_d", g.lengthOverD},  {"pitch_over_d", g.pitchOverD},
-                   {"plate_thickness", p.t},          {"x_trailing_edge", p.xTrailing},
-                   {"column", {p.colA, p.colB}},      {"test_surface_x", {p.xTrailing, p.xTestEnd}},
-                   {"channel_x", {p.x0, p.x1}},       {"channel_height", p.height},
-                   {"half_pitch", p.halfPitch},       {"plenum_depth", p.plenumDepth}};
+  j["geometry"] = {{"diameter", g.diameter},         {"inclination_deg", g.inclinationDeg},
+                   {"length_over_d", g.lengthOverD}, {"pitch_over_d", g.pitchOverD},
+                   {"plate_thickness", p.t},         {"x_trailing_edge", p.xTrailing},
+                   {"column", {p.colA, p.colB}},     {"test_surface_x", {p.xTrailing, p.xTestEnd}},
+                   {"channel_x", {p.x0, p.x1}},      {"channel_height", p.height},
+                   {"half_pitch", p.halfPitch},      {"plenum_depth", p.plenumDepth}};
   const FilmCoolingConditions& c = opt.conditions;
   j["conditions"] = {{"crossflow_total_temperature", c.crossflowTotalTemperature},
                      {"crossflow_total_pressure", c.crossflowTotalPressure},
@@ -451,17 +454,23 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
                      {"reynolds", c.reynolds},
                      {"turbulence_intensity", c.turbulenceIntensity},
                      {"viscosity_ratio", c.viscosityRatio}};
-  j["mainstream"] = {{"mach", p.machInf}, {"velocity", p.uInf}, {"static_temperature", p.tInf},
-                     {"outlet_static_pressure", p.pInf}, {"density", p.rhoInf}, {"viscosity", p.muInf}};
+  j["mainstream"] = {
+      {"mach", p.machInf},   {"velocity", p.uInf},  {"static_temperature", p.tInf}, {"outlet_static_pressure", p.pInf},
+      {"density", p.rhoInf}, {"viscosity", p.muInf}};
   j["ideal_jet"] = {{"velocity", p.uJetIdeal}, {"density", p.rhoJetIdeal}, {"half_hole_mass_flow", p.massFlowIdeal}};
   const FilmCoolingMesh& m = opt.mesh;
-  j["mesh"] = {{"cells_per_d", m.cellsPerD},       {"channel_cells_y", m.channelCellsY},
-               {"wall_grading", m.wallGrading},    {"surface_level", m.surfaceLevel},
-               {"jet_level", m.jetLevel},          {"hole_layers", m.holeLayers},
+  j["mesh"] = {{"cells_per_d", m.cellsPerD},
+               {"channel_cells_y", m.channelCellsY},
+               {"wall_grading", m.wallGrading},
+               {"surface_level", m.surfaceLevel},
+               {"jet_level", m.jetLevel},
+               {"hole_layers", m.holeLayers},
                {"background_cells_x", {p.cellsX[0], p.cellsX[1], p.cellsX[2], p.cellsX[3]}},
                {"background_cells_z", p.cellsZ}};
-  j["solver"] = {{"iterations", opt.iterations}, {"average_window", opt.averageWindow},
-                 {"tolerance", opt.tolerance},   {"np", opt.np}};
+  j["solver"] = {{"iterations", opt.iterations},
+                 {"average_window", opt.averageWindow},
+                 {"tolerance", opt.tolerance},
+                 {"np", opt.np}};
   foam::writeText(d / "levelmorph_case.json", j.dump(2) + "\n");
 }
 

@@ -117,7 +117,8 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
                              {"viscosity_ratio", c.viscosityRatio}})
     requirePositive(f, v);
   if (!(c.plenumTotalTemperature < c.crossflowTotalTemperature))
-    throw Error("plenum_total_temperature", "the coolant must be colder than the cross-flow (eq. 6 divides by the difference)");
+    throw Error("plenum_total_temperature",
+                "the coolant must be colder than the cross-flow (eq. 6 divides by the difference)");
   const FilmCoolingMesh& m = opt.mesh;
   if (!(m.cellsPerD >= 1)) throw Error("cells_per_d", "must be at least 1");
   if (m.channelCellsY < 2) throw Error("channel_cells_y", "must be at least 2");
@@ -172,8 +173,8 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   p.muInf = sutherlandViscosity(p.tInf);
 
   if (!(c.plenumTotalPressure > p.pInf))
-    throw Error("plenum_total_pressure", "is below the mainstream's static pressure (" + std::to_string(p.pInf) +
-                                             " Pa): no coolant would flow");
+    throw Error("plenum_total_pressure",
+                "is below the mainstream's static pressure (" + std::to_string(p.pInf) + " Pa): no coolant would flow");
   const double tJet = c.plenumTotalTemperature * std::pow(p.pInf / c.plenumTotalPressure, (gm - 1) / gm);
   p.uJetIdeal = std::sqrt(2 * kCpAir * (c.plenumTotalTemperature - tJet));
   p.rhoJetIdeal = p.pInf / (R * tJet);

@@ -144,8 +144,8 @@ SurfaceFaces readVtkSurface(const std::string& path, const std::string& fieldNam
   return out;
 }
 
-EffectivenessProfile effectiveness(const SurfaceFaces& wall, const FilmCoolingPlan& plan,
-                                   const FilmCoolingOptions& opt, double binOverD) {
+EffectivenessProfile effectiveness(const SurfaceFaces& wall, const FilmCoolingPlan& plan, const FilmCoolingOptions& opt,
+                                   double binOverD) {
   const double tHot = opt.conditions.crossflowTotalTemperature, tCold = opt.conditions.plenumTotalTemperature;
   const double D = plan.D, len = opt.geometry.testLength;
   const int bins = std::max(1, int(std::ceil(len / binOverD - 1e-9)));
@@ -155,9 +155,7 @@ EffectivenessProfile effectiveness(const SurfaceFaces& wall, const FilmCoolingPl
   e.max = -1e300;
   double sum = 0;
   auto etaOf = [&](double T) { return (tHot - T) / (tHot - tCold); };
-  auto binOf = [&](double x) {
-    return std::clamp(int(std::floor((x - plan.xTrailing) / D / binOverD)), 0, bins - 1);
-  };
+  auto binOf = [&](double x) { return std::clamp(int(std::floor((x - plan.xTrailing) / D / binOverD)), 0, bins - 1); };
   for (size_t i = 0; i < wall.areas.size(); ++i) {
     const double xd = (wall.centres[i].x - plan.xTrailing) / D;
     if (xd < 0 || xd > len) continue;

@@ -25,8 +25,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
-  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "topoSet",
-                                   "createPatch", "checkMesh", "setFields", "rhoSimpleFoam"};
+  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh",
+                                   "topoSet",   "createPatch",           "checkMesh",
+                                   "setFields", "rhoSimpleFoam"};
   if (opt.np > 1) need.insert(need.end(), {"decomposePar", "reconstructPar", "mpirun"});
   for (const auto& n : need)
     if (!foam::onPath(n))
@@ -45,8 +46,7 @@ double enthalpyFlux(const std::string& dir, const std::string& patch) {
 
 }  // namespace
 
-Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
-                              const FilmCoolingOptions& opt) {
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt) {
   Evaluation ev;
   ev.workDir = workDir;
   const auto t0 = Clock::now();
@@ -128,15 +128,16 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     mdot.clear();
     for (double f : readFieldValues(workDir, "massFlux_plenumInlet").column("sum(phi)")) mdot.push_back(-f);
     if (eta.empty() || mdot.empty()) {
-      ev.reason = "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "
-                  "massFlux_plenumInlet)";
+      ev.reason =
+          "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "
+          "massFlux_plenumInlet)";
       return finish();
     }
     etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
     mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
     if (s.nan || !etaStats.finite || !mdotStats.finite || std::isnan(s.maxInitialResidual)) {
-      ev.reason = "solver diverged: NaN in the residuals or the objectives at iteration " +
-                  std::to_string(s.lastIteration);
+      ev.reason =
+          "solver diverged: NaN in the residuals or the objectives at iteration " + std::to_string(s.lastIteration);
       return finish();
     }
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;

@@ -102,8 +102,8 @@ double Pipeline::remaining() const {
 bool Pipeline::step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out) {
   const double left = remaining();
   if (left <= 0) {
-    ev.reason = "timeout: the evaluation took longer than " + fmt(timeoutSeconds, "%.0f") + " s (before " + argv[0] +
-                ")";
+    ev.reason =
+        "timeout: the evaluation took longer than " + fmt(timeoutSeconds, "%.0f") + " s (before " + argv[0] + ")";
     return false;
   }
   const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env);
@@ -132,8 +132,7 @@ std::vector<std::string> Pipeline::solverCommand(const std::string& solver, int 
   if (np <= 1) return {solver};
   std::vector<std::string> argv = {"mpirun"};
   if (geteuid() == 0) argv.push_back("--allow-run-as-root");
-  argv.insert(argv.end(),
-              {"--oversubscribe", "-np", std::to_string(np), "-x", "WM_PROJECT_DIR", solver, "-parallel"});
+  argv.insert(argv.end(), {"--oversubscribe", "-np", std::to_string(np), "-x", "WM_PROJECT_DIR", solver, "-parallel"});
   return argv;
 }
 

@@ -1,5 +1,7 @@
 // Film-cooling domain and case: the flow conditions against isentropic relations, the parent holes against
 // their areas, the plate piece against the plate's faces, and the result readers on canned output.
+#include "levelmorph/film_cooling.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,7 +10,6 @@
 
 #include "flow_test_util.h"
 #include "levelmorph/error.h"
-#include "levelmorph/film_cooling.h"
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/rasterise.h"
