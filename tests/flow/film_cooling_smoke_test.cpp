@@ -1,0 +1,85 @@
+// The film-cooling case end to end on the "tiny" mesh (about 2-3 thousand cells, 300 iterations, under a
+// minute): the objectives exist and obey the bounds an adiabatic wall and a converged solution must.
+// The accuracy checks against published data are in film_cooling_slowtest.cpp. Needs Debian's openfoam.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "levelmorph/film_cooling.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/rasterise.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string holeStl(const FilmCoolingGeometry& g, const std::string& shape, const std::string& path) {
+  LatticeOptions lat;
+  lat.voxel = g.diameter / 32;
+  writeStl(path, extractSurface(rasterise(filmCoolingHole(g, shape), lat)));
+  return path;
+}
+
+TEST(FilmCoolingSmoke, TinyRoundHoleEndToEnd) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  o.iterations = 300;
+  o.averageWindow = 100;
+  const std::string dir = test::tempDir("fc_smoke");
+  const std::string stl = holeStl(o.geometry, "circle", dir + "/round.stl");
+  FilmCoolingEvaluator ev(o);
+  const Evaluation e = ev.evaluate(stl, dir + "/case", 0);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  const double eta = e.objectives.at("eta"), mdot = e.objectives.at("mdot");
+  // eq. 6 on an adiabatic wall lies between 0 and 1; the 1% margin is the recovery temperature (the wall
+  // sits at T + r U^2 / 2 cp, about 1% of the 900 K difference at Ma 0.25).
+  EXPECT_GT(eta, 0.0);
+  EXPECT_LT(eta, 1.0);
+  EXPECT_GE(e.diagnostics.at("eta_min"), -0.01);
+  EXPECT_LE(e.diagnostics.at("eta_max"), 1.01);
+  // The coolant passes less than the ideal isentropic jet and more than a tenth of it.
+  const FilmCoolingPlan p = planFilmCooling(o);
+  EXPECT_GT(mdot, 0.1 * p.massFlowIdeal);
+  EXPECT_LT(mdot, p.massFlowIdeal);
+  EXPECT_NEAR(e.diagnostics.at("discharge_coefficient"), mdot / p.massFlowIdeal, 0.05);
+  // The bounds on a converged case: mass within 0.5%, energy within 1%.
+  EXPECT_LT(e.diagnostics.at("mass_imbalance"), 0.005);
+  EXPECT_LT(e.diagnostics.at("energy_imbalance"), 0.01);
+  EXPECT_GT(e.diagnostics.at("cells"), 1000);
+  EXPECT_GE(e.diagnostics.at("iterations"), 300);
+  // The case is an ordinary OpenFOAM case: kept, with its patches named, rerunnable.
+  const std::string boundary = [&] {
+    std::ifstream in(dir + "/case/constant/polyMesh/boundary");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  for (const char* patch : {"crossflowInlet", "plenumInlet", "outlet", "symmetryCentre", "symmetryPitch", "testSurface",
+                            "plateUpstream", "plenumWalls", "top"})
+    EXPECT_NE(boundary.find(patch), std::string::npos) << patch;
+  for (const char* f : {"Allrun", "case.foam", "eta_profile.csv", "log.rhoSimpleFoam", "constant/triSurface/plate.stl",
+                        "postProcessing/wallTemperature/0/surfaceFieldValue.dat"})
+    EXPECT_TRUE(fs::exists(dir + "/case/" + f)) << f;
+}
+
+TEST(FilmCoolingSmoke, AHoleThatMissesThePlenumIsAFailedEvaluation) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  const std::string dir = test::tempDir("fc_blind");
+  // A blind hole: it stops halfway through the plate.
+  const FilmCoolingPlan p = planFilmCooling(o);
+  LatticeOptions lat;
+  lat.voxel = p.D / 32;
+  const Solid blind =
+      filmCoolingHole(o.geometry, "circle") & Solid::box({0.05, 0.05, 0.05}).translated({0, 0.025 - 0.5 * p.t, 0});
+  const std::string stl = dir + "/blind.stl";
+  writeStl(stl, extractSurface(rasterise(blind, lat)));
+  const Evaluation e = FilmCoolingEvaluator(o).evaluate(stl, dir + "/case", 0);
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.reason.find("does not cross the plate"), std::string::npos) << e.reason;
+}
+
+}  // namespace
+}  // namespace lm
