@@ -120,6 +120,12 @@ double sutherlandViscosity(double temperature);
 // Throws lm::Error naming the field for an inconsistent geometry or condition.
 FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt);
 
+// The plenum total pressure that gives blowing ratio M = rho_c U_c / (rho_inf U_inf) for a hole of
+// discharge coefficient `cd` (the plenum's totals expanded isentropically to the outlet pressure), the other
+// settings as in `opt`. An estimate for choosing a pressure: the case reports the M it gets. Throws
+// lm::Error ("blowing_ratio") for M <= 0 or one beyond a choked jet.
+double plenumPressureForBlowingRatio(const FilmCoolingOptions& opt, double blowingRatio, double cd = 0.7);
+
 // The surface snappyHexMesh carves the hole's column with: the plate inside the column (slightly wider in
 // x and z) minus the hole, rasterised on a lattice of D / `voxelsPerD` and extracted. Its top and bottom
 // faces lie exactly on the plate's faces. Throws lm::Error when the hole does not cross both faces of the

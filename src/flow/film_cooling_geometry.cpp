@@ -201,6 +201,30 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   return p;
 }
 
+double plenumPressureForBlowingRatio(const FilmCoolingOptions& opt, double blowingRatio, double cd) {
+  if (!(blowingRatio > 0) || !std::isfinite(blowingRatio)) throw Error("blowing_ratio", "must be a positive number");
+  requirePositive("discharge_coefficient", cd);
+  FilmCoolingOptions o = opt;
+  o.conditions.plenumTotalPressure = 2 * o.conditions.crossflowTotalPressure;  // plan needs a flowing jet
+  const FilmCoolingPlan p = planFilmCooling(o);
+  const double gInf = p.rhoInf * p.uInf, gm = kGammaAir, T0 = opt.conditions.plenumTotalTemperature;
+  // Ideal jet mass flux for a plenum total pressure p0, expanded to pInf (below the choking ratio).
+  auto flux = [&](double p0) {
+    const double T = T0 * std::pow(p.pInf / p0, (gm - 1) / gm);
+    return cd * p.pInf / (kGasConstantAir * T) * std::sqrt(2 * kCpAir * (T0 - T));
+  };
+  const double pChoke = p.pInf * std::pow(0.5 * (gm + 1), gm / (gm - 1));
+  if (flux(pChoke) < blowingRatio * gInf)
+    throw Error("blowing_ratio",
+                "too high: the jet would choke (M at most " + std::to_string(flux(pChoke) / gInf) + ")");
+  double lo = p.pInf, hi = pChoke;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (flux(mid) < blowingRatio * gInf ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 TriMesh filmCoolingPlatePiece(const TriMesh& hole, const FilmCoolingPlan& p, int voxelsPerD) {
   if (hole.empty()) throw Error("hole", "the hole shape has no triangles");
   const BBox hb = hole.bounds();

@@ -41,6 +41,21 @@ TEST(FilmCoolingPlan, MainstreamHasTheReynoldsNumberAndIsentropicState) {
   EXPECT_GT(p.xTestEnd, p.colB);
 }
 
+TEST(FilmCoolingPlan, PlenumPressureForABlowingRatio) {
+  // The inverse of the ideal jet: planning with the pressure found gives back M = cd * G_jet / G_inf.
+  FilmCoolingOptions o;
+  for (double M : {0.5, 1.0, 2.0}) {
+    o.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(o, M, 0.7);
+    const FilmCoolingPlan p = planFilmCooling(o);
+    EXPECT_NEAR(0.7 * p.rhoJetIdeal * p.uJetIdeal / (p.rhoInf * p.uInf), M, 1e-9) << M;
+  }
+  // Table 2's own 13.44 bar lies between M = 1 and 2 at cd 0.7 (the issue: about 1.3).
+  EXPECT_GT(13.44e5, plenumPressureForBlowingRatio(o, 1.0));
+  EXPECT_LT(13.44e5, plenumPressureForBlowingRatio(o, 2.0));
+  EXPECT_THROW(plenumPressureForBlowingRatio(o, -1), Error);
+  EXPECT_THROW(plenumPressureForBlowingRatio(o, 50), Error);
+}
+
 TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   auto fails = [](auto edit, const std::string& field) {
     FilmCoolingOptions o;
