@@ -57,8 +57,9 @@ struct FilmCoolingMesh {
   double wallGrading = 8;  // last / first cell height of the channel's y grading
   int surfaceLevel = 2;    // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
   int jetLevel = 1;        // level of the box along the jet (exit to x/D = jetLength)
-  double jetLength = 8;    // jet box from the column's start to this far downstream of the trailing edge
-  double jetHeight = 1.5;  // jet box height above the plate, in D
+  double jetLength = 16;   // jet box from the column's start to this far past the trailing edge (the test
+                           // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
+  double jetHeight = 1;    // jet box height above the plate, in D
   int holeLayers = 0;      // boundary layers on the hole's walls (0: wall functions only)
 };
 
@@ -71,7 +72,8 @@ struct FilmCoolingOptions {
   FilmCoolingGeometry geometry;
   FilmCoolingConditions conditions;
   FilmCoolingMesh mesh;
-  int iterations = 1000;  // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
+  int iterations = 1000;    // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
+  int minIterations = 300;  // the solver stops once the objectives have converged, but not before this
   bool doubleIfNotConverged = true;
   int averageWindow = 200;       // the objectives are averaged over the last this many iterations
   double tolerance = 0.01;       // converged when each objective's (max - min) / |mean| over the window is below

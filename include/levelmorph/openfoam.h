@@ -13,6 +13,7 @@
 // See docs/FLOW.md for the case layout, the mesh and solver settings, validation and run times.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -170,9 +171,11 @@ struct ProcessResult {
   double seconds = 0;
 };
 // Runs argv in `cwd` in its own process group, stdout+stderr to `logPath`, killing the group past
-// `timeoutSeconds` (SIGTERM, then SIGKILL). `env` adds NAME=value entries.
+// `timeoutSeconds` (SIGTERM, then SIGKILL). `env` adds NAME=value entries. `watch`, when given, is called
+// about once a second while the process runs (e.g. to stop a solver whose objectives have converged).
 ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
-                         double timeoutSeconds, const std::vector<std::string>& env = {});
+                         double timeoutSeconds, const std::vector<std::string>& env = {},
+                         const std::function<void()>& watch = {});
 
 // Writes the case for `stlPath` into `workDir` and runs it: the drag evaluation. objectives: {"cd"};
 // diagnostics: cd_std, cd_min, cd_max, cl, cells, layer_coverage, iterations, converged, frontal_area,

@@ -118,15 +118,39 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   const double tHot = opt.conditions.crossflowTotalTemperature, tCold = opt.conditions.plenumTotalTemperature;
   std::vector<double> eta, mdot;
   CdStatistics etaStats, mdotStats;
-  for (int round = 0; round < 2; ++round) {
-    const std::string logName = round == 0 ? "rhoSimpleFoam" : "rhoSimpleFoam.continued";
-    if (!pl.step(logName, foam::Pipeline::solverCommand("rhoSimpleFoam", opt.np))) return finish();
-    const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
+  auto readHistories = [&] {
     eta.clear();
     for (double T : readFieldValues(workDir, "wallTemperature").column("areaAverage(T)"))
       eta.push_back((tHot - T) / (tHot - tCold));
     mdot.clear();
     for (double f : readFieldValues(workDir, "massFlux_plenumInlet").column("sum(phi)")) mdot.push_back(-f);
+  };
+  // While the solver runs: once both objectives have converged (and the floor is passed), it is told to
+  // write and stop (controlDict is re-read at run time), rather than running out its iterations.
+  bool stopped = false;
+  auto watch = [&] {
+    if (stopped) return;
+    readHistories();
+    if (int(eta.size()) < opt.minIterations) return;
+    if (!cdStatistics(eta, opt.averageWindow, opt.tolerance).converged ||
+        !cdStatistics(mdot, opt.averageWindow, opt.tolerance).converged)
+      return;
+    const fs::path cd = pl.dir / "system/controlDict";
+    std::string text = readFile(cd);
+    const std::string from = "stopAt          endTime;", to = "stopAt          writeNow;";
+    const size_t at = text.find(from);
+    if (at == std::string::npos) return;
+    try {
+      foam::writeText(cd, text.replace(at, from.size(), to));
+      stopped = true;
+    } catch (const Error&) {
+    }
+  };
+  for (int round = 0; round < 2; ++round) {
+    const std::string logName = round == 0 ? "rhoSimpleFoam" : "rhoSimpleFoam.continued";
+    if (!pl.step(logName, foam::Pipeline::solverCommand("rhoSimpleFoam", opt.np), nullptr, watch)) return finish();
+    const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
+    readHistories();
     if (eta.empty() || mdot.empty()) {
       ev.reason =
           "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "

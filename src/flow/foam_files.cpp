@@ -99,14 +99,15 @@ double Pipeline::remaining() const {
   return timeoutSeconds - std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-bool Pipeline::step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out) {
+bool Pipeline::step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out,
+                    const std::function<void()>& watch) {
   const double left = remaining();
   if (left <= 0) {
     ev.reason =
         "timeout: the evaluation took longer than " + fmt(timeoutSeconds, "%.0f") + " s (before " + argv[0] + ")";
     return false;
   }
-  const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env);
+  const ProcessResult r = runProcess(argv, dir.string(), (dir / ("log." + logName)).string(), left, env, watch);
   if (out) *out = r;
   if (r.timedOut) {
     ev.reason = "timeout: " + logName + " was killed after the evaluation's limit of " + fmt(timeoutSeconds, "%.0f") +

@@ -4,6 +4,7 @@
 #pragma once
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,8 @@ struct Pipeline {
   std::vector<std::string> env;
 
   double remaining() const;
-  bool step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out = nullptr);
+  bool step(const std::string& logName, const std::vector<std::string>& argv, ProcessResult* out = nullptr,
+            const std::function<void()>& watch = {});
   // The solver, serial or as `mpirun -np N ... -parallel`.
   static std::vector<std::string> solverCommand(const std::string& solver, int np);
 };

@@ -32,7 +32,8 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
-                         double timeoutSeconds, const std::vector<std::string>& env) {
+                         double timeoutSeconds, const std::vector<std::string>& env,
+                         const std::function<void()>& watch) {
   ProcessResult r;
   const auto t0 = Clock::now();
   if (argv.empty()) {
@@ -83,6 +84,7 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
   setpgid(pid, pid);  // also here, so the group exists whichever runs first
   int status = 0;
   bool done = false;
+  double lastWatch = 0;
   while (!done) {
     const pid_t w = waitpid(pid, &status, WNOHANG);
     if (w == pid) {
@@ -99,6 +101,10 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
       waitpid(pid, &status, 0);
       done = true;
       break;
+    }
+    if (watch && elapsed - lastWatch >= 1) {
+      lastWatch = elapsed;
+      watch();
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(elapsed < 2 ? 10 : 100));
   }

@@ -1,0 +1,148 @@
+// Film-cooling accuracy checks (label "slow"; each case is a coarse mesh of ~50-70k cells, a few minutes
+// serial): the round 35-degree hole against the published band of its effectiveness, discharge
+// coefficient and lift-off, the table 2 operating point, two mesh levels, and the three parents' mass
+// flows. Reference facts: /work/shared/reference/validation.md ("Film cooling"); docs/FLOW.md has the
+// measured table.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "levelmorph/film_cooling.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/rasterise.h"
+#include "test_support.h"
+
+namespace lm {
+namespace {
+
+struct CaseRun {
+  Evaluation e;
+  std::vector<double> x, lateral, centreline;  // eta_profile.csv
+  double d(const char* k) const { return e.diagnostics.count(k) ? e.diagnostics.at(k) : NAN; }
+  // Laterally averaged eta over x/D in [a, b].
+  double lateralMean(double a, double b) const {
+    double s = 0;
+    int n = 0;
+    for (size_t i = 0; i < x.size(); ++i)
+      if (x[i] >= a && x[i] <= b) s += lateral[i], ++n;
+    return n ? s / n : NAN;
+  }
+};
+
+CaseRun run(const std::string& tag, const std::string& shape, FilmCoolingOptions o) {
+  const std::string dir = test::tempDir(tag);
+  LatticeOptions lat;
+  lat.voxel = o.geometry.diameter / 32;
+  writeStl(dir + "/hole.stl", extractSurface(rasterise(filmCoolingHole(o.geometry, shape), lat)));
+  CaseRun r;
+  r.e = runFilmCoolingCase(dir + "/hole.stl", dir + "/case", o);
+  std::ifstream csv(dir + "/case/eta_profile.csv");
+  std::string line;
+  std::getline(csv, line);
+  while (std::getline(csv, line)) {
+    double a, b, c;
+    if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &a, &b, &c) == 3) {
+      r.x.push_back(a);
+      r.lateral.push_back(b);
+      r.centreline.push_back(c);
+    }
+  }
+  std::printf(
+      "[%s] %s: eta %.4f mdot %.4g kg/s M %.3f DR %.3f I %.3f Cd %.3f Re %.0f cells %.0f it %.0f "
+      "eta [%.4f, %.4f] imbalance mass %.2g energy %.2g, %.0f s%s\n",
+      tag.c_str(), r.e.ok() ? "done" : r.e.reason.c_str(), r.e.objectives.count("eta") ? r.e.objectives.at("eta") : NAN,
+      r.e.objectives.count("mdot") ? r.e.objectives.at("mdot") : NAN, r.d("blowing_ratio"), r.d("density_ratio"),
+      r.d("momentum_flux_ratio"), r.d("discharge_coefficient"), r.d("reynolds"), r.d("cells"), r.d("iterations"),
+      r.d("eta_min"), r.d("eta_max"), r.d("mass_imbalance"), r.d("energy_imbalance"), r.e.seconds,
+      r.e.note.empty() ? "" : ("; " + r.e.note).c_str());
+  return r;
+}
+
+// Every converged case: an adiabatic wall's eta within -0.01..1.01 (the wall sits at the recovery
+// temperature, eta uses total temperatures) and the balance bounds.
+void expectPhysical(const CaseRun& r) {
+  ASSERT_TRUE(r.e.ok()) << r.e.reason;
+  EXPECT_EQ(r.d("converged"), 1) << r.e.note;
+  EXPECT_GE(r.d("eta_min"), -0.01);
+  EXPECT_LE(r.d("eta_max"), 1.01);
+  EXPECT_LT(r.d("mass_imbalance"), 0.005);
+  EXPECT_LT(r.d("energy_imbalance"), 0.01);
+}
+
+TEST(FilmCoolingSlow, RoundHoleAtTable2Conditions) {
+  // The seed's own operating point: the jet near lift-off, M about 1.3, DR about 2.3, I about 0.7.
+  const CaseRun r = run("fc_table2", "circle", FilmCoolingOptions{});
+  expectPhysical(r);
+  EXPECT_NEAR(r.d("blowing_ratio"), 1.3, 0.3);
+  EXPECT_NEAR(r.d("density_ratio"), 2.3, 0.1);
+  EXPECT_NEAR(r.d("momentum_flux_ratio"), 0.7, 0.25);
+  const double eta = r.e.objectives.at("eta");
+  EXPECT_GE(eta, 0.08);  // the band for this point
+  EXPECT_LE(eta, 0.25);
+  // Short inclined round holes: 0.55-0.85 (Gritsch, Schulz & Wittig 1998; Hay & Lampard 1998).
+  EXPECT_GE(r.d("discharge_coefficient"), 0.55);
+  EXPECT_LE(r.d("discharge_coefficient"), 0.85);
+}
+
+TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
+  // M about 0.5, DR about 2 (table 2's temperatures): laterally averaged eta of a row of 35-degree round
+  // holes at P/D 3 lies in 0.10-0.40 over 0 <= x/D <= 15, falls downstream, and the centreline is above
+  // the lateral average (validation.md; RANS over-predicts the centreline, so the margin is generous).
+  FilmCoolingOptions low;
+  low.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(low, 0.5);
+  const CaseRun a = run("fc_m05", "circle", low);
+  expectPhysical(a);
+  EXPECT_NEAR(a.d("blowing_ratio"), 0.5, 0.15);
+  const double eta = a.e.objectives.at("eta");
+  EXPECT_GE(eta, 0.10);
+  EXPECT_LE(eta, 0.40);
+  EXPECT_GT(a.lateralMean(1, 4), a.lateralMean(6, 9));
+  EXPECT_GT(a.lateralMean(6, 9), a.lateralMean(12, 15));
+  for (size_t i = 0; i < a.x.size(); ++i) EXPECT_GE(a.centreline[i], a.lateral[i]) << "x/D " << a.x[i];
+
+  // M about 2: the jet lifts off (I = M^2/DR about 1.8 > 0.8, Sinha et al. 1991) and eta near the hole
+  // falls below the attached jet's.
+  FilmCoolingOptions high;
+  high.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(high, 2.0);
+  const CaseRun b = run("fc_m2", "circle", high);
+  expectPhysical(b);
+  EXPECT_GT(b.d("blowing_ratio"), 1.6);
+  EXPECT_LT(b.lateralMean(0, 5), a.lateralMean(0, 5));
+}
+
+TEST(FilmCoolingSlow, TwoMeshLevelsAgree) {
+  // The coarse preset against one with 1.5x the cells across D: area-averaged eta within 10%.
+  FilmCoolingOptions coarse, medium;
+  medium.mesh.cellsPerD = 6;
+  medium.mesh.channelCellsY = 20;
+  medium.mesh.wallGrading = 12;
+  const CaseRun a = run("fc_mesh_coarse", "circle", coarse);
+  const CaseRun b = run("fc_mesh_medium", "circle", medium);
+  expectPhysical(a);
+  expectPhysical(b);
+  EXPECT_GT(b.d("cells"), 2 * a.d("cells"));
+  const double ea = a.e.objectives.at("eta"), eb = b.e.objectives.at("eta");
+  std::printf("mesh levels: eta %.4f (%.0f cells) vs %.4f (%.0f cells): %.1f%%\n", ea, a.d("cells"), eb, b.d("cells"),
+              100 * (ea - eb) / eb);
+  EXPECT_NEAR(ea, eb, 0.10 * eb);
+}
+
+TEST(FilmCoolingSlow, ParentsPassDifferentMassFlows) {
+  // Figure 18: the square, circle and triangle exits of equal area pass different mass flows at the same
+  // pressures (the exit's shape changes its losses).
+  std::vector<double> m;
+  for (const auto& s : filmCoolingHoleShapes()) {
+    const CaseRun r = run("fc_parent_" + s, s, FilmCoolingOptions{});
+    expectPhysical(r);
+    m.push_back(r.e.objectives.at("mdot"));
+  }
+  for (size_t i = 0; i < m.size(); ++i)
+    for (size_t j = i + 1; j < m.size(); ++j) EXPECT_GT(std::fabs(m[i] - m[j]), 0.005 * m[i]) << i << " " << j;
+}
+
+}  // namespace
+}  // namespace lm
