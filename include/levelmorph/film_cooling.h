@@ -156,6 +156,7 @@ FieldValueTable readFieldValues(const std::string& caseDir, const std::string& n
 struct SurfaceFaces {
   std::vector<Vec3> centres;
   std::vector<double> areas, values;
+  std::vector<std::vector<Vec3>> polygons;  // each face's corners (for pictures)
 };
 // Legacy-VTK polydata (POINTS, POLYGONS, a CELL_DATA scalar field) as the `surfaces` function object
 // writes it. Throws lm::Error naming the file when it is not such a file.

@@ -140,6 +140,8 @@ SurfaceFaces readVtkSurface(const std::string& path, const std::string& fieldNam
     }
     out.centres.push_back(a > 0 ? c / a : points[size_t(poly[0])]);
     out.areas.push_back(a);
+    out.polygons.emplace_back();
+    for (long idx : poly) out.polygons.back().push_back(points[size_t(idx)]);
   }
   return out;
 }
