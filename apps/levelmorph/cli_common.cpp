@@ -115,6 +115,30 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
       ->check(CLI::PositiveNumber);
 }
 
+FlagNames evaluatorFlags(const std::string& resolutionFlag) {
+  return {{"kind", "--solver"},
+          {"case", "--case"},
+          {"objectives", "--objective"},
+          {"reference", "--reference"},
+          {"resolution", resolutionFlag},
+          {"command", "--command"},
+          {"timeout_seconds", "--timeout"},
+          {"re", "--re"},
+          {"iterations", "--iterations"},
+          {"average_window", "--average"},
+          {"np", "--np"},
+          {"ref_area", "--ref-area"},
+          {"ref_length", "--ref-length"},
+          {"mesh", "--mesh"},
+          {"background_cells", "--background-cells"},
+          {"surface_level", "--surface-level"},
+          {"wake_level", "--wake-level"},
+          {"layers", "--layers"},
+          {"domain.upstream", "--upstream"},
+          {"domain.downstream", "--downstream"},
+          {"domain.lateral", "--lateral"}};
+}
+
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset) {
   if (preset.empty()) return;
   OpenFoamOptions p = of;

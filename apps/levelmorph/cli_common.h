@@ -1,10 +1,13 @@
 // Pieces shared by the levelmorph subcommands: reading inputs, lattice options, progress, output.
 #pragma once
 #include <CLI/CLI.hpp>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "levelmorph/api.h"
+#include "levelmorph/error.h"
+#include "levelmorph/evaluator_spec.h"
 #include "levelmorph/openfoam.h"
 #include "levelmorph/progress.h"
 #include "levelmorph/rasterise.h"
@@ -41,6 +44,25 @@ Similarity parsePlacement(const std::string& text, const std::string& option);
 void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset);
 // After parsing: the preset's values for each mesh option not given on the command line.
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset);
+
+// The library names evaluator settings by their spec field ("iterations", "objectives"); a subcommand maps
+// them to its own flags ("--iterations", "--objective") when it reports an error.
+using FlagNames = std::map<std::string, std::string>;
+// The evaluator flags `evaluate` and `optimize` share, with `resolutionFlag` for the geometric lattice
+// (--res in evaluate, --eval-res in optimize).
+FlagNames evaluatorFlags(const std::string& resolutionFlag);
+
+// Runs `f`; an lm::Error whose source is a field in `flags` is thrown again naming the flag instead.
+template <class F>
+auto withFlagNames(const FlagNames& flags, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    const auto it = flags.find(e.source());
+    if (it == flags.end()) throw;
+    throw Error(it->second, e.problem());
+  }
+}
 
 void addVoxelize(CLI::App& app);
 void addExtract(CLI::App& app);

@@ -5,12 +5,12 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "cli_common.h"
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
-#include "levelmorph/objectives.h"
+#include "levelmorph/evaluation_json.h"
+#include "levelmorph/evaluator_spec.h"
 #include "levelmorph/openfoam.h"
 
 namespace lm::cli {
@@ -18,15 +18,6 @@ namespace lm::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::vector<std::string> splitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string t;
-  while (std::getline(ss, t, ','))
-    if (!t.empty()) out.push_back(t);
-  return out;
-}
 
 void writeText(const fs::path& p, const std::string& text) {
   writeStreamAtomically(p.string(), [&](std::ostream& o) { o << text; });
@@ -81,7 +72,7 @@ void addEvaluate(CLI::App& app) {
   cmd->add_option("--solver", x->solver, "openfoam (default), geometric or command")
       ->check(CLI::IsMember({"openfoam", "geometric", "command"}));
   cmd->add_option("--case", x->flowCase, "OpenFOAM case: drag (external aerodynamics, flow along +x)")
-      ->check(CLI::IsMember({"drag"}));
+      ->check(CLI::IsMember(openFoamCases()));
   cmd->add_option("-o,--output", x->output,
                   "work folder (the OpenFOAM case; for a morph folder, one sub-folder per frame). Default: "
                   "SHAPE.eval/ or MORPH/eval/");
@@ -118,26 +109,21 @@ void addEvaluate(CLI::App& app) {
   cmd->add_flag("-q,--quiet", x->quiet, "only the result lines");
 
   cmd->callback([x, cmd] {
-    std::unique_ptr<Evaluator> ev;
-    if (x->timeout > 0) x->of.timeoutSeconds = x->timeout;
     applyFlowMeshOptions(*cmd, x->of, x->meshPreset);
-    if (x->solver == "openfoam") {
-      requireOpenFoam(x->of);
-      ev = std::make_unique<OpenFoamDragEvaluator>(x->of);
-    } else if (x->solver == "geometric") {
-      GeometricOptions g;
-      g.objectives = splitList(x->objective);
-      g.reference = x->reference;
-      g.resolution = x->resolution;
-      ev = std::make_unique<GeometricEvaluator>(g);
-    } else {
-      if (x->command.empty()) throw Error("--command", "the command solver needs --command");
-      CommandOptions c;
-      c.command = x->command;
-      if (cmd->count("--objective")) c.objectives = splitList(x->objective);
-      if (x->timeout > 0) c.timeoutSeconds = x->timeout;
-      ev = std::make_unique<CommandEvaluator>(c);
-    }
+    const FlagNames flags = evaluatorFlags("--res");
+    EvaluatorSpec spec;
+    spec.kind = x->solver;
+    spec.flowCase = x->flowCase;
+    spec.timeoutSeconds = x->timeout;
+    spec.openfoam = x->of;
+    spec.geometric.reference = x->reference;
+    spec.geometric.resolution = x->resolution;
+    spec.command.command = x->command;
+    // --objective is a list of names for geometric (default volume) and, when given, for command; the
+    // drag case has its own (cd).
+    if (x->solver == "geometric" || (x->solver == "command" && cmd->count("--objective")))
+      spec.objectives = withFlagNames(flags, [&] { return parseObjectiveList(x->objective); });
+    std::unique_ptr<Evaluator> ev = withFlagNames(flags, [&] { return makeEvaluator(spec); });
     std::error_code ec;
     const fs::path shape(x->shape);
     if (!fs::exists(shape, ec)) throw Error(x->shape, "no such file or folder");
@@ -147,7 +133,7 @@ void addEvaluate(CLI::App& app) {
       const fs::path work = x->output.empty() ? fs::path(x->shape + ".eval") : fs::path(x->output);
       freshDir(work);
       const Evaluation e = ev->evaluate(x->shape, work.string(), 0);
-      writeText(work / "result.json", evaluationJson(e, ev->name(), x->shape));
+      writeText(work / "result.json", evaluationToJson(e, ev->name(), x->shape));
       std::printf("%s: %s\n", x->shape.c_str(), summaryLine(*ev, e).c_str());
       std::printf("wrote %s (%.1f s)\n", (work / "result.json").string().c_str(), e.seconds);
       if (!e.ok()) throw Error(x->shape, "evaluation failed (case kept in " + work.string() + ")");
@@ -175,12 +161,13 @@ void addEvaluate(CLI::App& app) {
       std::printf("sizing the domain on %s and %s ...\n", stls.front().filename().c_str(),
                   stls.back().filename().c_str());
       std::fflush(stdout);
-      const DomainSizing ds =
-          sizeDomain({stls.front().string(), stls.back().string()}, (work / "sizing").string(), x->of);
+      // The drag evaluator's own options: the spec's with its timeout applied.
+      const OpenFoamOptions& of = dynamic_cast<const OpenFoamDragEvaluator&>(*ev).options();
+      const DomainSizing ds = sizeDomain({stls.front().string(), stls.back().string()}, (work / "sizing").string(), of);
       std::printf("domain: lateral %.3g body sizes after %d round(s)%s%s\n", ds.domain.lateral, ds.rounds,
                   ds.ok ? "" : "; ", ds.note.c_str());
-      x->of.domain = ds.domain;
-      ev = std::make_unique<OpenFoamDragEvaluator>(x->of);
+      spec.openfoam.domain = ds.domain;
+      ev = withFlagNames(flags, [&] { return makeEvaluator(spec); });
       out["domain"] = {{"upstream", ds.domain.upstream},
                        {"downstream", ds.domain.downstream},
                        {"lateral", ds.domain.lateral},
@@ -198,11 +185,11 @@ void addEvaluate(CLI::App& app) {
       const fs::path dir = work / stem;
       freshDir(dir);
       const Evaluation e = ev->evaluate(stls[i].string(), dir.string(), uint64_t(i));
-      writeText(dir / "result.json", evaluationJson(e, ev->name(), stls[i].string()));
+      writeText(dir / "result.json", evaluationToJson(e, ev->name(), stls[i].string()));
       done += e.ok();
       std::printf("%s: %s  [%.0f s]\n", stem.c_str(), summaryLine(*ev, e).c_str(), e.seconds);
       std::fflush(stdout);
-      nlohmann::json j = nlohmann::json::parse(evaluationJson(e, ev->name(), "frames/" + stls[i].filename().string()));
+      nlohmann::json j = evaluationToJsonValue(e, ev->name(), "frames/" + stls[i].filename().string());
       j["index"] = i;
       out["frames"].push_back(j);
       csv += std::to_string(i) + ",frames/" + stls[i].filename().string() + "," + (e.ok() ? "done" : "failed");

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <sstream>
 #include <thread>
@@ -12,8 +13,8 @@
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/design.h"
 #include "levelmorph/error.h"
-#include "levelmorph/objectives.h"
-#include "levelmorph/openfoam.h"
+#include "levelmorph/evaluation_json.h"
+#include "levelmorph/evaluator_spec.h"
 #include "levelmorph/report.h"
 #include "levelmorph/store.h"
 
@@ -22,36 +23,6 @@ namespace lm::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-struct SolverArgs {
-  std::string solver = "geometric", reference, command;
-  int evalRes = 96;
-  double timeout = 0;
-  OpenFoamOptions of;
-};
-
-// The evaluator the options describe; `names` are the objectives the GA asks for.
-std::unique_ptr<Evaluator> makeEvaluator(const SolverArgs& s, const std::vector<std::string>& names) {
-  if (s.solver == "openfoam") {
-    OpenFoamOptions of = s.of;
-    if (s.timeout > 0) of.timeoutSeconds = s.timeout;
-    requireOpenFoam(of);
-    return std::make_unique<OpenFoamDragEvaluator>(of);
-  }
-  if (s.solver == "geometric") {
-    GeometricOptions g;
-    g.objectives = names;
-    g.reference = s.reference;
-    g.resolution = s.evalRes;
-    return std::make_unique<GeometricEvaluator>(g);
-  }
-  if (s.command.empty()) throw Error("--command", "the command solver needs --command");
-  CommandOptions c;
-  c.command = s.command;
-  c.objectives = names;
-  if (s.timeout > 0) c.timeoutSeconds = s.timeout;
-  return std::make_unique<CommandEvaluator>(c);
-}
 
 std::string quote(const std::string& s) {
   std::string o = "'";
@@ -65,32 +36,26 @@ std::string selfExe() {
   return ec ? std::string("levelmorph") : p.string();
 }
 
-// The evaluator options again, as arguments of `levelmorph optimize --eval-one` (for Slurm jobs).
-std::string solverArgs(const SolverArgs& s, const std::vector<std::string>& objectives) {
-  std::ostringstream o;
-  o << " --solver " << s.solver;
-  for (const auto& n : objectives) o << " --objective " << quote(n);
-  if (!s.reference.empty()) o << " --reference " << quote(fs::absolute(s.reference).string());
-  if (!s.command.empty()) o << " --command " << quote(s.command);
-  o << " --eval-res " << s.evalRes;
-  if (s.timeout > 0) o << " --timeout " << s.timeout;
-  if (s.solver == "openfoam") {
-    o << " --re " << s.of.re << " --iterations " << s.of.iterations << " --average " << s.of.averageWindow
-      << " --background-cells " << s.of.backgroundCells << " --surface-level " << s.of.surfaceLevel
-      << " --wake-level " << s.of.wakeLevel << " --layers " << s.of.layers << " --upstream " << s.of.domain.upstream
-      << " --downstream " << s.of.domain.downstream << " --lateral " << s.of.domain.lateral << " --np " << s.of.np;
-    if (s.of.laminar) o << " --laminar";
-  }
-  return o.str();
+// The spec file a Slurm job reads (`--eval-spec`): the run's evaluator, with the reference made absolute
+// because the job runs in its own work folder.
+std::string writeJobSpec(EvaluatorSpec spec, const std::string& runDir) {
+  if (!spec.geometric.reference.empty()) spec.geometric.reference = fs::absolute(spec.geometric.reference).string();
+  std::error_code ec;
+  fs::create_directories(runDir, ec);
+  const std::string path = fs::absolute(fs::path(runDir) / "evaluator_spec.json").string();
+  writeStreamAtomically(path, [&](std::ostream& o) { o << evaluatorSpecToJson(spec); });
+  return path;
 }
 
-std::pair<std::string, bool> parseObjective(const std::string& text) {
-  const auto c = text.rfind(':');
-  if (c == std::string::npos) return {text, false};
-  const std::string dir = text.substr(c + 1);
-  if (dir == "min") return {text.substr(0, c), false};
-  if (dir == "max") return {text.substr(0, c), true};
-  throw Error("--objective", "'" + text + "': the direction after ':' must be min or max");
+// --eval-spec: the spec as JSON text ("{...}") or the path of a file holding it.
+EvaluatorSpec readJobSpec(const std::string& arg) {
+  const size_t first = arg.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && arg[first] == '{') return evaluatorSpecFromJson(arg, "--eval-spec");
+  std::ifstream in(arg, std::ios::binary);
+  if (!in) throw Error(arg, "cannot read the evaluator spec (--eval-spec)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return evaluatorSpecFromJson(text.str(), arg);
 }
 
 void printTable(const std::vector<GenerationRecord>& gens) {
@@ -147,7 +112,8 @@ void addOptimize(CLI::App& app) {
     std::string output, exportCsv, executor = "local", engine = "arrival", meshPreset;
     std::string slurmPartition, slurmAccount, slurmTime = "01:00:00", slurmMem, slurmExtra;
     std::vector<std::string> evalOne;
-    SolverArgs solver;
+    std::string evalSpec;
+    EvaluatorSpec solver;
     OptimizeOptions opt;
     int workers = 0, slurmCpus = 1;
     double slurmPoll = 5;
@@ -155,6 +121,7 @@ void addOptimize(CLI::App& app) {
   };
   auto x = std::make_shared<Args>();
   x->opt.morph.lattice.resolution = 60;
+  x->solver.geometric.resolution = 96;
   cmd->add_option("PARENTS", x->parents, "parent shapes: mesh files or primitive specs (three in the paper)");
   cmd->add_option("-o,--output", x->output, "run folder (store.sqlite, paths/, evals/, report.html)");
   cmd->add_option("--place", x->places,
@@ -162,22 +129,24 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--objective", x->objectives,
                   "objective NAME[:min|max] (default min); give one, or two for a Pareto front. geometric: volume, "
                   "area, compactness, sphericity, symmetric_difference, mean_distance; openfoam: cd");
-  cmd->add_option("--solver", x->solver.solver, "evaluator: geometric (default), openfoam (drag) or command")
-      ->check(CLI::IsMember({"geometric", "openfoam", "command"}));
-  cmd->add_option("--reference", x->solver.reference, "geometric: reference shape (mesh file) for distance objectives");
-  cmd->add_option("--eval-res", x->solver.evalRes, "geometric: lattice for symmetric_difference (default 96)")
+  cmd->add_option("--solver", x->solver.kind, "evaluator: geometric (default), openfoam (drag) or command")
+      ->check(CLI::IsMember(evaluatorKinds()));
+  cmd->add_option("--reference", x->solver.geometric.reference,
+                  "geometric: reference shape (mesh file) for distance objectives");
+  cmd->add_option("--eval-res", x->solver.geometric.resolution,
+                  "geometric: lattice for symmetric_difference (default 96)")
       ->check(CLI::Range(8, 4096));
-  cmd->add_option("--command", x->solver.command,
+  cmd->add_option("--command", x->solver.command.command,
                   "command solver: run with the STL as $1 (and LM_SHAPE); prints name=value or writes results.json");
-  cmd->add_option("--timeout", x->solver.timeout, "seconds per evaluation")->check(CLI::PositiveNumber);
-  cmd->add_option("--re", x->solver.of.re, "openfoam: Reynolds number (default 1e4)")->check(CLI::PositiveNumber);
-  cmd->add_flag("--laminar", x->solver.of.laminar, "openfoam: laminar instead of k-omega SST");
-  cmd->add_option("--iterations", x->solver.of.iterations, "openfoam: simpleFoam iterations (default 400)")
+  cmd->add_option("--timeout", x->solver.timeoutSeconds, "seconds per evaluation")->check(CLI::PositiveNumber);
+  cmd->add_option("--re", x->solver.openfoam.re, "openfoam: Reynolds number (default 1e4)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--laminar", x->solver.openfoam.laminar, "openfoam: laminar instead of k-omega SST");
+  cmd->add_option("--iterations", x->solver.openfoam.iterations, "openfoam: simpleFoam iterations (default 400)")
       ->check(CLI::Range(1, 1000000));
-  cmd->add_option("--average", x->solver.of.averageWindow, "openfoam: Cd averaged over the last N iterations")
+  cmd->add_option("--average", x->solver.openfoam.averageWindow, "openfoam: Cd averaged over the last N iterations")
       ->check(CLI::Range(1, 1000000));
-  addFlowMeshOptions(*cmd, x->solver.of, x->meshPreset);
-  cmd->add_option("--np", x->solver.of.np, "openfoam: MPI ranks per evaluation")->check(CLI::Range(1, 4096));
+  addFlowMeshOptions(*cmd, x->solver.openfoam, x->meshPreset);
+  cmd->add_option("--np", x->solver.openfoam.np, "openfoam: MPI ranks per evaluation")->check(CLI::Range(1, 4096));
 
   addLatticeOptions(*cmd, x->opt.morph.lattice);
   cmd->add_option("--frames", x->opt.morph.frames, "frames K per morph path, equal pseudo-time (default 25)")
@@ -218,24 +187,22 @@ void addOptimize(CLI::App& app) {
   cmd->add_flag("--no-report", x->noReport, "do not write RUN/report.html at the end");
   cmd->add_option("--eval-one", x->evalOne, "internal (Slurm jobs): evaluate STL WORKDIR SEED, write WORKDIR/result.json")
       ->expected(3);
+  cmd->add_option("--eval-spec", x->evalSpec,
+                  "internal (Slurm jobs): with --eval-one, the evaluator spec as a JSON file or JSON text (instead of "
+                  "the evaluator flags)");
   cmd->add_flag("-q,--quiet", x->quiet, "no progress line");
 
   cmd->callback([x, cmd] {
-    applyFlowMeshOptions(*cmd, x->solver.of, x->meshPreset);
-    std::vector<std::string> names;
+    applyFlowMeshOptions(*cmd, x->solver.openfoam, x->meshPreset);
+    const FlagNames flags = evaluatorFlags("--eval-res");
     std::vector<ObjectiveSpec> objs;
-    for (const auto& o : x->objectives) {
-      auto [n, mx] = parseObjective(o);
-      names.push_back(n);
-      objs.push_back({n, mx});
-    }
-    if (objs.empty() && x->solver.solver == "openfoam") {
-      names = {"cd"};
-      objs = {{"cd", false}};
-    }
+    for (const auto& o : x->objectives) objs.push_back(withFlagNames(flags, [&] { return parseObjective(o); }));
+    if (objs.empty() && x->solver.kind == "openfoam") objs = {{"cd", false}};
+    x->solver.objectives = objs;
 
     if (!x->evalOne.empty()) {  // one evaluation, for a Slurm job
-      auto ev = makeEvaluator(x->solver, names);
+      auto ev = x->evalSpec.empty() ? withFlagNames(flags, [&] { return makeEvaluator(x->solver); })
+                                    : makeEvaluator(readJobSpec(x->evalSpec));
       const std::string work = x->evalOne[1];
       std::error_code ec;
       fs::create_directories(work, ec);
@@ -255,7 +222,8 @@ void addOptimize(CLI::App& app) {
       std::printf("wrote %s\n", x->exportCsv.c_str());
       return;
     }
-    if (objs.empty()) throw Error("--objective", "give the objective(s) to optimise, e.g. --objective symmetric_difference");
+    if (objs.empty())
+      throw Error("--objective", "give the objective(s) to optimise, e.g. --objective symmetric_difference");
     if (objs.size() > 2) throw Error("--objective", "at most two objectives");
     if (x->parents.size() < 2)
       throw Error("PARENTS", "give at least two parent shapes (the paper uses three: A B C)");
@@ -288,11 +256,12 @@ void addOptimize(CLI::App& app) {
     }
 
     {
-      std::shared_ptr<Evaluator> ev = makeEvaluator(x->solver, names);
+      std::shared_ptr<Evaluator> ev = withFlagNames(flags, [&] { return makeEvaluator(x->solver); });
       std::unique_ptr<Executor> ex;
       if (x->executor == "slurm") {
         SlurmOptions so;
-        so.command = quote(selfExe()) + " optimize" + solverArgs(x->solver, x->objectives) + " --eval-one";
+        so.command =
+            quote(selfExe()) + " optimize --eval-spec " + quote(writeJobSpec(x->solver, x->output)) + " --eval-one";
         so.partition = x->slurmPartition;
         so.account = x->slurmAccount;
         so.time = x->slurmTime;

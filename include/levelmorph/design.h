@@ -23,6 +23,8 @@
 #include <vector>
 
 #include "levelmorph/evaluate.h"
+#include "levelmorph/evaluation_json.h"  // evaluationToJson / FromJson: the result.json of a job
+#include "levelmorph/evaluator_spec.h"   // ObjectiveSpec
 #include "levelmorph/morph.h"
 #include "levelmorph/solid.h"
 #include "levelmorph/store.h"
@@ -63,7 +65,7 @@ std::unique_ptr<Executor> makeLocalExecutor(std::shared_ptr<Evaluator> evaluator
 // Slurm: one sbatch per evaluation, polled with squeue / sacct.
 struct SlurmOptions {
   std::string command;              // evaluates one shape: run as `COMMAND STL WORKDIR SEED`, writes
-                                    // WORKDIR/result.json (lm::Evaluation as JSON, see evaluationToJson)
+                                    // WORKDIR/result.json (lm::Evaluation as JSON, evaluation_json.h)
   std::string partition, account, time = "01:00:00", extra;  // sbatch options ("extra": verbatim lines)
   int cpus = 1;
   std::string memory;               // e.g. "4G"
@@ -91,20 +93,11 @@ std::map<std::string, JobState> parseSacct(const std::string& out);
 JobState parseState(const std::string& slurmState);
 }  // namespace slurm
 
-// Evaluation <-> JSON (the result file of a remote evaluation).
-std::string evaluationToJson(const Evaluation& e);
-Evaluation evaluationFromJson(const std::string& text, const std::string& source);
-
 // --- the optimiser ---------------------------------------------------------------------------------
 
 struct ParentSpec {
   std::string source;  // spec ("cylinder:r=0.5,h=1") or mesh file, as given; recorded in the store
   Solid solid;         // the solid it stands for, placement applied
-};
-
-struct ObjectiveSpec {
-  std::string name;      // one of the evaluator's objectiveNames()
-  bool maximize = false;
 };
 
 // Figure 10: moving a parent changes the overlap and so the morph. Off unless rate > 0.

@@ -61,7 +61,4 @@ class CommandEvaluator : public Evaluator {
 // Reads "name=value" lines (other lines ignored; the last value of a name wins).
 std::map<std::string, double> parseNameValueLines(const std::string& text);
 
-// Writes an evaluation as JSON (status, objectives, diagnostics, reason, note, seconds, work_dir).
-std::string evaluationJson(const Evaluation& e, const std::string& evaluatorName, const std::string& shape);
-
 }  // namespace lm

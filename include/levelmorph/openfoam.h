@@ -64,6 +64,13 @@ struct OpenFoamOptions {
   std::string foamDir = "/usr/share/openfoam";  // WM_PROJECT_DIR (Debian's package)
 };
 
+/// @brief Checks the settings that would make a case impossible; planCase() and makeEvaluator() call it, so a
+///        bad setting is refused before any shape is meshed.
+/// @throw lm::Error naming the field as the evaluator spec's JSON spells it: "re", "iterations", "np",
+///        "background_cells", "average_window", "surface_level", "wake_level", "layers", "domain.upstream",
+///        "domain.downstream", "domain.lateral", "timeout_seconds".
+void checkOpenFoamOptions(const OpenFoamOptions& opt);
+
 // Named mesh settings, for a quick choice of resolution (the individual options still override them):
 //   "default": the validated mesh (background L/2, surface level 3 = L/16, wake level 2, 3 layers; 17-23k
 //              cells for a unit sphere or cube, docs/FLOW.md);

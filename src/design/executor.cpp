@@ -8,17 +8,16 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "levelmorph/design.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluation_json.h"
 
 namespace lm {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 
 namespace {
 
@@ -425,38 +424,5 @@ std::map<std::string, JobState> parseSacct(const std::string& out) {
 }
 
 }  // namespace slurm
-
-std::string evaluationToJson(const Evaluation& e) {
-  json j;
-  j["status"] = e.ok() ? "done" : "failed";
-  j["objectives"] = json::object();
-  for (const auto& [k, v] : e.objectives) j["objectives"][k] = v;
-  j["diagnostics"] = json::object();
-  for (const auto& [k, v] : e.diagnostics) j["diagnostics"][k] = v;
-  j["reason"] = e.reason;
-  j["note"] = e.note;
-  j["seconds"] = e.seconds;
-  j["work_dir"] = e.workDir;
-  return j.dump(2) + "\n";
-}
-
-Evaluation evaluationFromJson(const std::string& text, const std::string& source) {
-  json j = json::parse(text, nullptr, false);
-  if (!j.is_object() || !j.contains("status")) throw Error(source, "not an evaluation result (JSON with \"status\")");
-  Evaluation e;
-  e.status = j.value("status", "") == "done" ? Evaluation::Status::Done : Evaluation::Status::Failed;
-  if (j.contains("objectives") && j["objectives"].is_object())
-    for (auto it = j["objectives"].begin(); it != j["objectives"].end(); ++it)
-      if (it->is_number()) e.objectives[it.key()] = it->get<double>();
-  if (j.contains("diagnostics") && j["diagnostics"].is_object())
-    for (auto it = j["diagnostics"].begin(); it != j["diagnostics"].end(); ++it)
-      if (it->is_number()) e.diagnostics[it.key()] = it->get<double>();
-  e.reason = j.value("reason", "");
-  e.note = j.value("note", "");
-  e.seconds = j.value("seconds", 0.0);
-  e.workDir = j.value("work_dir", "");
-  if (!e.ok() && e.reason.empty()) e.reason = "failed (no reason given)";
-  return e;
-}
 
 }  // namespace lm

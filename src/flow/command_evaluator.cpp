@@ -64,7 +64,7 @@ std::map<std::string, double> parseNameValueLines(const std::string& text) {
 }
 
 CommandEvaluator::CommandEvaluator(CommandOptions opt) : opt_(std::move(opt)) {
-  if (opt_.command.empty()) throw Error("--command", "no command given");
+  if (opt_.command.empty()) throw Error("command", "no command given");
 }
 
 Evaluation CommandEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) {
@@ -133,20 +133,6 @@ Evaluation CommandEvaluator::evaluate(const std::string& stlPath, const std::str
   }
   ev.status = Evaluation::Status::Done;
   return ev;
-}
-
-std::string evaluationJson(const Evaluation& e, const std::string& evaluatorName, const std::string& shape) {
-  nlohmann::json j;
-  j["evaluator"] = evaluatorName;
-  j["shape"] = shape;
-  j["status"] = e.ok() ? "done" : "failed";
-  j["objectives"] = e.objectives;
-  j["diagnostics"] = e.diagnostics;
-  if (!e.reason.empty()) j["reason"] = e.reason;
-  if (!e.note.empty()) j["note"] = e.note;
-  j["seconds"] = e.seconds;
-  j["work_dir"] = e.workDir;
-  return j.dump(2) + "\n";
 }
 
 }  // namespace lm

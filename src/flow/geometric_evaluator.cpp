@@ -61,22 +61,22 @@ std::vector<std::string> GeometricEvaluator::known() {
 }
 
 GeometricEvaluator::GeometricEvaluator(GeometricOptions opt) : opt_(std::move(opt)) {
-  if (opt_.objectives.empty()) throw Error("--objective", "no objective given");
+  if (opt_.objectives.empty()) throw Error("objectives", "no objective given");
   const auto k = known();
   bool reference = false;
   for (const auto& o : opt_.objectives) {
     if (std::find(k.begin(), k.end(), o) == k.end()) {
       std::string list;
       for (const auto& n : k) list += (list.empty() ? "" : ", ") + n;
-      throw Error("--objective", "unknown geometric objective '" + o + "' (known: " + list + ")");
+      throw Error("objectives", "unknown geometric objective '" + o + "' (known: " + list + ")");
     }
     reference |= needsReference(o);
   }
   if (reference) {
-    if (opt_.reference.empty()) throw Error("--reference", "the distance objectives need a reference shape");
+    if (opt_.reference.empty()) throw Error("reference", "the distance objectives need a reference shape");
     reference_ = readMesh(opt_.reference);
   }
-  if (opt_.resolution < 8) throw Error("--res", "resolution must be at least 8");
+  if (opt_.resolution < 8) throw Error("resolution", "resolution must be at least 8");
 }
 
 std::string GeometricEvaluator::name() const {

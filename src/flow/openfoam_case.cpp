@@ -55,14 +55,29 @@ double frontalArea(const TriMesh& mesh, int pixels) {
   return double(n) * h * h;
 }
 
-CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
-  if (body.empty()) throw Error("body", "the shape has no triangles");
-  if (!(opt.re > 0)) throw Error("--re", "the Reynolds number must be positive");
-  if (opt.iterations < 1) throw Error("--iterations", "must be at least 1");
-  if (opt.np < 1) throw Error("--np", "must be at least 1");
+void checkOpenFoamOptions(const OpenFoamOptions& opt) {
+  // The field names are the evaluator spec's (src/flow/evaluation_json.cpp), so every front end can map
+  // them to its own spelling.
+  if (!(opt.re > 0)) throw Error("re", "the Reynolds number must be positive");
+  if (opt.iterations < 1) throw Error("iterations", "must be at least 1");
+  if (opt.np < 1) throw Error("np", "must be at least 1");
   // snappyHexMesh finds the surface from the background cells' centres: with fewer than 2 across the body
   // it misses it and refines nothing.
-  if (!(opt.backgroundCells >= 2)) throw Error("backgroundCells", "must be at least 2 cells across the body");
+  if (!(opt.backgroundCells >= 2)) throw Error("background_cells", "must be at least 2 cells across the body");
+  if (opt.averageWindow < 1) throw Error("average_window", "must be at least 1 iteration");
+  if (opt.surfaceLevel < 0) throw Error("surface_level", "must not be negative");
+  if (opt.wakeLevel < 0) throw Error("wake_level", "must not be negative");
+  if (opt.layers < 0) throw Error("layers", "must not be negative");
+  if (!(opt.domain.upstream > 0)) throw Error("domain.upstream", "must be positive");
+  if (!(opt.domain.downstream > 0)) throw Error("domain.downstream", "must be positive");
+  if (!(opt.domain.lateral > 0)) throw Error("domain.lateral", "must be positive");
+  // The pipeline's remaining time would be negative from the start: every evaluation a timeout.
+  if (!(opt.timeoutSeconds > 0)) throw Error("timeout_seconds", "must be positive");
+}
+
+CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
+  if (body.empty()) throw Error("body", "the shape has no triangles");
+  checkOpenFoamOptions(opt);
   CasePlan p;
   p.body = body.bounds();
   const Vec3 s = p.body.size();

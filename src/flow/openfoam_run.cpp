@@ -11,12 +11,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluation_json.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
@@ -205,18 +205,6 @@ void writeTextFile(const fs::path& p, const std::string& text) {
   writeStreamAtomically(p.string(), [&](std::ostream& o) { o << text; });
 }
 
-nlohmann::json toJson(const Evaluation& e) {
-  nlohmann::json j;
-  j["status"] = e.ok() ? "done" : "failed";
-  j["objectives"] = e.objectives;
-  j["diagnostics"] = e.diagnostics;
-  if (!e.reason.empty()) j["reason"] = e.reason;
-  if (!e.note.empty()) j["note"] = e.note;
-  j["seconds"] = e.seconds;
-  j["work_dir"] = e.workDir;
-  return j;
-}
-
 }  // namespace
 
 void requireOpenFoam(const OpenFoamOptions& opt) {
@@ -239,7 +227,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     std::error_code ec;
     if (fs::is_directory(workDir, ec)) {
       try {
-        writeTextFile(fs::path(workDir) / "evaluation.json", toJson(ev).dump(2) + "\n");
+        writeTextFile(fs::path(workDir) / "evaluation.json", evaluationToJson(ev));
       } catch (const Error&) {
       }
     }
@@ -420,7 +408,7 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
   } else {
     std::string list;
     for (const auto& n : meshPresetNames()) list += (list.empty() ? "" : ", ") + n;
-    throw Error("--mesh", "'" + name + "': unknown mesh preset (known: " + list + ")");
+    throw Error("mesh", "'" + name + "': unknown mesh preset (known: " + list + ")");
   }
 }
 

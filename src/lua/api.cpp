@@ -14,6 +14,7 @@
 
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluator_spec.h"
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
@@ -599,25 +600,57 @@ Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& 
   return ev.evaluate(stl, workDir, seed);
 }
 
+namespace {
+
+// The spec's field names in the scripting spelling (the lattice is 'res'); "objectives" are the names
+// argument, whose errors quote the name and need no option.
+const std::map<std::string, std::string> kSpecFieldOptions = {{"resolution", "option 'res': "},
+                                                              {"reference", "option 'reference': "},
+                                                              {"timeout_seconds", "option 'timeout': "},
+                                                              {"objectives", ""},
+                                                              {"command", ""}};
+
+// Builds the evaluator through the one factory; its errors (named by spec field) become errors of the
+// scripting operation `op` naming the option.
+std::shared_ptr<Evaluator> buildEvaluator(std::string_view op, const EvaluatorSpec& spec) {
+  try {
+    return makeEvaluator(spec);
+  } catch (const Error& e) {
+    const auto it = kSpecFieldOptions.find(e.source());
+    if (it == kSpecFieldOptions.end()) throw;
+    throw Error(std::string(op), it->second + e.problem());
+  }
+}
+
+std::vector<ObjectiveSpec> objectiveSpecs(const std::vector<std::string>& names) {
+  std::vector<ObjectiveSpec> out;
+  for (const auto& n : names) out.push_back({n, false});
+  return out;
+}
+
+}  // namespace
+
 std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts) {
   checkOptions("geometric", opts);
-  GeometricOptions g;
-  if (!names.empty()) g.objectives = names;
-  g.reference = string(opts, "geometric", "reference", "");
-  g.resolution = int(integer(opts, "geometric", "res", g.resolution, 8, 4096));
-  return std::make_shared<GeometricEvaluator>(g);
+  EvaluatorSpec spec;
+  spec.kind = "geometric";
+  spec.objectives = objectiveSpecs(names);  // none: the evaluator's default (volume)
+  spec.geometric.reference = string(opts, "geometric", "reference", "");
+  spec.geometric.resolution = int(integer(opts, "geometric", "res", spec.geometric.resolution, 8, 4096));
+  return buildEvaluator("geometric", spec);
 }
 
 std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
                                             const Options& opts) {
   checkOptions("command", opts);
   if (command.empty()) throw Error("command", "give the command to run");
-  CommandOptions c;
-  c.command = command;
-  c.objectives = names;
-  c.timeoutSeconds = number(opts, "command", "timeout", c.timeoutSeconds);
-  if (!(c.timeoutSeconds > 0)) throw Error("command", "option 'timeout' must be positive");
-  return std::make_shared<CommandEvaluator>(c);
+  EvaluatorSpec spec;
+  spec.kind = "command";
+  spec.command.command = command;
+  spec.objectives = objectiveSpecs(names);
+  spec.command.timeoutSeconds = number(opts, "command", "timeout", spec.command.timeoutSeconds);
+  if (!(spec.command.timeoutSeconds > 0)) throw Error("command", "option 'timeout' must be positive");
+  return buildEvaluator("command", spec);
 }
 
 OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
@@ -635,21 +668,10 @@ OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std
     if (names.empty()) throw Error("optimise", "option 'objectives' is required for this objective");
     spec = names[0];
   }
-  for (size_t start = 0; start <= spec.size();) {
-    size_t end = spec.find(',', start);
-    if (end == std::string::npos) end = spec.size();
-    std::string item = spec.substr(start, end - start);
-    ObjectiveSpec s;
-    if (auto c = item.find(':'); c != std::string::npos) {
-      const std::string dir = item.substr(c + 1);
-      if (dir != "min" && dir != "max") throw Error("optimise", "objective '" + item + "': use NAME:min or NAME:max");
-      s.maximize = dir == "max";
-      item = item.substr(0, c);
-    }
-    if (item.empty()) throw Error("optimise", "option 'objectives' has an empty name");
-    s.name = item;
-    o.objectives.push_back(s);
-    start = end + 1;
+  try {
+    o.objectives = parseObjectiveList(spec);
+  } catch (const Error& e) {
+    throw Error("optimise", "option 'objectives': " + e.problem());
   }
   if (o.objectives.size() > 2) throw Error("optimise", "at most two objectives");
   o.morph.lattice.resolution = 60;
