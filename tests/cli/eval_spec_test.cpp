@@ -8,6 +8,7 @@
 
 #include "levelmorph/evaluation_json.h"
 #include "levelmorph/mesh_io.h"
+#include "levelmorph/store.h"
 #include "test_support.h"
 
 namespace lm {
@@ -57,6 +58,55 @@ TEST_F(EvalSpecCli, BadSpecNamesTheField) {
   EXPECT_EQ(test::runCli("optimize --eval-spec '{\"kind\": \"tunnel\"}' --eval-one " + box + " " + dir + "/w 1", &out),
             1);
   EXPECT_NE(out.find("kind"), std::string::npos) << out;
+}
+
+void writeScript(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+  fs::permissions(path, fs::perms::owner_all);
+}
+
+// `optimize --executor slurm` against a fake Slurm on PATH (sbatch runs the job script at once): every
+// job builds the run's evaluator from RUN/evaluator_spec.json, and the run gives what a local run gives.
+TEST_F(EvalSpecCli, SlurmJobsBuildTheEvaluatorFromTheSpecFile) {
+  const std::string bin = dir + "/bin";
+  fs::create_directories(bin);
+  writeScript(bin + "/sbatch",
+              "#!/bin/sh\n"
+              "script=$(printf '%s' \"$2\" | tr -d \"'\")\n"  // sbatch --parsable 'SCRIPT'
+              "n=$(cat \"$0.count\" 2>/dev/null || echo 100); echo $((n + 1)) > \"$0.count\"\n"
+              "(cd \"$(dirname \"$script\")\" && bash \"$script\" > slurm.log 2>&1)\n"
+              "echo $n\n");
+  writeScript(bin + "/squeue", "#!/bin/sh\nexit 0\n");  // finished jobs are gone from the queue
+  writeScript(bin + "/sacct",
+              "#!/bin/sh\nfor a; do ids=$a; done\necho \"$ids\" | tr ',' '\\n' | sed 's/$/|COMPLETED|0:0/'\n");
+  const std::string args =
+      " optimize cylinder:r=0.5,h=1 cone:r=0.5,h=1 box:size=1 --objective volume:max --res 20 --frames 4"
+      " --max-generations 1 --explore 0 -q --no-report -o ";
+  const std::string cmd = "PATH=" + bin + ":$PATH " + std::string(LM_CLI) + args + dir + "/slurm --executor slurm" +
+                          " --slurm-poll 0.05 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  ASSERT_EQ(pclose(p), 0) << out;
+
+  const EvaluatorSpec spec = evaluatorSpecFromJson(slurp(dir + "/slurm/evaluator_spec.json"), "evaluator_spec.json");
+  EXPECT_EQ(spec.kind, "geometric");
+  EXPECT_EQ(spec.objectives, (std::vector<ObjectiveSpec>{{"volume", true}}));
+  std::string local;
+  ASSERT_EQ(test::runCli(args + dir + "/local", &local), 0) << local;
+  EvalStore a(dir + "/slurm/store.sqlite"), b(dir + "/local/store.sqlite");
+  const auto sa = a.shapes(), sb = b.shapes();
+  ASSERT_EQ(sa.size(), sb.size());
+  ASSERT_FALSE(sa.empty());
+  for (size_t i = 0; i < sa.size(); ++i) {
+    EXPECT_EQ(sa[i].objectives, sb[i].objectives) << i;
+    EXPECT_NE(sa[i].jobId, "") << "not run as a job";
+  }
+  EXPECT_NE(slurp(dir + "/slurm/evals/" + std::to_string(sa[0].id) + "/job.sh").find(" --eval-spec "),
+            std::string::npos);
 }
 
 // The library names fields ("objectives", "command", "resolution"); the CLI prints its own flags.
