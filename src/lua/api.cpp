@@ -602,30 +602,25 @@ Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& 
 
 namespace {
 
-// The spec's field names in the scripting spelling (the lattice is 'res'); "objectives" are the names
-// argument, whose errors quote the name and need no option.
-const std::map<std::string, std::string> kSpecFieldOptions = {{"resolution", "option 'res': "},
-                                                              {"reference", "option 'reference': "},
-                                                              {"timeout_seconds", "option 'timeout': "},
-                                                              {"objectives", ""},
-                                                              {"command", ""}};
-
-// Builds the evaluator through the one factory; its errors (named by spec field) become errors of the
-// scripting operation `op` naming the option.
-std::shared_ptr<Evaluator> buildEvaluator(std::string_view op, const EvaluatorSpec& spec) {
+// Builds the evaluator of `op` ("geometric", "command") with objectives `names` through the one factory;
+// its errors, named by spec field, become errors of `op` naming the scripting option (the lattice is 'res';
+// the names and the command are arguments, whose errors quote them).
+std::shared_ptr<Evaluator> buildEvaluator(const std::string& op, EvaluatorSpec spec,
+                                          const std::vector<std::string>& names) {
+  spec.kind = op;
+  for (const auto& n : names) spec.objectives.push_back({n, false});  // none: the kind's default
+  static const std::map<std::string, std::string> options = {{"resolution", "option 'res': "},
+                                                             {"reference", "option 'reference': "},
+                                                             {"timeout_seconds", "option 'timeout': "},
+                                                             {"objectives", ""},
+                                                             {"command", ""}};
   try {
     return makeEvaluator(spec);
   } catch (const Error& e) {
-    const auto it = kSpecFieldOptions.find(e.source());
-    if (it == kSpecFieldOptions.end()) throw;
-    throw Error(std::string(op), it->second + e.problem());
+    const auto it = options.find(e.source());
+    if (it == options.end()) throw;
+    throw Error(op, it->second + e.problem());
   }
-}
-
-std::vector<ObjectiveSpec> objectiveSpecs(const std::vector<std::string>& names) {
-  std::vector<ObjectiveSpec> out;
-  for (const auto& n : names) out.push_back({n, false});
-  return out;
 }
 
 }  // namespace
@@ -633,11 +628,9 @@ std::vector<ObjectiveSpec> objectiveSpecs(const std::vector<std::string>& names)
 std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts) {
   checkOptions("geometric", opts);
   EvaluatorSpec spec;
-  spec.kind = "geometric";
-  spec.objectives = objectiveSpecs(names);  // none: the evaluator's default (volume)
   spec.geometric.reference = string(opts, "geometric", "reference", "");
   spec.geometric.resolution = int(integer(opts, "geometric", "res", spec.geometric.resolution, 8, 4096));
-  return buildEvaluator("geometric", spec);
+  return buildEvaluator("geometric", spec, names);
 }
 
 std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
@@ -645,12 +638,9 @@ std::shared_ptr<Evaluator> commandObjective(const std::string& command, const st
   checkOptions("command", opts);
   if (command.empty()) throw Error("command", "give the command to run");
   EvaluatorSpec spec;
-  spec.kind = "command";
   spec.command.command = command;
-  spec.objectives = objectiveSpecs(names);
   spec.command.timeoutSeconds = number(opts, "command", "timeout", spec.command.timeoutSeconds);
-  if (!(spec.command.timeoutSeconds > 0)) throw Error("command", "option 'timeout' must be positive");
-  return buildEvaluator("command", spec);
+  return buildEvaluator("command", spec, names);
 }
 
 OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
