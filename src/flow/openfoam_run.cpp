@@ -11,12 +11,12 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluation_json.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
@@ -124,18 +124,6 @@ using foam::readFile;
 
 void writeTextFile(const fs::path& p, const std::string& text) { foam::writeText(p, text); }
 
-nlohmann::json toJson(const Evaluation& e) {
-  nlohmann::json j;
-  j["status"] = e.ok() ? "done" : "failed";
-  j["objectives"] = e.objectives;
-  j["diagnostics"] = e.diagnostics;
-  if (!e.reason.empty()) j["reason"] = e.reason;
-  if (!e.note.empty()) j["note"] = e.note;
-  j["seconds"] = e.seconds;
-  j["work_dir"] = e.workDir;
-  return j;
-}
-
 }  // namespace
 
 void requireOpenFoam(const OpenFoamOptions& opt) {
@@ -158,7 +146,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     std::error_code ec;
     if (fs::is_directory(workDir, ec)) {
       try {
-        writeTextFile(fs::path(workDir) / "evaluation.json", toJson(ev).dump(2) + "\n");
+        writeTextFile(fs::path(workDir) / "evaluation.json", evaluationToJson(ev));
       } catch (const Error&) {
       }
     }
@@ -333,7 +321,7 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
   } else {
     std::string list;
     for (const auto& n : meshPresetNames()) list += (list.empty() ? "" : ", ") + n;
-    throw Error("--mesh", "'" + name + "': unknown mesh preset (known: " + list + ")");
+    throw Error("mesh", "'" + name + "': unknown mesh preset (known: " + list + ")");
   }
 }
 

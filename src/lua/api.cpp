@@ -14,6 +14,7 @@
 
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluator_spec.h"
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
@@ -599,25 +600,47 @@ Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& 
   return ev.evaluate(stl, workDir, seed);
 }
 
+namespace {
+
+// Builds the evaluator of `op` ("geometric", "command") with objectives `names` through the one factory;
+// its errors, named by spec field, become errors of `op` naming the scripting option (the lattice is 'res';
+// the names and the command are arguments, whose errors quote them).
+std::shared_ptr<Evaluator> buildEvaluator(const std::string& op, EvaluatorSpec spec,
+                                          const std::vector<std::string>& names) {
+  spec.kind = op;
+  for (const auto& n : names) spec.objectives.push_back({n, false});  // none: the kind's default
+  static const std::map<std::string, std::string> options = {{"resolution", "option 'res': "},
+                                                             {"reference", "option 'reference': "},
+                                                             {"timeout_seconds", "option 'timeout': "},
+                                                             {"objectives", ""},
+                                                             {"command", ""}};
+  try {
+    return makeEvaluator(spec);
+  } catch (const Error& e) {
+    const auto it = options.find(e.source());
+    if (it == options.end()) throw;
+    throw Error(op, it->second + e.problem());
+  }
+}
+
+}  // namespace
+
 std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts) {
   checkOptions("geometric", opts);
-  GeometricOptions g;
-  if (!names.empty()) g.objectives = names;
-  g.reference = string(opts, "geometric", "reference", "");
-  g.resolution = int(integer(opts, "geometric", "res", g.resolution, 8, 4096));
-  return std::make_shared<GeometricEvaluator>(g);
+  EvaluatorSpec spec;
+  spec.geometric.reference = string(opts, "geometric", "reference", "");
+  spec.geometric.resolution = int(integer(opts, "geometric", "res", spec.geometric.resolution, 8, 4096));
+  return buildEvaluator("geometric", spec, names);
 }
 
 std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
                                             const Options& opts) {
   checkOptions("command", opts);
   if (command.empty()) throw Error("command", "give the command to run");
-  CommandOptions c;
-  c.command = command;
-  c.objectives = names;
-  c.timeoutSeconds = number(opts, "command", "timeout", c.timeoutSeconds);
-  if (!(c.timeoutSeconds > 0)) throw Error("command", "option 'timeout' must be positive");
-  return std::make_shared<CommandEvaluator>(c);
+  EvaluatorSpec spec;
+  spec.command.command = command;
+  spec.command.timeoutSeconds = number(opts, "command", "timeout", spec.command.timeoutSeconds);
+  return buildEvaluator("command", spec, names);
 }
 
 OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
@@ -635,21 +658,10 @@ OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std
     if (names.empty()) throw Error("optimise", "option 'objectives' is required for this objective");
     spec = names[0];
   }
-  for (size_t start = 0; start <= spec.size();) {
-    size_t end = spec.find(',', start);
-    if (end == std::string::npos) end = spec.size();
-    std::string item = spec.substr(start, end - start);
-    ObjectiveSpec s;
-    if (auto c = item.find(':'); c != std::string::npos) {
-      const std::string dir = item.substr(c + 1);
-      if (dir != "min" && dir != "max") throw Error("optimise", "objective '" + item + "': use NAME:min or NAME:max");
-      s.maximize = dir == "max";
-      item = item.substr(0, c);
-    }
-    if (item.empty()) throw Error("optimise", "option 'objectives' has an empty name");
-    s.name = item;
-    o.objectives.push_back(s);
-    start = end + 1;
+  try {
+    o.objectives = parseObjectiveList(spec);
+  } catch (const Error& e) {
+    throw Error("optimise", "option 'objectives': " + e.problem());
   }
   if (o.objectives.size() > 2) throw Error("optimise", "at most two objectives");
   o.morph.lattice.resolution = 60;
