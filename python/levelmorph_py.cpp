@@ -516,6 +516,15 @@ PYBIND11_MODULE(levelmorph, m) {
   m.def("command", [](const std::string& cmd, py::object names, py::object opts, py::kwargs kw) {
           return Objective{api::commandObjective(cmd, nameList(names), toOptions("command", opts, kw))};
         }, py::arg("command"), py::arg("names") = py::none(), py::arg("opts") = py::none());
+  m.def("openfoam", [](const std::string& flowCase, py::object opts, py::kwargs kw) {
+          return Objective{api::openfoamObjective(flowCase, toOptions("openfoam", opts, kw))};
+        }, py::arg("case"), py::arg("opts") = py::none());
+  m.def("film_cooling_hole", [](const std::string& shape, py::object opts, py::kwargs kw) {
+          return api::filmCoolingHoleSolid(shape, toOptions("film_cooling_hole", opts, kw));
+        }, py::arg("shape"), py::arg("opts") = py::none());
+  m.def("film_cooling_region", [](py::object opts, py::kwargs kw) {
+          return api::filmCoolingRegionSolid(toOptions("film_cooling_region", opts, kw));
+        }, py::arg("opts") = py::none());
   m.def("optimise", &optimisePy, py::arg("parents"), py::arg("objective"), py::arg("opts") = py::none());
   py::class_<Evaluation>(m, "Evaluation", "the result of evaluate()")
       .def_property_readonly("ok", &Evaluation::ok)

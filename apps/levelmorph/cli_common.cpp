@@ -96,10 +96,14 @@ Similarity parsePlacement(const std::string& text, const std::string& option) {
 void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset) {
   std::string names;
   for (const auto& n : meshPresetNames()) names += (names.empty() ? "" : ", ") + n;
+  std::vector<std::string> presets = meshPresetNames();
+  for (const auto& n : filmCoolingPresetNames())
+    if (std::find(presets.begin(), presets.end(), n) == presets.end()) presets.push_back(n);
   cmd.add_option("--mesh", preset,
-                 "openfoam: mesh preset (" + names +
-                     "); default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells)")
-      ->check(CLI::IsMember(meshPresetNames()));
+                 "openfoam: mesh preset; drag (" + names +
+                     "): default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells); "
+                     "film-cooling: tiny, coarse (default, ~50k cells), fine (~1M cells, for a cluster)")
+      ->check(CLI::IsMember(presets));
   cmd.add_option("--background-cells", of.backgroundCells, "openfoam: blockMesh cells across the body (default 2)")
       ->check(CLI::Range(2.0, 1000.0));
   cmd.add_option("--surface-level", of.surfaceLevel, "openfoam: snappyHexMesh level at the body (default 3: L/16)")
@@ -136,7 +140,14 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"layers", "--layers"},
           {"domain.upstream", "--upstream"},
           {"domain.downstream", "--downstream"},
-          {"domain.lateral", "--lateral"}};
+          {"domain.lateral", "--lateral"},
+          {"reynolds", "--re"},
+          {"blowing_ratio", "--blowing-ratio"},
+          {"plenum_total_pressure", "--plenum-pressure"},
+          {"diameter", "--diameter"},
+          {"inclination", "--inclination"},
+          {"length", "--hole-length"},
+          {"pitch", "--pitch"}};
 }
 
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset) {
@@ -147,6 +158,38 @@ void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::s
   if (!cmd.count("--surface-level")) of.surfaceLevel = p.surfaceLevel;
   if (!cmd.count("--wake-level")) of.wakeLevel = p.wakeLevel;
   if (!cmd.count("--layers")) of.layers = p.layers;
+}
+
+void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a) {
+  cmd.add_option("--blowing-ratio", a.blowingRatio,
+                 "film-cooling: set the plenum's total pressure for this blowing ratio (estimate with a discharge "
+                 "coefficient of 0.7; the case reports the M it gets)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--plenum-pressure", a.fc.conditions.plenumTotalPressure,
+                 "film-cooling: plenum total pressure, Pa (default 13.44e5, table 2)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--diameter", a.fc.geometry.diameter, "film-cooling: hole diameter D, m (default 1e-3)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--inclination", a.fc.geometry.inclinationDeg, "film-cooling: hole axis to the plate, degrees (35)")
+      ->check(CLI::Range(10.0, 90.0));
+  cmd.add_option("--hole-length", a.fc.geometry.lengthOverD, "film-cooling: hole length L/D along its axis (3.5)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--pitch", a.fc.geometry.pitchOverD, "film-cooling: hole pitch P/D (3)")->check(CLI::PositiveNumber);
+}
+
+FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingArgs& a, const OpenFoamOptions& of,
+                                        const std::string& preset) {
+  FilmCoolingOptions fc = a.fc;
+  if (!preset.empty()) applyFilmCoolingPreset(fc.mesh, preset);
+  if (cmd.count("--re")) fc.conditions.reynolds = of.re;
+  if (cmd.count("--iterations")) fc.iterations = of.iterations;
+  if (cmd.count("--average")) fc.averageWindow = of.averageWindow;
+  if (cmd.count("--np")) fc.np = of.np;
+  if (a.blowingRatio > 0) {
+    if (cmd.count("--plenum-pressure")) throw Error("--blowing-ratio", "give it or --plenum-pressure, not both");
+    fc.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(fc, a.blowingRatio);
+  }
+  return fc;
 }
 
 }  // namespace lm::cli

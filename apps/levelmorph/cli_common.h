@@ -8,6 +8,7 @@
 #include "levelmorph/api.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluator_spec.h"
+#include "levelmorph/film_cooling.h"
 #include "levelmorph/openfoam.h"
 #include "levelmorph/progress.h"
 #include "levelmorph/rasterise.h"
@@ -44,6 +45,18 @@ Similarity parsePlacement(const std::string& text, const std::string& option);
 void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset);
 // After parsing: the preset's values for each mesh option not given on the command line.
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset);
+
+// Film-cooling options on a subcommand (OpenFOAM case film-cooling): --blowing-ratio, --plenum-pressure,
+// --diameter, --inclination, --hole-length, --pitch. The shared flow flags (--re, --iterations, --average,
+// --np, --mesh tiny|coarse|fine) are read from the drag's options by filmCoolingFromFlags.
+struct FilmCoolingArgs {
+  FilmCoolingOptions fc;
+  double blowingRatio = 0;  // > 0: the plenum total pressure from it (plenumPressureForBlowingRatio)
+};
+void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a);
+// After parsing: the film-cooling options with the shared flow flags that were given on the command line.
+FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingArgs& a, const OpenFoamOptions& of,
+                                        const std::string& preset);
 
 // The library names evaluator settings by their spec field ("iterations", "objectives"); a subcommand maps
 // them to its own flags ("--iterations", "--objective") when it reports an error.

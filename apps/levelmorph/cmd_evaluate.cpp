@@ -45,9 +45,14 @@ std::string summaryLine(const Evaluator& ev, const Evaluation& e) {
   if (s.empty())
     for (const auto& [k, v] : e.objectives) s += (s.empty() ? "" : ", ") + k + " = " + num(v);
   auto d = [&](const char* k) { return e.diagnostics.count(k) ? e.diagnostics.at(k) : NAN; };
-  if (e.diagnostics.count("cells"))
-    s += "  (" + num(d("cells")) + " cells, " + num(d("iterations")) + " iterations, layers " +
-         num(std::round(100 * d("layer_coverage"))) + "%)";
+  if (e.diagnostics.count("cells")) {
+    s += "  (" + num(d("cells")) + " cells, " + num(d("iterations")) + " iterations";
+    if (e.diagnostics.count("layer_coverage")) s += ", layers " + num(std::round(100 * d("layer_coverage"))) + "%";
+    if (e.diagnostics.count("blowing_ratio"))
+      s += ", M " + num(d("blowing_ratio")) + ", DR " + num(d("density_ratio")) + ", I " +
+           num(d("momentum_flux_ratio")) + ", Cd " + num(d("discharge_coefficient"));
+    s += ")";
+  }
   if (!e.note.empty()) s += "  note: " + e.note;
   return s;
 }
@@ -62,6 +67,7 @@ void addEvaluate(CLI::App& app) {
     std::string shape, solver = "openfoam", flowCase = "drag", output, objective = "volume", reference, command;
     std::string meshPreset;
     OpenFoamOptions of;
+    FilmCoolingArgs film;
     int every = 1, resolution = 128;
     double timeout = 0;
     bool sizeDomain = false, quiet = false;
@@ -71,12 +77,15 @@ void addEvaluate(CLI::App& app) {
       ->required();
   cmd->add_option("--solver", x->solver, "openfoam (default), geometric or command")
       ->check(CLI::IsMember({"openfoam", "geometric", "command"}));
-  cmd->add_option("--case", x->flowCase, "OpenFOAM case: drag (external aerodynamics, flow along +x)")
+  cmd->add_option("--case", x->flowCase,
+                  "OpenFOAM case: drag (external aerodynamics, flow along +x) or film-cooling (the shape is a hole "
+                  "through the plate; objectives eta and mdot)")
       ->check(CLI::IsMember(openFoamCases()));
   cmd->add_option("-o,--output", x->output,
                   "work folder (the OpenFOAM case; for a morph folder, one sub-folder per frame). Default: "
                   "SHAPE.eval/ or MORPH/eval/");
-  cmd->add_option("--re", x->of.re, "Reynolds number on the reference length (default 1e4)")->check(CLI::PositiveNumber);
+  cmd->add_option("--re", x->of.re, "Reynolds number on the reference length (default 1e4)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--laminar", x->of.laminar, "laminar simpleFoam (low Re) instead of k-omega SST");
   cmd->add_option("--np", x->of.np, "MPI ranks for simpleFoam (default 1: serial)")->check(CLI::Range(1, 4096));
   cmd->add_option("--iterations", x->of.iterations,
@@ -90,6 +99,7 @@ void addEvaluate(CLI::App& app) {
   cmd->add_option("--ref-length", x->of.refLength, "reference length for Re (default: larger of the y, z extents)")
       ->check(CLI::PositiveNumber);
   addFlowMeshOptions(*cmd, x->of, x->meshPreset);
+  addFilmCoolingOptions(*cmd, x->film);
   cmd->add_flag("--size-domain", x->sizeDomain,
                 "morph folders: first simulate the first and last frames and widen the domain until the wake "
                 "does not reach the side walls (the paper's procedure)");
@@ -109,13 +119,17 @@ void addEvaluate(CLI::App& app) {
   cmd->add_flag("-q,--quiet", x->quiet, "only the result lines");
 
   cmd->callback([x, cmd] {
-    applyFlowMeshOptions(*cmd, x->of, x->meshPreset);
+    const bool film = x->solver == "openfoam" && x->flowCase == "film-cooling";
+    if (!film) applyFlowMeshOptions(*cmd, x->of, x->meshPreset);
     const FlagNames flags = evaluatorFlags("--res");
     EvaluatorSpec spec;
     spec.kind = x->solver;
     spec.flowCase = x->flowCase;
     spec.timeoutSeconds = x->timeout;
     spec.openfoam = x->of;
+    if (film)
+      spec.filmCooling =
+          withFlagNames(flags, [&] { return filmCoolingFromFlags(*cmd, x->film, x->of, x->meshPreset); });
     spec.geometric.reference = x->reference;
     spec.geometric.resolution = x->resolution;
     spec.command.command = x->command;

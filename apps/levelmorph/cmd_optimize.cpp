@@ -112,8 +112,9 @@ void addOptimize(CLI::App& app) {
     std::string output, exportCsv, executor = "local", engine = "arrival", meshPreset;
     std::string slurmPartition, slurmAccount, slurmTime = "01:00:00", slurmMem, slurmExtra;
     std::vector<std::string> evalOne;
-    std::string evalSpec;
+    std::string evalSpec, region;
     EvaluatorSpec solver;
+    FilmCoolingArgs film;
     OptimizeOptions opt;
     int workers = 0, slurmCpus = 1;
     double slurmPoll = 5;
@@ -129,8 +130,15 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--objective", x->objectives,
                   "objective NAME[:min|max] (default min); give one, or two for a Pareto front. geometric: volume, "
                   "area, compactness, sphericity, symmetric_difference, mean_distance; openfoam: cd");
-  cmd->add_option("--solver", x->solver.kind, "evaluator: geometric (default), openfoam (drag) or command")
+  cmd->add_option("--solver", x->solver.kind, "evaluator: geometric (default), openfoam or command")
       ->check(CLI::IsMember(evaluatorKinds()));
+  cmd->add_option("--case", x->solver.flowCase,
+                  "openfoam: drag (default; objective cd) or film-cooling (the parents are holes through the plate; "
+                  "objectives eta and mdot)")
+      ->check(CLI::IsMember(openFoamCases()));
+  cmd->add_option("--region", x->region,
+                  "morph only inside this solid (spec or mesh); the rest of each path's first shape is kept (default "
+                  "for --case film-cooling: the hole's exit part, docs/FLOW.md)");
   cmd->add_option("--reference", x->solver.geometric.reference,
                   "geometric: reference shape (mesh file) for distance objectives");
   cmd->add_option("--eval-res", x->solver.geometric.resolution,
@@ -146,12 +154,17 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--average", x->solver.openfoam.averageWindow, "openfoam: Cd averaged over the last N iterations")
       ->check(CLI::Range(1, 1000000));
   addFlowMeshOptions(*cmd, x->solver.openfoam, x->meshPreset);
+  addFilmCoolingOptions(*cmd, x->film);
   cmd->add_option("--np", x->solver.openfoam.np, "openfoam: MPI ranks per evaluation")->check(CLI::Range(1, 4096));
 
   addLatticeOptions(*cmd, x->opt.morph.lattice);
   cmd->add_option("--frames", x->opt.morph.frames, "frames K per morph path, equal pseudo-time (default 25)")
       ->check(CLI::Range(3, 10000));
-  cmd->add_option("--engine", x->engine, "morph engine: arrival (default) or pde")->check(CLI::IsMember({"arrival", "pde"}));
+  cmd->add_option("--tolerance", x->opt.morph.tolerance,
+                  "a morph converges when the front is this many voxels from the target (0.5)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--engine", x->engine, "morph engine: arrival (default) or pde")
+      ->check(CLI::IsMember({"arrival", "pde"}));
   cmd->add_option("--threshold", x->opt.cvThreshold,
                   "converged when std/|mean| of objective 1 over a generation is below this (default 0.02)")
       ->check(CLI::PositiveNumber);
@@ -185,7 +198,8 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--slurm-extra", x->slurmExtra, "slurm: extra lines for the job script (e.g. '#SBATCH --qos=x')");
   cmd->add_option("--export-csv", x->exportCsv, "write the store as CSV (one line per shape) after the run");
   cmd->add_flag("--no-report", x->noReport, "do not write RUN/report.html at the end");
-  cmd->add_option("--eval-one", x->evalOne, "internal (Slurm jobs): evaluate STL WORKDIR SEED, write WORKDIR/result.json")
+  cmd->add_option("--eval-one", x->evalOne,
+                  "internal (Slurm jobs): evaluate STL WORKDIR SEED, write WORKDIR/result.json")
       ->expected(3);
   cmd->add_option("--eval-spec", x->evalSpec,
                   "internal (Slurm jobs): with --eval-one, the evaluator spec as a JSON file or JSON text (instead of "
@@ -193,11 +207,18 @@ void addOptimize(CLI::App& app) {
   cmd->add_flag("-q,--quiet", x->quiet, "no progress line");
 
   cmd->callback([x, cmd] {
-    applyFlowMeshOptions(*cmd, x->solver.openfoam, x->meshPreset);
+    const bool film = x->solver.kind == "openfoam" && x->solver.flowCase == "film-cooling";
     const FlagNames flags = evaluatorFlags("--eval-res");
+    if (film)
+      x->solver.filmCooling =
+          withFlagNames(flags, [&] { return filmCoolingFromFlags(*cmd, x->film, x->solver.openfoam, x->meshPreset); });
+    else
+      applyFlowMeshOptions(*cmd, x->solver.openfoam, x->meshPreset);
     std::vector<ObjectiveSpec> objs;
     for (const auto& o : x->objectives) objs.push_back(withFlagNames(flags, [&] { return parseObjective(o); }));
+    // The cases' own objectives: drag minimises cd; film cooling maximises eta and minimises the coolant flow.
     if (objs.empty() && x->solver.kind == "openfoam") objs = {{"cd", false}};
+    if (x->objectives.empty() && film) objs = {{"eta", true}, {"mdot", false}};
     x->solver.objectives = objs;
 
     if (!x->evalOne.empty()) {  // one evaluation, for a Slurm job
@@ -225,13 +246,15 @@ void addOptimize(CLI::App& app) {
     if (objs.empty())
       throw Error("--objective", "give the objective(s) to optimise, e.g. --objective symmetric_difference");
     if (objs.size() > 2) throw Error("--objective", "at most two objectives");
-    if (x->parents.size() < 2)
-      throw Error("PARENTS", "give at least two parent shapes (the paper uses three: A B C)");
+    if (x->parents.size() < 2) throw Error("PARENTS", "give at least two parent shapes (the paper uses three: A B C)");
 
     OptimizeOptions opt = x->opt;
     opt.runDir = x->output;
     opt.objectives = objs;
     opt.morph.engine = x->engine == "pde" ? MorphEngine::Pde : MorphEngine::Arrival;
+    if (!x->region.empty()) opt.morph.region = loadSolid(x->region);
+    // Film cooling morphs the hole's exit only (figure 15): the plenum side of the hole stays the parent's.
+    if (film && x->region.empty()) opt.morph.region = filmCoolingRegion(x->solver.filmCooling.geometry);
     std::vector<std::string> place(x->parents.size());
     for (const auto& p : x->places) {
       const auto c = p.find(':');
@@ -284,10 +307,10 @@ void addOptimize(CLI::App& app) {
                     best->lineage.frame, best->lineage.stl.c_str());
       }
       if (!r.pareto.empty()) std::printf("pareto front: %zu shapes\n", r.pareto.size());
-      std::printf("%s; %lld evaluations run, %lld served from the store, %lld reused from an earlier run%s\n",
-                  r.stopReason.c_str(), (long long)r.evaluations, (long long)r.cacheHits, (long long)r.reused,
-                  r.resetRunning ? (", " + std::to_string(r.resetRunning) + " interrupted evaluations re-run").c_str()
-                                 : "");
+      std::printf(
+          "%s; %lld evaluations run, %lld served from the store, %lld reused from an earlier run%s\n",
+          r.stopReason.c_str(), (long long)r.evaluations, (long long)r.cacheHits, (long long)r.reused,
+          r.resetRunning ? (", " + std::to_string(r.resetRunning) + " interrupted evaluations re-run").c_str() : "");
       if (!x->noReport) {
         const ReportSummary rep = writeReport(x->output);
         std::printf("wrote %s\n", rep.path.c_str());

@@ -134,6 +134,12 @@ class FunctionEvaluator : public Evaluator {
 
 // The built-in evaluators (include/levelmorph/objectives.h) by the scripting names and options.
 std::shared_ptr<Evaluator> geometricObjective(const std::vector<std::string>& names, const Options& opts);
+// An OpenFOAM case as an objective: "drag" (cd) or "film-cooling" (eta, mdot), options as the table says.
+std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const Options& opts);
+// The film-cooling parents ("circle", "square", "triangle") and the morphed exit region
+// (include/levelmorph/film_cooling.h), with the geometry options.
+Solid filmCoolingHoleSolid(const std::string& shape, const Options& opts);
+Solid filmCoolingRegionSolid(const Options& opts);
 std::shared_ptr<Evaluator> commandObjective(const std::string& command, const std::vector<std::string>& names,
                                             const Options& opts);
 

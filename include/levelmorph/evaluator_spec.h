@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "levelmorph/evaluate.h"
+#include "levelmorph/film_cooling.h"
 #include "levelmorph/objectives.h"
 #include "levelmorph/openfoam.h"
 
@@ -50,6 +51,7 @@ struct EvaluatorSpec {
   GeometricOptions geometric;
   CommandOptions command;
   OpenFoamOptions openfoam;
+  FilmCoolingOptions filmCooling;  // kind "openfoam", case "film-cooling"
   // > 0: seconds per evaluation, replacing the kind's own limit (command.timeoutSeconds,
   // openfoam.timeoutSeconds). 0: the kind's own.
   double timeoutSeconds = 0;
@@ -61,7 +63,7 @@ struct EvaluatorSpec {
 /// @brief The kinds makeEvaluator() knows: "geometric", "openfoam", "command".
 std::vector<std::string> evaluatorKinds();
 
-/// @brief The cases of kind "openfoam": "drag".
+/// @brief The cases of kind "openfoam": "drag", "film-cooling".
 std::vector<std::string> openFoamCases();
 
 /// @brief Checks that makeEvaluator() knows the spec's kind and, for kind "openfoam", its case.

@@ -177,6 +177,9 @@ EffectivenessProfile effectiveness(const SurfaceFaces& wallT, const FilmCoolingP
 // eta(x/D) curves in eta_profile.csv of the work folder.
 Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt);
 
+// Throws lm::Error ("openfoam") when a program the case needs is not installed (scripts/setup installs them).
+void requireFilmCoolingTools(const FilmCoolingOptions& opt);
+
 class FilmCoolingEvaluator : public Evaluator {
  public:
   explicit FilmCoolingEvaluator(FilmCoolingOptions opt = {});

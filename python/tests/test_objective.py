@@ -69,3 +69,18 @@ def test_optimise_with_a_python_objective_on_worker_threads(tmp_path):
                     output=str(tmp_path / "g"), frames=4, res=20, max_generations=1, explore=0)
     assert g.pareto
     assert lm.command("echo volume=1", "volume").name() == "command:echo volume=1"
+
+
+def test_film_cooling_shapes_and_objective():
+    hole = lm.film_cooling_hole("triangle", exit_only=False)
+    region = lm.film_cooling_region(exit_fraction=0.25)
+    t = 3.5e-3 * np.sin(np.radians(35))
+    assert region.distance(0, -0.2 * t, 0) < 0 < region.distance(0, -0.3 * t, 0)
+    assert hole.distance(-2.867e-3 * 0.5, -0.5 * t, 0) < 0  # the axis's midpoint is inside the hole
+    obj = lm.openfoam("film-cooling", mesh="tiny", plenum_pressure=13.3e5)
+    assert obj.objective_names() == ["eta", "mdot"]
+    try:
+        lm.openfoam("film-cooling", mesh="huge")
+        raise AssertionError("unknown mesh preset accepted")
+    except Exception as e:
+        assert "mesh" in str(e)

@@ -68,12 +68,67 @@ void commandFields(V& v, O& o) {
   v("timeout_seconds", o.timeoutSeconds);
 }
 
+template <class V, class O>
+void filmCoolingGeometryFields(V& v, O& g) {
+  v("diameter", g.diameter);
+  v("inclination", g.inclinationDeg);
+  v("length", g.lengthOverD);
+  v("pitch", g.pitchOverD);
+  v("upstream", g.upstream);
+  v("downstream", g.downstream);
+  v("channel_height", g.channelHeight);
+  v("plenum_height", g.plenumHeight);
+  v("column_margin", g.columnMargin);
+  v("plenum_margin", g.plenumMargin);
+  v("exit_fraction", g.exitFraction);
+  v("test_length", g.testLength);
+}
+
+template <class V, class O>
+void filmCoolingConditionFields(V& v, O& c) {
+  v("crossflow_total_temperature", c.crossflowTotalTemperature);
+  v("crossflow_total_pressure", c.crossflowTotalPressure);
+  v("plenum_total_temperature", c.plenumTotalTemperature);
+  v("plenum_total_pressure", c.plenumTotalPressure);
+  v("reynolds", c.reynolds);
+  v("turbulence_intensity", c.turbulenceIntensity);
+  v("viscosity_ratio", c.viscosityRatio);
+}
+
+template <class V, class O>
+void filmCoolingMeshFields(V& v, O& m) {
+  v("cells_per_d", m.cellsPerD);
+  v("channel_cells_y", m.channelCellsY);
+  v("wall_grading", m.wallGrading);
+  v("surface_level", m.surfaceLevel);
+  v("jet_level", m.jetLevel);
+  v("jet_length", m.jetLength);
+  v("jet_height", m.jetHeight);
+  v("hole_layers", m.holeLayers);
+}
+
+template <class V, class O>
+void filmCoolingFields(V& v, O& o) {
+  v("geometry", o.geometry);
+  v("conditions", o.conditions);
+  v("mesh", o.mesh);
+  v("iterations", o.iterations);
+  v("min_iterations", o.minIterations);
+  v("double_if_not_converged", o.doubleIfNotConverged);
+  v("average_window", o.averageWindow);
+  v("tolerance", o.tolerance);
+  v("np", o.np);
+  v("timeout_seconds", o.timeoutSeconds);
+  v("foam_dir", o.foamDir);
+}
+
 // The kind-specific sections of a spec, by their JSON name.
 template <class V, class S>
 void specSections(V& v, S& s) {
   v("geometric", s.geometric);
   v("command", s.command);
   v("openfoam", s.openfoam);
+  v("film_cooling", s.filmCooling);
 }
 
 // --- Writer: one JSON object per struct.
@@ -92,6 +147,18 @@ struct Writer {
   }
   void operator()(const char* key, const OpenFoamOptions& o) {
     j[key] = section(o, openFoamFields<Writer, const OpenFoamOptions>);
+  }
+  void operator()(const char* key, const FilmCoolingOptions& o) {
+    j[key] = section(o, filmCoolingFields<Writer, const FilmCoolingOptions>);
+  }
+  void operator()(const char* key, const FilmCoolingGeometry& o) {
+    j[key] = section(o, filmCoolingGeometryFields<Writer, const FilmCoolingGeometry>);
+  }
+  void operator()(const char* key, const FilmCoolingConditions& o) {
+    j[key] = section(o, filmCoolingConditionFields<Writer, const FilmCoolingConditions>);
+  }
+  void operator()(const char* key, const FilmCoolingMesh& o) {
+    j[key] = section(o, filmCoolingMeshFields<Writer, const FilmCoolingMesh>);
   }
   void operator()(const char* key, const GeometricOptions& o) {
     j[key] = section(o, geometricFields<Writer, const GeometricOptions>);
@@ -166,6 +233,18 @@ struct Reader {
   }
   void read(const std::string& key, const json& v, OpenFoamOptions& x) const {
     section(key, v, x, openFoamFields<Reader, OpenFoamOptions>);
+  }
+  void read(const std::string& key, const json& v, FilmCoolingOptions& x) const {
+    section(key, v, x, filmCoolingFields<Reader, FilmCoolingOptions>);
+  }
+  void read(const std::string& key, const json& v, FilmCoolingGeometry& x) const {
+    section(key, v, x, filmCoolingGeometryFields<Reader, FilmCoolingGeometry>);
+  }
+  void read(const std::string& key, const json& v, FilmCoolingConditions& x) const {
+    section(key, v, x, filmCoolingConditionFields<Reader, FilmCoolingConditions>);
+  }
+  void read(const std::string& key, const json& v, FilmCoolingMesh& x) const {
+    section(key, v, x, filmCoolingMeshFields<Reader, FilmCoolingMesh>);
   }
   void read(const std::string& key, const json& v, GeometricOptions& x) const {
     section(key, v, x, geometricFields<Reader, GeometricOptions>);

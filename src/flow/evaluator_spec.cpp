@@ -40,6 +40,17 @@ std::unique_ptr<Evaluator> makeDrag(const EvaluatorSpec& s) {
   return std::make_unique<OpenFoamDragEvaluator>(of);
 }
 
+std::unique_ptr<Evaluator> makeFilmCooling(const EvaluatorSpec& s) {
+  FilmCoolingOptions fc = s.filmCooling;
+  if (s.timeoutSeconds > 0) fc.timeoutSeconds = s.timeoutSeconds;
+  for (const auto& o : s.objectives)
+    if (o.name != "eta" && o.name != "mdot")
+      throw Error("objectives", "the OpenFOAM film-cooling case returns eta and mdot, not '" + o.name + "'");
+  (void)planFilmCooling(fc);  // the settings first: checked even where OpenFOAM is not installed
+  requireFilmCoolingTools(fc);
+  return std::make_unique<FilmCoolingEvaluator>(fc);
+}
+
 // Every evaluator the factory builds, one entry each. A new kind, or a new OpenFOAM case (kind "openfoam",
 // its own case name), is one entry here; `flowCase` is empty for kinds without cases.
 struct Maker {
@@ -50,6 +61,7 @@ struct Maker {
 constexpr Maker kMakers[] = {
     {"geometric", "", makeGeometric},
     {"openfoam", "drag", makeDrag},
+    {"openfoam", "film-cooling", makeFilmCooling},
     {"command", "", makeCommand},
 };
 

@@ -8,6 +8,7 @@
 
 #include "foam_files.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluation_json.h"
 #include "levelmorph/film_cooling.h"
 #include "levelmorph/mesh_io.h"
 
@@ -24,6 +25,16 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+double lastOf(const std::vector<double>& v) { return v.empty() ? NAN : v.back(); }
+
+// The flux of cp T + |U|^2 / 2 through a patch at the last iteration (J/s; inflow negative).
+double enthalpyFlux(const std::string& dir, const std::string& patch) {
+  const FieldValueTable t = readFieldValues(dir, "enthalpyFlux_" + patch);
+  return kCpAir * lastOf(t.column("weightedSum(T)")) + 0.5 * lastOf(t.column("weightedSum(magSqr(U))"));
+}
+
+}  // namespace
+
 void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
   std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh",
                                    "topoSet",   "createPatch",           "checkMesh",
@@ -36,16 +47,6 @@ void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
     throw Error("openfoam", opt.foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
 }
 
-double lastOf(const std::vector<double>& v) { return v.empty() ? NAN : v.back(); }
-
-// The flux of cp T + |U|^2 / 2 through a patch at the last iteration (J/s; inflow negative).
-double enthalpyFlux(const std::string& dir, const std::string& patch) {
-  const FieldValueTable t = readFieldValues(dir, "enthalpyFlux_" + patch);
-  return kCpAir * lastOf(t.column("weightedSum(T)")) + 0.5 * lastOf(t.column("weightedSum(magSqr(U))"));
-}
-
-}  // namespace
-
 Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt) {
   Evaluation ev;
   ev.workDir = workDir;
@@ -53,6 +54,13 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   foam::Pipeline pl{opt.timeoutSeconds, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
   auto finish = [&]() -> Evaluation {
     ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    std::error_code ec;
+    if (fs::is_directory(workDir, ec)) {
+      try {
+        foam::writeText(fs::path(workDir) / "evaluation.json", evaluationToJson(ev) + "\n");
+      } catch (const Error&) {
+      }
+    }
     return ev;
   };
   requireFilmCoolingTools(opt);  // a configuration problem: thrown, not a failed shape

@@ -22,6 +22,7 @@
 #include "levelmorph/store.h"
 #include "levelmorph/vdb_io.h"
 #include "levelmorph/vtk_io.h"
+#include "api_options.h"
 
 namespace lm::api {
 
@@ -90,6 +91,9 @@ const Operation kOperations[] = {
   {"evaluate",     S::Module, "objective, Mesh | path [, {work_dir=, seed=}]", "Evaluation", "evaluate one shape (fields below)"},
   {"geometric",    S::Module, "names [, {reference=, res=}]", "Objective", "geometric objectives: volume, area, compactness, sphericity, symmetric_difference, mean_distance"},
   {"command",      S::Module, "command, names [, {timeout=}]", "Objective", "a shell command run per shape ($1 = STL; prints name=value or writes results.json)"},
+  {"openfoam",     S::Module, "case [, {re=, iterations=, mesh=, np=, ...}]", "Objective", "an OpenFOAM case: \"drag\" (cd) or \"film-cooling\" (eta, mdot; the shape is a hole through the plate, docs/FLOW.md)"},
+  {"film_cooling_hole", S::Module, "shape [, {diameter=, inclination=, length=, pitch=, exit_only=}]", "Solid", "a parent hole of the film-cooling case: \"circle\", \"square\" or \"triangle\" of equal area"},
+  {"film_cooling_region", S::Module, "[{diameter=, inclination=, length=, exit_fraction=}]", "Solid", "the film-cooling hole's morphed exit part (for morph and optimise 'region')"},
   {"optimise",     S::Module, "parents, objective, {output=, objectives=, frames=, ...}", "table", "micro-GA over the morph paths of a ring of parents (fields below)"},
   {"name",         S::Objective, "",                      "string", "the evaluator's identifier"},
   {"objective_names", S::Objective, "",                   "{string}", "the objective names it returns"},
@@ -186,6 +190,27 @@ const OptionDoc kOptions[] = {
   {"geometric", "reference", "string", "reference mesh for symmetric_difference and mean_distance"},
   {"geometric", "res", "integer", "lattice for symmetric_difference (default 128)"},
   {"command", "timeout", "number", "seconds per evaluation (default 3600)"},
+  {"openfoam", "re", "number", "drag: Reynolds number on the reference length; film-cooling: mainstream Re on D (default 1e4)"},
+  {"openfoam", "iterations", "integer", "solver iterations (drag 400, film-cooling 1000), doubled once when not converged"},
+  {"openfoam", "average", "integer", "objectives averaged over the last N iterations"},
+  {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
+  {"openfoam", "mesh", "string", "mesh preset: drag \"default\" or \"coarse\"; film-cooling \"tiny\", \"coarse\" (default) or \"fine\""},
+  {"openfoam", "timeout", "number", "seconds per evaluation (default 3600)"},
+  {"openfoam", "blowing_ratio", "number", "film-cooling: plenum total pressure for this blowing ratio (estimate)"},
+  {"openfoam", "plenum_pressure", "number", "film-cooling: plenum total pressure, Pa (default 13.44e5)"},
+  {"openfoam", "diameter", "number", "film-cooling: hole diameter D, m (default 1e-3)"},
+  {"openfoam", "inclination", "number", "film-cooling: hole axis to the plate, degrees (default 35)"},
+  {"openfoam", "length", "number", "film-cooling: hole length L/D (default 3.5)"},
+  {"openfoam", "pitch", "number", "film-cooling: pitch P/D (default 3)"},
+  {"film_cooling_hole", "diameter", "number", "hole diameter D, m (default 1e-3)"},
+  {"film_cooling_hole", "inclination", "number", "hole axis to the plate, degrees (default 35)"},
+  {"film_cooling_hole", "length", "number", "hole length L/D (default 3.5)"},
+  {"film_cooling_hole", "pitch", "number", "pitch P/D (default 3)"},
+  {"film_cooling_hole", "exit_only", "boolean", "the shape in the exit part only, round below (default true)"},
+  {"film_cooling_region", "diameter", "number", "hole diameter D, m (default 1e-3)"},
+  {"film_cooling_region", "inclination", "number", "hole axis to the plate, degrees (default 35)"},
+  {"film_cooling_region", "length", "number", "hole length L/D (default 3.5)"},
+  {"film_cooling_region", "exit_fraction", "number", "the exit part's share of the plate thickness (default 0.5)"},
   {"optimise", "output", "string", "run folder (store.sqlite, paths/, evals/); a run there is resumed"},
   {"optimise", "objectives", "string", "\"name[:min|max][,name2[:min|max]]\" (default: the objective's first name, min)"},
   {"optimise", "frames", "integer", "frames per morph path (default 25)"},
@@ -199,6 +224,7 @@ const OptionDoc kOptions[] = {
   {"optimise", "seed", "integer", "run seed (default 1)"},
   {"optimise", "workers", "integer", "evaluations at once (default 1; script objectives run one at a time)"},
   {"optimise", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
+  {"optimise", "region", "Solid | string", "morph only inside this solid (e.g. lm.film_cooling_region())"},
   {"optimise", "refine", "number", "insert frames between neighbours whose objective differs by more (0: off)"},
   {"evaluate", "work_dir", "string", "folder to evaluate in (default: a fresh temporary folder)"},
   {"evaluate", "seed", "integer", "seed passed to the evaluator (default 0)"},
@@ -231,6 +257,8 @@ void fieldTable(std::string& md, const char* title, std::span<const FieldDoc> fi
   for (const auto& f : fields)
     md += "| `" + std::string(f.name) + "` | " + typeName(f.type) + " | " + cell(f.summary) + " |\n";
 }
+
+}  // namespace
 
 // --- option value access ---
 
@@ -283,6 +311,8 @@ std::string choice(const Options& o, std::string_view op, const char* name, cons
   }
   throw Error(std::string(op), std::string("option '") + name + "' is \"" + s + "\"; use " + list);
 }
+
+namespace {
 
 std::string frameName(int n) {
   char buf[32];
@@ -675,6 +705,11 @@ OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std
   o.seed = uint64_t(integer(opts, op, "seed", long(o.seed), 0, 1L << 52));
   o.mutation.rate = number(opts, op, "mutate", 0);
   if (!(o.mutation.rate >= 0 && o.mutation.rate <= 1)) throw Error("optimise", "option 'mutate' must be in [0, 1]");
+  if (const OptionValue* v = find(opts, "region")) {
+    if (auto* r = std::get_if<Solid>(v)) o.morph.region = *r;
+    else if (auto* t = std::get_if<std::string>(v)) o.morph.region = loadSolid(*t);
+    else throw Error("optimise", "option 'region' must be a solid or a spec");
+  }
   o.refineDelta = number(opts, op, "refine", 0);
   if (!(o.refineDelta >= 0)) throw Error("optimise", "option 'refine' must be non-negative");
   const int workers = int(integer(opts, op, "workers", 1, 1, 4096));

@@ -489,6 +489,24 @@ int l_command(lua_State* L) {
   return 1;
 }
 
+int l_openfoam(lua_State* L) {
+  Args a{L, "openfoam"};
+  pushUd(L, Objective{api::openfoamObjective(a.str(1), a.options(2, "openfoam")), nullptr});
+  return 1;
+}
+
+int l_film_cooling_hole(lua_State* L) {
+  Args a{L, "film_cooling_hole"};
+  pushUd(L, api::filmCoolingHoleSolid(a.str(1), a.options(2, "film_cooling_hole")));
+  return 1;
+}
+
+int l_film_cooling_region(lua_State* L) {
+  Args a{L, "film_cooling_region"};
+  pushUd(L, api::filmCoolingRegionSolid(a.options(1, "film_cooling_region")));
+  return 1;
+}
+
 int l_optimise(lua_State* L) {
   Args a{L, "optimise"};
   if (!lua_istable(L, 1)) a.fail(1, "list of parent shapes");
@@ -623,7 +641,8 @@ const luaL_Reg kModule[] = {
     LM_FN("read_grid", l_read_grid), LM_FN("reinitialise", l_reinitialise), LM_FN("extract", l_extract),
     LM_FN("read_mesh", l_read_mesh), LM_FN("morph", l_morph), LM_FN("write_frames", l_write_frames),
     LM_FN("objective", l_objective), LM_FN("evaluate", l_evaluate), LM_FN("geometric", l_geometric),
-    LM_FN("command", l_command), LM_FN("optimise", l_optimise), LM_FN("operations", l_operations),
+    LM_FN("command", l_command), LM_FN("openfoam", l_openfoam), LM_FN("film_cooling_hole", l_film_cooling_hole),
+    LM_FN("film_cooling_region", l_film_cooling_region), LM_FN("optimise", l_optimise), LM_FN("operations", l_operations),
     {nullptr, nullptr}};
 
 const luaL_Reg kSolidMethods[] = {

@@ -95,6 +95,18 @@ EvaluatorSpec everyFieldSet() {
   o.np = 4;
   o.timeoutSeconds = 1800;
   o.foamDir = "/opt/openfoam";
+  FilmCoolingOptions& f = s.filmCooling;
+  f.geometry = {2e-3, 30, 4, 3.5, 12, 30, 6, 4, 1.5, 3, 0.4, 12};
+  f.conditions = {1500, 12e5, 650, 12.5e5, 2e4, 0.02, 20};
+  f.mesh = {5, 16, 10, 3, 2, 12, 1.25, 2};
+  f.iterations = 1500;
+  f.minIterations = 400;
+  f.doubleIfNotConverged = false;
+  f.averageWindow = 250;
+  f.tolerance = 0.005;
+  f.np = 8;
+  f.timeoutSeconds = 7200;
+  f.foamDir = "/opt/of";
   return s;
 }
 
@@ -178,7 +190,7 @@ TEST(EvaluatorSpecJson, BadFieldsAreNamed) {
 
 TEST(MakeEvaluator, BuildsEachKindFromTheSpec) {
   EXPECT_EQ(evaluatorKinds(), (std::vector<std::string>{"geometric", "openfoam", "command"}));
-  EXPECT_EQ(openFoamCases(), (std::vector<std::string>{"drag"}));
+  EXPECT_EQ(openFoamCases(), (std::vector<std::string>{"drag", "film-cooling"}));
   EvaluatorSpec g;
   EXPECT_EQ(makeEvaluator(g)->objectiveNames(), (std::vector<std::string>{"volume"}));  // the kind's default
   g.objectives = {{"area", true}, {"volume", false}};
@@ -268,6 +280,45 @@ TEST(MakeEvaluator, ErrorsNameTheField) {
 TEST(MeshPreset, UnknownPresetNamesTheField) {
   OpenFoamOptions o;
   EXPECT_EQ(errorSource([&] { applyMeshPreset(o, "fine-ish"); }), "mesh");
+}
+
+}  // namespace
+}  // namespace lm
+
+namespace lm {
+namespace {
+
+TEST(MakeEvaluator, FilmCoolingCarriesItsOptionsAndRefusesOtherObjectives) {
+  EvaluatorSpec s;
+  s.kind = "openfoam";
+  s.flowCase = "film-cooling";
+  s.filmCooling.iterations = 777;
+  s.filmCooling.geometry.inclinationDeg = 30;
+  s.timeoutSeconds = 99;
+  const auto ev = makeEvaluator(s);
+  EXPECT_EQ(ev->objectiveNames(), (std::vector<std::string>{"eta", "mdot"}));
+  EXPECT_NE(ev->name().find("openfoam:film-cooling:"), std::string::npos) << ev->name();
+  EXPECT_NE(ev->name().find(":a=30:"), std::string::npos) << ev->name();
+  EXPECT_NE(ev->name().find(":it=777"), std::string::npos) << ev->name();
+  const auto& fc = dynamic_cast<const FilmCoolingEvaluator&>(*ev).options();
+  EXPECT_EQ(fc.timeoutSeconds, 99);
+  // Through JSON, the same evaluator.
+  EXPECT_EQ(makeEvaluator(evaluatorSpecFromJson(evaluatorSpecToJson(s), "s"))->name(), ev->name());
+  s.objectives = {{"cd", false}};
+  try {
+    makeEvaluator(s);
+    ADD_FAILURE() << "cd accepted for film cooling";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.source(), "objectives");
+  }
+  s.objectives = {{"eta", true}};
+  s.filmCooling.geometry.pitchOverD = 1;
+  try {
+    makeEvaluator(s);
+    ADD_FAILURE() << "P/D 1 accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.source(), "pitch");
+  }
 }
 
 }  // namespace

@@ -401,3 +401,33 @@ TEST(LuaExamples, Optimise) {
   EXPECT_GE(r["generations"].get<int>(), 2);
   EXPECT_TRUE(fs::exists(r["best_stl"].get<std::string>()));
 }
+
+TEST(LuaFilmCooling, ParentsRegionAndObjective) {
+  // The parents have the round hole's area: inside the plate (0 >= y >= -t) each holds A L; the region is
+  // everything above y = -t/2; the objective is the film-cooling case's.
+  const json r = lm::lua::runString(R"(
+    local D, t = 1e-3, 3.5e-3 * math.sin(math.rad(35))
+    local plate = lm.box(0.05, t, 0.05):translate(0, -t / 2, 0)
+    local v = {}
+    for _, s in ipairs({"square", "circle", "triangle"}) do
+      v[s] = lm.extract(lm.voxelise(lm.film_cooling_hole(s) * plate, {voxel = D / 32})):info().volume
+    end
+    local region = lm.film_cooling_region()
+    local obj = lm.openfoam("film-cooling", {mesh = "tiny", blowing_ratio = 0.5})
+    return {v = v, above = region:distance(0, -0.4 * t, 0), below = region:distance(0, -0.6 * t, 0),
+            names = obj:objective_names(), name = obj:name()})");
+  const double al = 0.25 * 3.14159265358979 * 1e-6 * 3.5e-3;
+  for (const char* s : {"square", "circle", "triangle"})
+    EXPECT_NEAR(r["v"][s].get<double>(), al, 0.01 * al) << s;  // 1%: the D/32 lattice, as the C++ test
+  EXPECT_LT(r["above"].get<double>(), 0);
+  EXPECT_GT(r["below"].get<double>(), 0);
+  EXPECT_EQ(r["names"], json::array({"eta", "mdot"}));
+  EXPECT_NE(r["name"].get<std::string>().find("film-cooling"), std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.film_cooling_hole('hexagon')").what()).find("hexagon"), std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {pitch = 1})").what()).find("option 'pitch'"),
+            std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {blowing_ratio = 1})").what()).find("film-cooling"),
+            std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {colour = 1})").what()).find("unknown option"),
+            std::string::npos);
+}
