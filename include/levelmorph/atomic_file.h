@@ -44,7 +44,8 @@ inline void checkTarget(const std::string& path) {
 inline std::string atomicTmpPath(const std::string& path) { return path + ".tmp"; }
 
 // Runs produce(tmpPath), which must create and completely write the file at tmpPath (throwing on
-// failure), then renames it to path. For writers that open files themselves (e.g. OpenVDB's io::File).
+// failure), then renames it to path. produce must itself check that the bytes reached the file; prefer
+// writeStreamAtomically, which does.
 inline void writeFileAtomically(const std::string& path, const std::function<void(const std::string&)>& produce) {
   namespace fs = std::filesystem;
   atomic_detail::checkTarget(path);
@@ -76,19 +77,27 @@ inline void writeFileAtomically(const std::string& path, const std::function<voi
   }
 }
 
-// Opens "<path>.tmp" as a binary stream, runs write(stream), checks that every byte reached the file,
-// then renames. For writers that produce their content as a stream.
+// Opens "<path>.tmp" as a binary stream, runs write(stream), checks that every byte reached the file
+// (flush and close succeeded: a full disk is an error naming `path`, never a truncated file), then renames.
+// Every writer of levelmorph goes through here; writeFileAtomically alone cannot see a library's
+// unchecked stream. Not fsync'ed: a finished file survives a crash of levelmorph, not a power loss.
 inline void writeStreamAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   writeFileAtomically(path, [&](const std::string& tmp) {
     errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(path, "cannot create file: " + atomic_detail::errnoText(errno ? errno : EIO));
     write(out);
-    out.flush();
-    const int flushErr = errno;
+    // The stream buffers: a full disk often shows only when the buffer is flushed, and a failed write
+    // sets the stream's state without throwing, so it is checked here, after the last byte and the close.
+    // The first failure's errno is kept: later calls on a failed stream do nothing and may reset it.
+    int err = out ? 0 : errno;
+    if (out) {
+      out.flush();
+      if (!out) err = errno;
+    }
     out.close();
-    // A full disk often only shows when the buffer is flushed on close.
-    if (out.fail()) throw Error(path, "write failed: " + atomic_detail::errnoText(flushErr ? flushErr : EIO));
+    if (out.fail() && !err) err = errno;
+    if (out.fail()) throw Error(path, "write failed: " + atomic_detail::errnoText(err ? err : EIO));
   });
 }
 

@@ -1,5 +1,9 @@
 #include "io_detail.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -8,7 +12,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <memory>
 
 #include "levelmorph/error.h"
 
@@ -20,24 +23,57 @@ std::string errnoText(int e) {
   for (char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
   return s;
 }
+
+// Closes on every path out of the readers.
+struct Fd {
+  int fd;
+  ~Fd() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+// Opens `path` for reading and returns its size; lm::Error(path, ...) unless it is a regular file. Opened
+// without blocking, so that a fifo nobody writes to is refused instead of waited on forever; stat'ed on the
+// open descriptor, so the file checked is the file read.
+int64_t openRegular(const std::string& path, Fd& f) {
+  errno = 0;
+  f.fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (f.fd < 0) {
+    if (errno == ENOENT) throw Error(path, "file does not exist");
+    throw Error(path, "cannot open file: " + errnoText(errno ? errno : EIO));
+  }
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0) throw Error(path, "cannot open file: " + errnoText(errno ? errno : EIO));
+  if (S_ISDIR(st.st_mode)) throw Error(path, "is a directory, not a file");
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISFIFO(st.st_mode) ? "pipe" : S_ISSOCK(st.st_mode) ? "socket" : "device";
+    throw Error(path,
+                std::string("is a ") + kind + ", not a regular file; levelmorph reads inputs from regular files only");
+  }
+  return int64_t(st.st_size);
+}
+
 }  // namespace
 
+void checkRegularFile(const std::string& path) {
+  Fd f{-1};
+  openRegular(path, f);
+}
+
 std::string readWholeFile(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  auto st = fs::status(path, ec);
-  if (st.type() == fs::file_type::not_found) throw Error(path, "file does not exist");
-  if (st.type() == fs::file_type::directory) throw Error(path, "is a directory, not a file");
-  errno = 0;
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw Error(path, "cannot open file: " + errnoText(errno ? errno : EIO));
-  std::string data;
-  if (auto size = fs::file_size(path, ec); !ec) data.reserve(size);
-  // Read to EOF rather than trusting the size: pipes and growing files report none or a stale one.
-  char buf[1 << 16];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0) data.append(buf, n);
-  if (std::ferror(f.get())) throw Error(path, "read failed: " + errnoText(errno ? errno : EIO));
+  Fd f{-1};
+  const int64_t size = openRegular(path, f);
+  // At most the stat'ed size: a file that grows while it is read cannot make a reader allocate without bound.
+  std::string data(size_t(size), '\0');
+  size_t got = 0;
+  while (got < data.size()) {
+    const ssize_t n = ::read(f.fd, data.data() + got, data.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw Error(path, "read failed: " + errnoText(errno ? errno : EIO));
+    if (n == 0) break;  // shrank since the stat: what is there now is the file
+    got += size_t(n);
+  }
+  data.resize(got);
   return data;
 }
 

@@ -9,8 +9,11 @@
 
 namespace lm::io {
 
-// The whole file as bytes; lm::Error(path, ...) when missing, a directory, unreadable or short-read.
+// The whole file as bytes, at most its stat'ed size; lm::Error(path, ...) when missing, not a regular
+// file (a directory, device, pipe or socket: /dev/zero or a fifo would never end), or unreadable.
 std::string readWholeFile(const std::string& path);
+// The same checks without reading, for readers that open the file themselves (OpenVDB).
+void checkRegularFile(const std::string& path);
 // ".stl" for "Part.STL"; empty when the name has no extension.
 std::string lowerExtension(const std::string& path);
 // `token` quoted for an error message: at most a few dozen printable characters, so hostile input

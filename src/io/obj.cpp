@@ -73,8 +73,8 @@ class ObjParser {
     const auto nv = int64_t(mesh_.vertices.size());
     if (i == 0) fail("face index 0 is invalid (OBJ indices start at 1)");
     if (i < 0) {
-      // Relative to the vertices read so far.
-      if (-i > nv)
+      // Relative to the vertices read so far. Compared as i < -nv: -i overflows for i = -2^63.
+      if (i < -nv)
         fail("relative face index " + std::to_string(i) + " is out of range (" + std::to_string(nv) +
              " vertices so far)");
       return int32_t(nv + i);

@@ -1,6 +1,7 @@
 // Bad input and failing writes: every case must throw lm::Error naming the file, on one line, and a
 // failed write must leave nothing at the target path.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <bit>
@@ -133,6 +134,9 @@ TEST_F(MeshErrors, BadObjIndices) {
   objError("neg.obj", v + "f -1 -2 -4\n", "relative face index -4 is out of range");
   objError("zero_idx.obj", v + "f 0 1 2\n", "face index 0 is invalid");
   objError("huge.obj", v + "f 1 2 99999999999999999999\n", "bad face index");
+  // -2^63: its negation overflows; it was read as another vertex.
+  objError("min.obj", v + "f 1 2 -9223372036854775808\n", "relative face index -9223372036854775808 is out of range");
+  objError("min1.obj", v + "f 1 2 -9223372036854775807\n", "is out of range");
   objError("text_idx.obj", v + "f 1 2 x\n", "bad face index 'x'");
   objError("two.obj", v + "f 1 2\n", "a face needs at least 3");
   objError("short_v.obj", "v 0 0\n", "vertex needs 3 coordinates");
@@ -152,6 +156,18 @@ TEST_F(MeshErrors, MissingOrUnreadableFile) {
     expectError([&] { readStl(locked); }, locked, "permission denied");
   }
   fs::permissions(locked, fs::perms::owner_all);
+}
+
+// Inputs without an end: the readers read until memory ran out. They take regular files only.
+TEST_F(MeshErrors, EndlessInputsAreRefused) {
+  for (const char* name : {"zero.stl", "zero.obj", "zero.vdb"}) fs::create_symlink("/dev/zero", dir + "/" + name);
+  expectError([&] { readStl(dir + "/zero.stl"); }, dir + "/zero.stl", "device, not a regular file");
+  expectError([&] { readMesh(dir + "/zero.obj"); }, dir + "/zero.obj", "device, not a regular file");
+  expectError([&] { readVdb(dir + "/zero.vdb"); }, dir + "/zero.vdb", "device, not a regular file");
+  // A fifo nobody writes to: refused at once, not waited on.
+  for (const char* name : {"fifo.stl", "fifo.vdb"}) ASSERT_EQ(mkfifo((dir + "/" + name).c_str(), 0600), 0);
+  expectError([&] { readStl(dir + "/fifo.stl"); }, dir + "/fifo.stl", "pipe, not a regular file");
+  expectError([&] { readVdb(dir + "/fifo.vdb"); }, dir + "/fifo.vdb", "pipe, not a regular file");
 }
 
 // Every prefix and many byte flips of valid files: the parsers either succeed or throw lm::Error.
@@ -230,6 +246,43 @@ TEST_F(FailingWrites, InvalidMeshWritesNothing) {
   huge.vertices[0].x = 1e300;
   expectError([&] { writeStl(dir + "/huge.stl", huge); }, dir + "/huge.stl", "float32 range");
   expectNoFile(dir + "/huge.stl");
+}
+
+// A full disk: "<path>.tmp" is a link to /dev/full, where every write that reaches the device fails
+// (ENOSPC). Each writer must report it naming the output, leave nothing at the path and remove the link.
+TEST_F(FailingWrites, FullDiskIsAnErrorForEveryFormat) {
+  const SdfGrid grid =
+      test::analyticGrid([](const Vec3& p) { return length(p) - 0.5; }, {{-1, -1, -1}, {1, 1, 1}}, 0.05);
+  const std::vector<std::pair<std::string, std::function<void(const std::string&)>>> writers = {
+      {"/full.stl", [&](const std::string& p) { writeStl(p, box); }},
+      {"/full.obj", [&](const std::string& p) { writeObj(p, box); }},
+      {"/full.vtp", [&](const std::string& p) { writeVtp(p, box); }},
+      {"/full.vti", [&](const std::string& p) { writeVti(p, grid); }},
+      {"/full.vdb", [&](const std::string& p) { writeVdb(p, grid); }},  // was reported written
+      {"/full.json", [&](const std::string& p) { writeStreamAtomically(p, [](std::ostream& o) { o << "{}\n"; }); }}};
+  for (const auto& [name, write] : writers) {
+    SCOPED_TRACE(name);
+    const std::string p = dir + name;
+    fs::create_symlink("/dev/full", atomicTmpPath(p));
+    expectError([&] { write(p); }, p, "no space left on device");
+    EXPECT_FALSE(fs::exists(fs::symlink_status(p))) << p;
+    EXPECT_FALSE(fs::exists(fs::symlink_status(atomicTmpPath(p)))) << p;
+  }
+}
+
+// The same on a real file system that fills up part-way through the file.
+TEST_F(FailingWrites, SmallFilesystemFillsUp) {
+  test::SmallFilesystem fs64k(64 << 10);
+  if (fs64k.path().empty()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+  const TriMesh sphere = test::uvSphere(0.5, {0, 0, 0}, 20000);  // 1 MB as binary STL
+  const SdfGrid grid =
+      test::analyticGrid([](const Vec3& p) { return length(p) - 0.5; }, {{-1, -1, -1}, {1, 1, 1}}, 0.01);
+  const std::string base = fs64k.path() + "/big";
+  expectError([&] { writeStl(base + ".stl", sphere); }, base + ".stl", "no space left on device");
+  expectError([&] { writeVtp(base + ".vtp", sphere); }, base + ".vtp", "no space left on device");
+  expectError([&] { writeVdb(base + ".vdb", grid); }, base + ".vdb", "no space left on device");
+  expectError([&] { writeVti(base + ".vti", grid); }, base + ".vti", "no space left on device");
+  EXPECT_TRUE(fs::is_empty(fs64k.path()));  // no final file, no tmp file
 }
 
 TEST_F(FailingWrites, FailureKeepsThePreviousFile) {

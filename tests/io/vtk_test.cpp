@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "levelmorph/error.h"
 #include "levelmorph/vtk_io.h"
 #include "test_support.h"
 
@@ -126,6 +127,66 @@ TEST(Vtk, ImageDataHeaderAndPayload) {
     for (int j = 0; j < 7; ++j)
       for (int i = 0; i < 15; ++i)
         ASSERT_EQ(f.at<uint8_t>(f.offset("occupancy"), n++), uint8_t(g.cellOccupancy({i, j, k}))) << i << j << k;
+}
+
+// A grid levelmorph writes, it reads back: every sample, tile and the lattice.
+TEST(Vtk, ImageDataReadsBackWhatWasWritten) {
+  const std::string dir = test::tempDir("vti_read");
+  auto ball = [](const Vec3& p) { return length(p - Vec3{0.1, 0, 0}) - 0.4; };
+  const SdfGrid g = test::analyticGrid(ball, {{-0.5, -0.5, -0.5}, {0.7, 0.5, 0.5}}, 0.02, 2.5f);
+  ASSERT_GT(g.insideTileCount(), 0u);
+  writeVti(dir + "/g.vti", g);
+  const SdfGrid r = readVti(dir + "/g.vti");
+  EXPECT_EQ(r.origin(), g.origin());
+  EXPECT_EQ(r.voxelSize(), g.voxelSize());
+  EXPECT_EQ(r.blockDims(), g.blockDims());
+  EXPECT_EQ(r.background(), g.background());
+  SdfGrid compacted = g;  // leaves wholly beyond the band come back as tiles
+  compacted.compact();
+  EXPECT_EQ(r.leafCount(), compacted.leafCount());
+  EXPECT_EQ(r.insideTileCount(), compacted.insideTileCount());
+  const Coord d = g.voxelDims();
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j)
+      for (int i = 0; i < d.i; ++i) ASSERT_EQ(r.value({i, j, k}), g.value({i, j, k})) << i << " " << j << " " << k;
+}
+
+// Anything but our own layout is refused by name, never misread.
+TEST(Vtk, ImageDataReaderRefusesOtherFiles) {
+  const std::string dir = test::tempDir("vti_bad");
+  SdfGrid g({0, 0, 0}, 0.1, {1, 1, 1}, 2.0f);
+  g.setLeaves({0});
+  for (int n = 0; n < kBlockVoxels; ++n) g.leaf(0).v[n] = (n % 5 - 2) * 0.1f;
+  writeVti(dir + "/g.vti", g);
+  const std::string good = readBytes(dir + "/g.vti");
+  auto expectRefused = [&](const std::string& name, const std::string& bytes, const std::string& fragment) {
+    const std::string path = dir + "/" + name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    try {
+      readVti(path);
+      ADD_FAILURE() << name << " was read";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.source(), path);
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+      EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
+    }
+  };
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    s.replace(s.find(from), from.size(), to);
+    return s;
+  };
+  expectRefused("truncated.vti", good.substr(0, good.size() / 2), "truncated");
+  expectRefused("text.vti", "hello", "not a VTK XML file");
+  expectRefused("poly.vti", replaced("ImageData", "PolyData"), "levelmorph reads only the .vti files it writes");
+  expectRefused("big.vti", replaced("UInt64", "UInt32"), "header_type");
+  expectRefused("f64.vti", replaced("\"Float32\"", "\"Float64\""), "Float32");
+  expectRefused("extent.vti", replaced("WholeExtent=\"0 7", "WholeExtent=\"0 6"), "extent");
+  expectRefused("spacing.vti", replaced("Spacing=\"0.1 ", "Spacing=\"nan "), "Spacing");
+  for (size_t n = 0; n + 1 < good.size(); n += 7) {  // every cut file is refused
+    std::ofstream(dir + "/cut.vti", std::ios::binary) << good.substr(0, n);
+    EXPECT_THROW(readVti(dir + "/cut.vti"), Error) << n;
+  }
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "test_support.h"
 
+#include <sys/mount.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -67,6 +69,16 @@ int runCli(const std::string& args, std::string* output) {
   int status = pclose(p);
   if (output) *output = out;
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+SmallFilesystem::SmallFilesystem(size_t bytes) {
+  const std::string dir = tempDir("smallfs");
+  const std::string options = "size=" + std::to_string(bytes);
+  if (::mount("tmpfs", dir.c_str(), "tmpfs", MS_NOSUID | MS_NODEV, options.c_str()) == 0) path_ = dir;
+}
+
+SmallFilesystem::~SmallFilesystem() {
+  if (!path_.empty()) ::umount2(path_.c_str(), MNT_DETACH);
 }
 
 }  // namespace lm::test

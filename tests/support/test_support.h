@@ -15,6 +15,21 @@ TriMesh boxMesh(const Vec3& lo, const Vec3& hi);
 // Runs the levelmorph CLI with `args`; returns the exit status, stdout+stderr in `output`.
 int runCli(const std::string& args, std::string* output = nullptr);
 
+// A tmpfs of `bytes` mounted on a fresh folder, unmounted when destroyed: a disk that fills up. path() is
+// empty where this process may not mount (not root, or a container without CAP_SYS_ADMIN); tests then
+// GTEST_SKIP. /dev/full covers the simple case everywhere.
+class SmallFilesystem {
+ public:
+  explicit SmallFilesystem(size_t bytes);
+  ~SmallFilesystem();
+  SmallFilesystem(const SmallFilesystem&) = delete;
+  SmallFilesystem& operator=(const SmallFilesystem&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
 }  // namespace lm::test
 
 #include <functional>

@@ -4,11 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
+#include <cstdio>
 #include <limits>
 #include <mutex>
 #include <vector>
 
+#include "../io_detail.h"
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
 #include "vdb_module.h"
@@ -81,6 +82,16 @@ openvdb::FloatGrid::Ptr exportGrid(const SdfGrid& g, const std::string& name) {
   copyInsideTilesOut(g, acc);
   return vg;
 }
+
+// openvdb::io::File::write opens its own stream and never checks it, so a full disk left a truncated
+// file that was reported written. File::write is Archive's stream writer on a seekable stream; calling
+// that on writeStreamAtomically's stream writes the same bytes and lets the flush and close be checked.
+class CheckedArchive : public openvdb::io::Archive {
+ public:
+  void writeTo(std::ostream& out, const openvdb::GridCPtrVec& grids) const {
+    Archive::write(out, grids, /*seekable=*/true);
+  }
+};
 
 // ---------------------------------------------------------------------------------------------- import
 
@@ -242,23 +253,46 @@ SdfGrid fromVdb(const openvdb::FloatGrid& vg, const std::string& path) {
   return importGrid(vg, L, path);
 }
 
+// OpenVDB's scale map refuses a voxel whose volume is within 3 * 1e-15 of zero ("Non-zero scale values
+// required"), and a transform far from the origin loses its scale to rounding the same way, or cannot be
+// inverted ("Inversion of singular 4x4 matrix"): both came out as a failed write. The first is checked
+// before any work; the second is known only once OpenVDB tries, and is reported with its cause.
+std::string shortNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+Error transformFailure(const std::string& path, const SdfGrid& g, const std::string& why) {
+  const Vec3& o = g.origin();
+  return Error(path, "cannot write: OpenVDB cannot represent voxel size " + shortNumber(g.voxelSize()) +
+                         " at origin (" + shortNumber(o.x) + ", " + shortNumber(o.y) + ", " + shortNumber(o.z) +
+                         ") (" + oneLine(why) + "); move the model nearer the origin or change its scale");
+}
+
 void writeVdb(const std::string& path, const SdfGrid& grid, const std::string& gridName) {
   if (grid.blockCount() == 0) throw Error(path, "cannot write: the grid is empty");
+  const double h = grid.voxelSize(), hMin = std::cbrt(3.0 * openvdb::math::Tolerance<double>::value());
+  if (!(h >= 1.01 * hMin))
+    throw Error(path, "cannot write: voxel size " + shortNumber(h) + " is below the smallest OpenVDB stores (" +
+                          shortNumber(hMin) + "); scale the model up or use a coarser voxel size");
   initOpenVdb();
-  openvdb::FloatGrid::Ptr vg = exportGrid(grid, gridName);
-  writeFileAtomically(path, [&](const std::string& tmp) {
-    openvdb::io::File file(tmp);
-    file.write({vg});
-    file.close();
-  });
+  try {
+    openvdb::FloatGrid::Ptr vg = exportGrid(grid, gridName);
+    writeStreamAtomically(path, [&](std::ostream& out) {
+      try {
+        CheckedArchive().writeTo(out, {vg});
+      } catch (const openvdb::ArithmeticError& e) {
+        throw transformFailure(path, grid, e.what());
+      }
+    });
+  } catch (const openvdb::ArithmeticError& e) {
+    throw transformFailure(path, grid, e.what());
+  }
 }
 
 SdfGrid readVdb(const std::string& path, const std::string& gridName) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const auto type = fs::status(path, ec).type();
-  if (type == fs::file_type::not_found) throw Error(path, "file does not exist");
-  if (type == fs::file_type::directory) throw Error(path, "is a directory, not a file");
+  io::checkRegularFile(path);  // OpenVDB would wait forever on a fifo
   initOpenVdb();
   try {
     openvdb::io::File file(path);
