@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -87,13 +88,48 @@ std::string pvd(const MorphResult& r) {
   return s + "  </Collection>\n</VTKFile>\n";
 }
 
-// Moves the finished folder into place, replacing an older result only now.
-void publish(const fs::path& partial, const fs::path& dir) {
+// Written first into every folder morphToFolder builds: a folder that has it is levelmorph's own output,
+// which a later run may replace; anything else at the output path is the user's and is never deleted.
+constexpr const char* kMarkerName = ".levelmorph-morph";
+
+// The files the solids were read from (Mesh leaves are named by their path when loaded from a file).
+void collectInputFiles(const Solid& s, std::vector<fs::path>& out) {
+  const Solid::Node& n = s.node();
+  std::error_code ec;
+  if (n.kind == SolidKind::Mesh && fs::is_regular_file(n.name, ec)) out.push_back(fs::canonical(n.name, ec));
+  for (const Solid& c : n.children) collectInputFiles(c, out);
+}
+
+bool isInside(const fs::path& file, const fs::path& dir) {
+  return std::mismatch(dir.begin(), dir.end(), file.begin(), file.end()).first == dir.end();
+}
+
+// Throws unless `p` is absent, an empty folder, or a morph output folder that holds none of the inputs:
+// the one rule for what the output folder and its .partial / .old companions may replace.
+void checkReplaceable(const fs::path& p, const std::vector<fs::path>& inputs) {
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(p, ec))) return;
+  if (fs::is_directory(fs::symlink_status(p, ec)) && fs::is_empty(p, ec) && !ec) return;  // nothing to lose
+  if (!isMorphOutputFolder(p.string()))
+    throw Error(p.string(), std::string("exists and is not a levelmorph morph output (it has no ") + kMarkerName +
+                                "); move it away or choose another output folder");
+  const fs::path real = fs::canonical(p, ec);
+  for (const fs::path& in : inputs)
+    if (!ec && isInside(in, real))
+      throw Error(p.string(), "holds the input '" + in.string() + "'; choose another output folder");
+}
+
+// Moves the finished folder into place, replacing an older result only now (and only a morph output).
+void publish(const fs::path& partial, const fs::path& dir, const std::vector<fs::path>& inputs) {
   std::error_code ec;
   const fs::path old = dir.string() + ".old";
+  checkReplaceable(dir, inputs);
+  checkReplaceable(old, inputs);
   fs::remove_all(old, ec);
-  if (fs::exists(dir)) fs::rename(dir, old, ec);
-  if (ec) throw Error(dir.string(), "cannot replace the existing output folder: " + ec.message());
+  if (fs::exists(fs::symlink_status(dir, ec))) {
+    fs::rename(dir, old, ec);
+    if (ec) throw Error(dir.string(), "cannot replace the existing output folder: " + ec.message());
+  }
   fs::rename(partial, dir, ec);
   if (ec) throw Error(dir.string(), "cannot move the finished output into place: " + ec.message());
   fs::remove_all(old, ec);
@@ -101,10 +137,20 @@ void publish(const fs::path& partial, const fs::path& dir) {
 
 }  // namespace
 
+bool isMorphOutputFolder(const std::string& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec) && fs::is_regular_file(fs::path(path) / kMarkerName, ec);
+}
+
 MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
                           const ProgressFn& progress) {
   if (out.dir.empty()) throw Error("-o", "no output folder given");
   const fs::path dir(out.dir), partial = out.dir + ".partial";
+  // Checked before the work, so that a folder that cannot be replaced costs nothing, and again at publish.
+  std::vector<fs::path> inputs;
+  for (const Solid* s : {&a, &b}) collectInputFiles(*s, inputs);
+  if (opt.region) collectInputFiles(*opt.region, inputs);
+  for (const char* suffix : {"", ".partial", ".old"}) checkReplaceable(out.dir + suffix, inputs);
   std::error_code ec;
   fs::remove_all(partial, ec);
   fs::create_directories(partial / "frames", ec);
@@ -113,6 +159,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
   // compete for a core (a descheduled thread stalls every barrier of the team).
   const int threads = omp_get_max_threads();
   try {
+    writeText((partial / kMarkerName).string(), "{\"written_by\": \"levelmorph morph\", \"version\": 1}\n");
     // Each frame's surface is analysed and written by a worker while the next frame is cut (one frame
     // in flight, and one mesh); its statistics join the record once it is done. The
     // worker hands its mesh back, and the next extraction and analysis reuse that storage and the
@@ -179,7 +226,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
     for (const auto& [stage, sec] : res.seconds) timing[stage] = sec;
     writeText((partial / "timing.json").string(), timing.dump(2) + "\n");
     if (out.vtp) writeText((partial / "morph.pvd").string(), pvd(res));
-    publish(partial, dir);
+    publish(partial, dir, inputs);
     return res;
   } catch (...) {
     omp_set_num_threads(threads);
