@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "levelmorph/error.h"
@@ -23,6 +25,7 @@ std::string lowerExtension(const std::string& path) {
 
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress) {
   if (!isSolidSpec(input) && lowerExtension(input) == ".vdb") return readVdb(input);
+  if (!isSolidSpec(input) && lowerExtension(input) == ".vti") return readVti(input);
   const Solid s = loadSolid(input);
   try {
     return rasterise(s, lattice, progress);
@@ -33,13 +36,34 @@ SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const 
   }
 }
 
+CLI::Validator numberIn(double lo, double hi, bool aboveLo) {
+  char want[96];
+  if (hi == std::numeric_limits<double>::max())
+    std::snprintf(want, sizeof want, "a finite number %s %g", aboveLo ? "above" : "of at least", lo);
+  else
+    std::snprintf(want, sizeof want, "a number from %g to %g", lo, hi);
+  const std::string wanted = want;
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || *end != '\0') return "'" + text + "' is not a number";
+        if (!std::isfinite(v) || (aboveLo ? !(v > lo) : !(v >= lo)) || !(v <= hi))
+          return "must be " + wanted + " (got '" + text + "')";
+        return {};
+      },
+      wanted, "");
+}
+
+CLI::Validator positiveNumber() { return numberIn(0, std::numeric_limits<double>::max(), true); }
+
 void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt) {
   auto* res = cmd.add_option("--res", opt.resolution, "voxels across the bounding box (default 100, the paper's 1/100)")
                   ->check(CLI::Range(2, 1 << 20));
   cmd.add_option("--voxel", opt.voxel, "voxel size in world units (overrides --res)")
-      ->check(CLI::PositiveNumber)
+      ->check(positiveNumber())
       ->excludes(res);
-  cmd.add_option("--band", opt.bandwidth, "narrow-band half-width in voxels (default 3)")->check(CLI::Range(1.0, 64.0));
+  cmd.add_option("--band", opt.bandwidth, "narrow-band half-width in voxels (default 3)")->check(numberIn(1.0, 64.0));
 }
 
 ProgressFn progressPrinter(bool quiet) {
@@ -101,18 +125,18 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
                      "); default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells)")
       ->check(CLI::IsMember(meshPresetNames()));
   cmd.add_option("--background-cells", of.backgroundCells, "openfoam: blockMesh cells across the body (default 2)")
-      ->check(CLI::Range(2.0, 1000.0));
+      ->check(numberIn(2.0, 1000.0));
   cmd.add_option("--surface-level", of.surfaceLevel, "openfoam: snappyHexMesh level at the body (default 3: L/16)")
       ->check(CLI::Range(0, 10));
   cmd.add_option("--wake-level", of.wakeLevel, "openfoam: refinement level in the wake box (default 2)")
       ->check(CLI::Range(0, 10));
   cmd.add_option("--layers", of.layers, "openfoam: boundary layers on the body (default 3)")->check(CLI::Range(0, 50));
   cmd.add_option("--upstream", of.domain.upstream, "openfoam: inlet distance in body sizes (default 3.5)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd.add_option("--downstream", of.domain.downstream, "openfoam: outlet distance in body sizes (default 7.5)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd.add_option("--lateral", of.domain.lateral, "openfoam: side-wall distance in body sizes (default 2.5)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
 }
 
 FlagNames evaluatorFlags(const std::string& resolutionFlag) {

@@ -21,8 +21,14 @@ namespace lm::cli {
 using api::loadSolid;
 using api::writeGrid;
 using api::writeSurface;
-// A grid from a .vdb file, or rasterised from a mesh file / primitive spec with `lattice`.
+// A grid from a .vdb or .vti file, or rasterised from a mesh file / primitive spec with `lattice`.
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress);
+
+// Checks for numeric options. CLI11's PositiveNumber and Range let NaN through (every comparison with it is
+// false) and print their limits with std::to_string (--voxel 0 named a 310-digit bound); these refuse
+// NaN and infinities and say what is wanted in a few words. numberIn is [lo, hi], or (lo, hi] when aboveLo.
+CLI::Validator numberIn(double lo, double hi, bool aboveLo = false);
+CLI::Validator positiveNumber();
 
 // --res / --voxel / --band on a subcommand.
 void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt);

@@ -76,7 +76,8 @@ void addExtract(CLI::App& app) {
     bool quiet = false;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("INPUT", a->input, "grid (.vdb), or a mesh file / primitive spec to voxelize first")->required();
+  cmd->add_option("INPUT", a->input, "grid (.vdb, .vti), or a mesh file / primitive spec to voxelize first")
+      ->required();
   cmd->add_option("-o,--output", a->output, "output surface (.stl binary, .obj or .vtp)")->required();
   cmd->add_option("--iso", a->iso, "iso-value in world units (default 0)");
   addLatticeOptions(*cmd, a->lattice);
@@ -98,10 +99,10 @@ void addExtract(CLI::App& app) {
 void addInfo(CLI::App& app) {
   auto* cmd = app.add_subcommand("info", "print mesh checks (volume, area, watertight, shells, genus) or grid facts");
   auto input = std::make_shared<std::string>();
-  cmd->add_option("FILE", *input, "mesh (.stl, .obj) or grid (.vdb)")->required();
+  cmd->add_option("FILE", *input, "mesh (.stl, .obj) or grid (.vdb, .vti)")->required();
   cmd->callback([input] {
-    if (lowerExtension(*input) == ".vdb") {
-      printGrid(readVdb(*input));
+    if (const std::string e = lowerExtension(*input); e == ".vdb" || e == ".vti") {
+      printGrid(loadGrid(*input, {}, {}));
       return;
     }
     printMesh(analyse(readMesh(*input)));

@@ -58,13 +58,13 @@ void addMorph(CLI::App& app) {
   cmd->add_option("--spacing", x->spacing, "frame spacing: time (equal pseudo-time) or volume (equal |T xor B| steps)")
       ->check(CLI::IsMember({"time", "volume"}));
   cmd->add_option("--tolerance", x->opt.tolerance, "converged when the front is this many voxels from B (0.5)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--max-time", x->opt.maxTime, "pseudo-time limit")->check(CLI::PositiveNumber);
-  cmd->add_option("--max-steps", x->opt.maxSteps, "PDE step limit")->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
+  cmd->add_option("--max-time", x->opt.maxTime, "pseudo-time limit")->check(positiveNumber());
+  cmd->add_option("--max-steps", x->opt.maxSteps, "PDE step limit")->check(CLI::Range(1, 1 << 30));
   cmd->add_option("--scheme", x->scheme, "PDE space scheme: weno5 (default) or first")
       ->check(CLI::IsMember({"weno5", "first"}));
   cmd->add_option("--rk", x->rk, "PDE time scheme: 3 (TVD-RK3, default), 2 or 1 (Euler)")->check(CLI::Range(1, 3));
-  cmd->add_option("--cfl", x->opt.pde.cfl, "PDE CFL number (0.5)")->check(CLI::Range(1e-3, 1.0));
+  cmd->add_option("--cfl", x->opt.pde.cfl, "PDE CFL number (0.5)")->check(numberIn(1e-3, 1.0));
   cmd->add_option("--reinit-every", x->opt.pde.reinitEvery, "PDE steps between re-initialisations (4)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--place-source", x->placeSource, "move A first: tx,ty,tz[,rx,ry,rz[,scale]] (degrees)");

@@ -55,7 +55,8 @@ class Solid {
   static Solid torus(double major, double minor);  // in the xy plane
   static Solid prism(double side, double height);  // equilateral triangle (a vertex towards +x) extruded along z
   static Solid capsule(double r, double height);   // segment of length height along z, radius r
-  // A triangle mesh leaf. It has no closed-form distance; rasterise() handles it on the grid.
+  // A triangle mesh leaf. It has no closed-form distance; rasterise() handles it on the grid. Throws
+  // lm::Error(name, ...) when every triangle has zero area.
   static Solid mesh(TriMesh m, std::string name = "mesh");
 
   Solid translated(const Vec3& t) const;
@@ -102,7 +103,8 @@ struct Solid::Node {
 // with optional placement keys "at=x,y,z", "rot=rx,ry,rz" (degrees), "scale=s".
 // Throws lm::Error naming the spec and the bad key. Returns false-y via exception only.
 Solid parseSolidSpec(const std::string& spec);
-// True when `text` looks like a primitive spec (a known name followed by ':'), not a file path.
+// True when `text` looks like a primitive spec, not a file path: a known name followed by ':', or any word
+// followed by ':' and key=... ("blob:r=1", which parseSolidSpec refuses as an unknown primitive).
 bool isSolidSpec(const std::string& text);
 
 }  // namespace lm

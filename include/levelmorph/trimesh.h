@@ -21,6 +21,17 @@ struct TriMesh {
     for (const auto& v : vertices) b.add(v);
     return b;
   }
+  // False when every triangle has zero area (or no triangle is valid): such a mesh bounds nothing, and its
+  // box may be a point, which rasterisation could only report as "bounding box is empty".
+  bool hasArea() const {
+    const auto nv = uint64_t(vertices.size());
+    for (const auto& t : triangles) {
+      if (uint64_t(int64_t(t[0])) >= nv || uint64_t(int64_t(t[1])) >= nv || uint64_t(int64_t(t[2])) >= nv) continue;
+      const Vec3 &a = vertices[size_t(t[0])], &b = vertices[size_t(t[1])], &c = vertices[size_t(t[2])];
+      if (length(cross(b - a, c - a)) > 0) return true;
+    }
+    return false;
+  }
   // Appends another mesh (several solids in one file, shells of a CSG).
   void append(const TriMesh& o) {
     auto base = static_cast<int32_t>(vertices.size());

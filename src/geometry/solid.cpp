@@ -385,6 +385,10 @@ Solid Solid::capsule(double r, double height) {
 }
 
 Solid Solid::mesh(TriMesh m, std::string name) {
+  // Refused here, where the mesh still has its file's name; later stages see only an empty box.
+  if (!m.empty() && !m.hasArea())
+    throw Error(name, "all " + std::to_string(m.triangles.size()) +
+                          " triangles are degenerate (zero area): there is no surface to rasterise");
   auto n = newNode(SolidKind::Mesh);
   n->mesh = std::make_shared<const TriMesh>(std::move(m));
   n->name = std::move(name);

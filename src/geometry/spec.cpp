@@ -84,8 +84,19 @@ struct Entry {
 }  // namespace
 
 bool isSolidSpec(const std::string& text) {
-  size_t colon = text.find(':');
-  return colon != std::string::npos && findPrimitive(std::string_view(text).substr(0, colon)) != nullptr;
+  const size_t colon = text.find(':');
+  if (colon == std::string::npos) return false;
+  const std::string_view name = std::string_view(text).substr(0, colon);
+  if (findPrimitive(name)) return true;
+  // "blob:r=1" is a spec with an unknown name, for parseSolidSpec to name as such; read as a file path it
+  // gave "unknown mesh format ''". A word, ':', then a key and '=' is no file name anyone types.
+  auto isWord = [](std::string_view w) {
+    return !w.empty() &&
+           std::all_of(w.begin(), w.end(), [](char c) { return std::isalnum((unsigned char)c) || c == '_'; });
+  };
+  const std::string_view rest = std::string_view(text).substr(colon + 1);
+  return isWord(name) && std::isalpha((unsigned char)name[0]) && isWord(rest.substr(0, rest.find('='))) &&
+         rest.find('=') != std::string_view::npos;
 }
 
 Solid parseSolidSpec(const std::string& spec) {

@@ -404,6 +404,8 @@ void rasteriseMesh(const TriMesh& mesh, SdfGrid& grid, const ProgressFn& progres
 
 SdfGrid rasterise(const TriMesh& mesh, const LatticeOptions& opt, const ProgressFn& progress) {
   if (mesh.triangles.empty()) throw Error("mesh", "mesh has no triangles");
+  if (!mesh.hasArea())
+    throw Error("mesh", "all triangles are degenerate (zero area): there is no surface to rasterise");
   SdfGrid g = makeLattice(mesh.bounds(), opt);
   rasteriseMesh(mesh, g, progress);
   return g;

@@ -1,6 +1,7 @@
 // The command line as a user meets it: one-line errors naming the input, non-zero exits, no partial
 // output; and the kernel commands end to end.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstring>
@@ -58,6 +59,18 @@ TEST_F(Cli, BadMeshFilesGiveOneLineErrorsAndNoOutput) {
     EXPECT_FALSE(fs::exists(p("out.vdb.tmp")));
   }
   expectOneLineError("voxelize " + p("missing.stl") + " -o " + p("out.vdb"), "missing.stl");
+  // Inputs without an end were read until memory ran out, and the message blamed the resolution.
+  fs::create_symlink("/dev/zero", p("zero.stl"));
+  expectOneLineError("voxelize " + p("zero.stl") + " -o " + p("out.vdb"), "zero.stl", "not a regular file");
+  ASSERT_EQ(mkfifo(p("fifo.obj").c_str(), 0600), 0);
+  expectOneLineError("extract " + p("fifo.obj") + " -o " + p("out.stl"), "fifo.obj", "not a regular file");
+  // Only degenerate triangles: the box is a point, which was reported as "bounding box is empty".
+  writeBytes(p("flat.stl"),
+             "solid x\nfacet normal 0 0 1\nouter loop\nvertex 1 1 1\nvertex 1 1 1\nvertex 1 1 1\n"
+             "endloop\nendfacet\nendsolid x\n");
+  expectOneLineError("voxelize " + p("flat.stl") + " -o " + p("out.vdb"), "flat.stl", "degenerate");
+  expectOneLineError("morph " + p("flat.stl") + " sphere:r=1 -o " + p("m"), "flat.stl", "degenerate");
+  EXPECT_FALSE(fs::exists(p("out.vdb")));
   expectOneLineError("info " + p("truncated.stl"), "truncated.stl", "truncated");
 }
 
@@ -73,6 +86,36 @@ TEST_F(Cli, BadSpecsAndOptionsNameTheProblem) {
   expectOneLineError("voxelize sphere:r=0.5 -o " + p("no/such/dir/s.vdb"), "s.vdb");
   std::string out;
   EXPECT_EQ(test::runCli("voxelize sphere:r=0.5 --res 1 -o " + p("s.vdb"), &out), 2) << out;  // parse error
+  // An unknown primitive was taken for a file name: "unknown mesh format ''".
+  expectOneLineError("voxelize blob:r=1 -o " + p("s.vdb"), "blob:r=1", "unknown primitive 'blob' (known: sphere");
+  // NaN passed the range checks and ran at the default resolution; 0 printed a 310-digit bound.
+  for (const char* bad : {"nan", "inf", "-inf", "0", "-1", "1e999", "x"}) {
+    SCOPED_TRACE(bad);
+    expectOneLineError("voxelize sphere:r=0.5 --voxel " + std::string(bad) + " -o " + p("s.vdb"), "--voxel");
+    EXPECT_LT(test::runCli("voxelize sphere:r=0.5 --voxel " + std::string(bad) + " -o " + p("s.vdb"), &out), 3);
+    EXPECT_LT(out.size(), 120u) << out;
+  }
+  expectOneLineError("voxelize sphere:r=0.5 --band nan -o " + p("s.vdb"), "--band", "from 1 to 64");
+  expectOneLineError("morph sphere:r=0.5 box:size=1 --tolerance nan -o " + p("m"), "--tolerance");
+  expectOneLineError("morph sphere:r=0.5 box:size=1 --cfl nan -o " + p("m"), "--cfl");
+  expectOneLineError("morph sphere:r=0.5 box:size=1 --max-steps 0 -o " + p("m"), "--max-steps");
+  EXPECT_LT(out.size(), 120u) << out;
+  EXPECT_FALSE(fs::exists(p("s.vdb")));
+  EXPECT_FALSE(fs::exists(p("m")));
+  // Sizes OpenVDB cannot store were reported as a failed write ("Non-zero scale values required").
+  expectOneLineError("voxelize sphere:r=1e-6 -q -o " + p("tiny.vdb"), "tiny.vdb", "below the smallest OpenVDB stores");
+  EXPECT_FALSE(fs::exists(p("tiny.vdb")));
+}
+
+// A morph whose .vdb frames fill the disk fails, naming the file, and leaves neither DIR nor DIR.partial.
+TEST_F(Cli, MorphOnAFullDiskFailsAndLeavesNothing) {
+  test::SmallFilesystem small(256 << 10);
+  if (small.path().empty()) GTEST_SKIP() << "cannot mount a tmpfs here (needs root)";
+  const std::string dir = small.path() + "/m";
+  expectOneLineError("morph sphere:r=0.5 box:size=0.8 --res 60 --frames 5 --formats vdb -q -o " + dir, "frame_",
+                     "no space left on device");
+  EXPECT_FALSE(fs::exists(dir));
+  EXPECT_FALSE(fs::exists(dir + ".partial"));
 }
 
 TEST_F(Cli, VoxelizeExtractInfoRoundTrip) {
@@ -91,6 +134,11 @@ TEST_F(Cli, VoxelizeExtractInfoRoundTrip) {
   // The field for ParaView.
   ASSERT_EQ(test::runCli("voxelize box:size=0.8 -q -o " + p("b.vti"), &out), 0) << out;
   EXPECT_GT(fs::file_size(p("b.vti")), 1000u);
+  // ... which levelmorph reads back, as it does every grid it writes.
+  ASSERT_EQ(test::runCli("extract " + p("b.vti") + " -o " + p("b.stl"), &out), 0) << out;
+  EXPECT_NEAR(analyse(readStl(p("b.stl"))).volume, 0.512, 0.01) << out;
+  ASSERT_EQ(test::runCli("info " + p("b.vti"), &out), 0) << out;
+  EXPECT_NE(out.find("grid: "), std::string::npos) << out;
 }
 
 TEST_F(Cli, MorphWritesACompleteFolder) {
@@ -106,6 +154,48 @@ TEST_F(Cli, MorphWritesACompleteFolder) {
   EXPECT_TRUE(fs::exists(p("m/summary.csv")));
   EXPECT_FALSE(fs::exists(p("m.partial")));
   EXPECT_NE(out.find("converged"), std::string::npos) << out;
+}
+
+// -o replaced whatever was there. It may replace only a folder an earlier morph wrote (it carries the
+// marker), never anything else, nor a folder that holds an input.
+TEST_F(Cli, MorphReplacesOnlyItsOwnOutput) {
+  const std::string morph = "morph sphere:r=0.5 box:size=0.8 --res 24 --frames 3 -q ";
+  auto unchanged = [](const std::string& path, const std::string& text) {
+    std::ifstream in(path, std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), text) << path;
+  };
+  fs::create_directory(p("notes"));
+  writeBytes(p("notes/thesis.tex"), "months of work");
+  expectOneLineError(morph + "-o " + p("notes"), p("notes"), "not a levelmorph morph output");
+  unchanged(p("notes/thesis.tex"), "months of work");
+  writeBytes(p("plain"), "a file");
+  expectOneLineError(morph + "-o " + p("plain"), p("plain"), "not a levelmorph morph output");
+  unchanged(p("plain"), "a file");
+  // The folder that holds the inputs.
+  fs::create_directory(p("in"));
+  writeStl(p("in/box.stl"), test::boxMesh({-0.4, -0.4, -0.4}, {0.4, 0.4, 0.4}));
+  expectOneLineError("morph sphere:r=0.5 " + p("in/box.stl") + " --res 24 --frames 3 -q -o " + p("in"), p("in"));
+  EXPECT_TRUE(fs::exists(p("in/box.stl")));
+  // DIR.old and DIR.partial are removed only when a morph wrote them.
+  fs::create_directory(p("m.old"));
+  writeBytes(p("m.old/keep"), "old");
+  expectOneLineError(morph + "-o " + p("m"), p("m.old"), "not a levelmorph morph output");
+  unchanged(p("m.old/keep"), "old");
+  fs::rename(p("m.old"), p("m.partial"));
+  expectOneLineError(morph + "-o " + p("m"), p("m.partial"), "not a levelmorph morph output");
+  unchanged(p("m.partial/keep"), "old");
+  fs::remove_all(p("m.partial"));
+  // An earlier morph's folder is replaced, twice over...
+  std::string out;
+  ASSERT_EQ(test::runCli(morph + "-o " + p("m"), &out), 0) << out;
+  ASSERT_EQ(test::runCli(morph + "-o " + p("m"), &out), 0) << out;
+  EXPECT_TRUE(fs::exists(p("m/summary.json")));
+  EXPECT_FALSE(fs::exists(p("m.old")));
+  EXPECT_FALSE(fs::exists(p("m.partial")));
+  // ... unless a frame of it is an input of the new one.
+  expectOneLineError("morph " + p("m/frames/frame_001.stl") + " box:size=0.8 --res 24 --frames 3 -q -o " + p("m"),
+                     p("m"), "holds the input");
+  EXPECT_TRUE(fs::exists(p("m/frames/frame_001.stl")));
 }
 
 // Which frame files exist in DIR/frames for frames 0 .. count-1: "stl", "vtp", "vdb" joined by commas.

@@ -55,6 +55,9 @@ TEST(SolidSpec, IsSolidSpec) {
   EXPECT_FALSE(isSolidSpec("models/sphere:1.stl"));
   EXPECT_FALSE(isSolidSpec("C:\\models\\part.stl"));
   EXPECT_FALSE(isSolidSpec("mesh:part.stl"));
+  EXPECT_TRUE(isSolidSpec("blob:r=1"));  // unknown, but a spec: parseSolidSpec names the primitive
+  EXPECT_FALSE(isSolidSpec("models/blob:r=1.stl"));
+  EXPECT_FALSE(isSolidSpec(":r=1"));
   EXPECT_FALSE(isSolidSpec(""));
 }
 
