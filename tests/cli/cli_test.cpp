@@ -185,8 +185,9 @@ TEST_F(Cli, MorphReplacesOnlyItsOwnOutput) {
   expectOneLineError(morph + "-o " + p("m"), p("m.partial"), "not a levelmorph morph output");
   unchanged(p("m.partial/keep"), "old");
   fs::remove_all(p("m.partial"));
-  // An earlier morph's folder is replaced, twice over...
+  // An empty folder (nothing to lose) is used, and an earlier morph's folder is replaced, twice over...
   std::string out;
+  fs::create_directory(p("m"));
   ASSERT_EQ(test::runCli(morph + "-o " + p("m"), &out), 0) << out;
   ASSERT_EQ(test::runCli(morph + "-o " + p("m"), &out), 0) << out;
   EXPECT_TRUE(fs::exists(p("m/summary.json")));
