@@ -81,7 +81,8 @@ std::string contourSvg(const SurfaceFaces& s, double xTrailing, double D, double
         const double X = (p.x - xTrailing) / D * pxPerD, Y = h / 2 - mirror * p.z / D * pxPerD;
         pts += (pts.empty() ? "" : " ") + px(X) + "," + px(Y);
       }
-      o << "<polygon points=\"" << pts << "\" fill=\"" << colour(eta / etaMax) << "\" stroke=\"none\"/>\n";
+      const std::string c = colour(eta / etaMax);  // stroked in its own colour: no hairline seams between faces
+      o << "<polygon points=\"" << pts << "\" fill=\"" << c << "\" stroke=\"" << c << "\" stroke-width=\"0.6\"/>\n";
     }
   }
   for (int x = 0; x <= 15; x += 5)

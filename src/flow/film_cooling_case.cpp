@@ -359,55 +359,6 @@ void writeFields(const fs::path& d, const FilmCoolingOptions& opt, const FilmCoo
                       num(p.tInf) + "\n        );\n    }\n);\n");
 }
 
-std::string allrun() {
-  return R"SH(#!/bin/sh
-# Reruns this film-cooling case with Debian's OpenFOAM v1912 (apt-get install openfoam openmpi-bin);
-# written by levelmorph.
-# ./Allrun             mesh and solve (ranks from system/decomposeParDict; 1 = serial)
-# ./Allrun mesh        mesh only
-# Logs: log.<application>. Histories: postProcessing/*/0/surfaceFieldValue.dat
-cd "${0%/*}" || exit 1
-export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
-run() {
-    app=$1
-    echo "Running $*"
-    "$@" > "log.$app" 2>&1 || { echo "$app failed (exit $?): see log.$app" >&2; exit 1; }
-}
-NP=$(sed -n 's/^numberOfSubdomains *\([0-9]*\);.*/\1/p' system/decomposeParDict)
-NP=${NP:-1}
-ROOT=""
-[ "$(id -u)" -eq 0 ] && ROOT="--allow-run-as-root"
-
-rm -rf constant/polyMesh processor* 0
-run blockMesh
-run surfaceFeatureExtract
-run snappyHexMesh -overwrite
-run topoSet
-run createPatch -overwrite
-run checkMesh
-mkdir -p 0 && cp 0.orig/* 0/
-run setFields
-[ "$1" = mesh ] && exit 0
-
-if [ "$NP" -gt 1 ]; then
-    run decomposePar -force
-    echo "Running mpirun -np $NP rhoSimpleFoam -parallel"
-    mpirun $ROOT --oversubscribe -np "$NP" rhoSimpleFoam -parallel > log.rhoSimpleFoam 2>&1 \
-        || { echo "rhoSimpleFoam failed: see log.rhoSimpleFoam" >&2; exit 1; }
-    run reconstructPar -latestTime
-else
-    run rhoSimpleFoam
-fi
-tail -n 1 postProcessing/wallTemperature/*/surfaceFieldValue.dat
-)SH";
-}
-
-std::string allclean() {
-  return "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\n"
-         "rm -rf constant/polyMesh constant/extendedFeatureEdgeMesh constant/triSurface/plate.eMesh processor* "
-         "postProcessing log.* [1-9]* 0\n";
-}
-
 }  // namespace
 
 std::string filmCoolingControlDict(int endTime) { return controlDict(endTime); }
@@ -434,8 +385,12 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
                       "simulationType  RAS;\n\nRAS\n{\n    RASModel        kOmegaSST;\n    turbulence      on;\n"
                       "    printCoeffs     on;\n}\n");
   writeFields(d, opt, p);
-  foam::writeScript(d / "Allrun", allrun());
-  foam::writeScript(d / "Allclean", allclean());
+  foam::writeScript(d / "Allrun",
+                    foam::allrunScript("film-cooling case", "postProcessing/wallTemperature/*/surfaceFieldValue.dat",
+                                       {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh -overwrite", "topoSet",
+                                        "createPatch -overwrite", "checkMesh"},
+                                       {"setFields"}, "rhoSimpleFoam"));
+  foam::writeScript(d / "Allclean", foam::allcleanScript("constant/triSurface/plate.eMesh"));
   foam::writeText(d / "case.foam", "");  // ParaView opens the case through this file
 
   nlohmann::json j;

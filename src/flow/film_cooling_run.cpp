@@ -36,15 +36,9 @@ double enthalpyFlux(const std::string& dir, const std::string& patch) {
 }  // namespace
 
 void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
-  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh",
-                                   "topoSet",   "createPatch",           "checkMesh",
-                                   "setFields", "rhoSimpleFoam"};
-  if (opt.np > 1) need.insert(need.end(), {"decomposePar", "reconstructPar", "mpirun"});
-  for (const auto& n : need)
-    if (!foam::onPath(n))
-      throw Error("openfoam", n + " not found on PATH; run scripts/setup (installs Debian's openfoam and openmpi-bin)");
-  if (!fs::exists(fs::path(opt.foamDir) / "etc" / "controlDict"))
-    throw Error("openfoam", opt.foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
+  foam::requireTools({"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "topoSet", "createPatch", "checkMesh",
+                      "setFields", "rhoSimpleFoam"},
+                     opt.np, opt.foamDir);
 }
 
 Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt) {
@@ -54,13 +48,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   foam::Pipeline pl{opt.timeoutSeconds, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
   auto finish = [&]() -> Evaluation {
     ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::error_code ec;
-    if (fs::is_directory(workDir, ec)) {
-      try {
-        foam::writeText(fs::path(workDir) / "evaluation.json", evaluationToJson(ev) + "\n");
-      } catch (const Error&) {
-      }
-    }
+    foam::writeEvaluationFile(workDir, ev);
     return ev;
   };
   requireFilmCoolingTools(opt);  // a configuration problem: thrown, not a failed shape

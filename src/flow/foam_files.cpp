@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/evaluation_json.h"
 
 namespace lm::foam {
 
@@ -93,6 +95,59 @@ std::string fatalMessage(const std::string& log) {
     }
   }
   return msg.empty() ? last : msg;
+}
+
+void requireTools(std::vector<std::string> programs, int np, const std::string& foamDir) {
+  if (np > 1) programs.insert(programs.end(), {"decomposePar", "reconstructPar", "mpirun"});
+  for (const auto& n : programs)
+    if (!onPath(n))
+      throw Error("openfoam", n + " not found on PATH; run scripts/setup (installs Debian's openfoam and openmpi-bin)");
+  if (!fs::exists(fs::path(foamDir) / "etc" / "controlDict"))
+    throw Error("openfoam", foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
+}
+
+std::string allrunScript(const std::string& title, const std::string& historyGlob,
+                         const std::vector<std::string>& meshSteps, const std::vector<std::string>& preSolve,
+                         const std::string& solver) {
+  std::string s = "#!/bin/sh\n# Reruns this " + title +
+                  " with Debian's OpenFOAM v1912 (apt-get install openfoam openmpi-bin); written by levelmorph.\n"
+                  "# ./Allrun             mesh and solve (ranks from system/decomposeParDict; 1 = serial)\n"
+                  "# ./Allrun mesh        mesh only\n"
+                  "# Logs: log.<application>. History: " +
+                  historyGlob +
+                  "\n"
+                  "cd \"${0%/*}\" || exit 1\n"
+                  "export WM_PROJECT_DIR=\"${WM_PROJECT_DIR:-/usr/share/openfoam}\"\n"
+                  "run() {\n    app=$1\n    echo \"Running $*\"\n"
+                  "    \"$@\" > \"log.$app\" 2>&1 || { echo \"$app failed (exit $?): see log.$app\" >&2; exit 1; }\n}\n"
+                  "NP=$(sed -n 's/^numberOfSubdomains *\\([0-9]*\\);.*/\\1/p' system/decomposeParDict)\n"
+                  "NP=${NP:-1}\nROOT=\"\"\n[ \"$(id -u)\" -eq 0 ] && ROOT=\"--allow-run-as-root\"\n\n"
+                  "rm -rf constant/polyMesh processor* 0\n";
+  for (const auto& step : meshSteps) s += "run " + step + "\n";
+  s += "mkdir -p 0 && cp 0.orig/* 0/\n";
+  for (const auto& step : preSolve) s += "run " + step + "\n";
+  s += "[ \"$1\" = mesh ] && exit 0\n\nif [ \"$NP\" -gt 1 ]; then\n    run decomposePar -force\n"
+       "    echo \"Running mpirun -np $NP " +
+       solver + " -parallel\"\n    mpirun $ROOT --oversubscribe -np \"$NP\" " + solver + " -parallel > log." + solver +
+       " 2>&1 \\\n        || { echo \"" + solver + " failed: see log." + solver +
+       "\" >&2; exit 1; }\n    run reconstructPar -latestTime\nelse\n    run " + solver + "\nfi\ntail -n 1 " +
+       historyGlob + "\n";
+  return s;
+}
+
+std::string allcleanScript(const std::string& extra) {
+  return "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\n"
+         "rm -rf constant/polyMesh constant/extendedFeatureEdgeMesh " +
+         extra + " processor* postProcessing log.* [1-9]* 0\n";
+}
+
+void writeEvaluationFile(const std::string& workDir, const Evaluation& ev) {
+  std::error_code ec;
+  if (!fs::is_directory(workDir, ec)) return;
+  try {
+    writeText(fs::path(workDir) / "evaluation.json", evaluationToJson(ev));
+  } catch (const Error&) {
+  }
 }
 
 double Pipeline::remaining() const {

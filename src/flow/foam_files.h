@@ -31,6 +31,23 @@ bool onPath(const std::string& exe);
 // The "FOAM FATAL ERROR" message of a log, on one line (or its last non-empty line).
 std::string fatalMessage(const std::string& log);
 
+// Throws lm::Error ("openfoam") naming the first of `programs` (plus decomposePar, reconstructPar and mpirun
+// when np > 1) that is not on PATH, or a foamDir without etc/controlDict.
+void requireTools(std::vector<std::string> programs, int np, const std::string& foamDir);
+
+// The Allrun script of a case: the history it ends by printing (`historyGlob`), the meshing steps
+// (`meshSteps`, one "run ..." line each), the steps between copying 0.orig and solving (`preSolve`), and
+// the solver, serial or over the ranks of system/decomposeParDict.
+std::string allrunScript(const std::string& title, const std::string& historyGlob,
+                         const std::vector<std::string>& meshSteps, const std::vector<std::string>& preSolve,
+                         const std::string& solver);
+// The Allclean script: removes the mesh, results and logs (and `extra` files), keeps the set-up.
+std::string allcleanScript(const std::string& extra);
+
+// Writes WORKDIR/evaluation.json (the evaluation as evaluation_json.h spells it); a failure to write is
+// ignored (the evaluation itself is the result).
+void writeEvaluationFile(const std::string& workDir, const Evaluation& ev);
+
 // Runs one OpenFOAM program after another in the case folder, each logged to log.<name>, all within one
 // time limit counted from `start`. A failing step fills ev.reason (timeout, divergence by SIGFPE, exit
 // status with the fatal message) and returns false.

@@ -8,11 +8,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "foam_files.h"
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
-#include "foam_files.h"
 
 namespace lm {
 
@@ -183,8 +183,8 @@ std::string snappyHexMeshDict(const OpenFoamOptions& opt, const CasePlan& p) {
   o << "addLayersControls\n{\n    relativeSizes true;\n    layers\n    {\n        \"body.*\"\n        {\n"
        "            nSurfaceLayers "
     << std::max(opt.layers, 0) << ";\n        }\n    }\n"
-    << "    expansionRatio " << num(opt.layerExpansion) << ";\n    finalLayerThickness "
-    << num(opt.finalLayerThickness) << ";\n"
+    << "    expansionRatio " << num(opt.layerExpansion) << ";\n    finalLayerThickness " << num(opt.finalLayerThickness)
+    << ";\n"
     << "    minThickness 0.1;\n    nGrow 0;\n    featureAngle 130;\n    slipFeatureAngle 30;\n    nRelaxIter 3;\n"
        "    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    nSmoothThickness 10;\n"
        "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
@@ -205,8 +205,8 @@ std::string openfoamControlDict(const OpenFoamOptions& /*opt*/, const CasePlan& 
   std::ostringstream o;
   o << header("dictionary", "controlDict", "system");
   o << "application     simpleFoam;\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n"
-    << "endTime         " << endTime << ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   "
-    << endTime << ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
+    << "endTime         " << endTime << ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   " << endTime
+    << ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
     << "timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\n";
   // Lines along the four side walls, a quarter of a background cell inside, from the body to the outlet:
   // the velocity deficit there tells whether the wake reaches the walls (sizeDomain).
@@ -247,8 +247,7 @@ std::string fvSchemes(const OpenFoamOptions& opt) {
        "gradSchemes\n{\n    default         Gauss linear;\n    grad(U)         cellLimited Gauss linear 1;\n"
        "    grad(k)         cellLimited Gauss linear 1;\n    grad(omega)     cellLimited Gauss linear 1;\n}\n\n"
        "divSchemes\n{\n    default         none;\n    div(phi,U)      bounded Gauss linearUpwind grad(U);\n";
-  if (!opt.laminar)
-    s += "    div(phi,k)      bounded Gauss upwind;\n    div(phi,omega)  bounded Gauss upwind;\n";
+  if (!opt.laminar) s += "    div(phi,k)      bounded Gauss upwind;\n    div(phi,omega)  bounded Gauss upwind;\n";
   s += "    div((nuEff*dev2(T(grad(U))))) Gauss linear;\n}\n\n"
        "laplacianSchemes\n{\n    default         Gauss linear limited corrected 0.33;\n}\n\n"
        "interpolationSchemes\n{\n    default         linear;\n}\n\n"
@@ -279,59 +278,13 @@ std::string decomposeParDict(const OpenFoamOptions& opt) {
 }
 
 // One field file of 0.orig with its boundary conditions.
-std::string field(const std::string& cls, const std::string& name, const std::string& dims,
-                  const std::string& internal, const std::string& inlet, const std::string& outlet,
-                  const std::string& sides, const std::string& body) {
+std::string field(const std::string& cls, const std::string& name, const std::string& dims, const std::string& internal,
+                  const std::string& inlet, const std::string& outlet, const std::string& sides,
+                  const std::string& body) {
   return header(cls, name, "0") + "dimensions      " + dims + ";\n\ninternalField   " + internal +
          ";\n\nboundaryField\n{\n    inlet\n    {\n" + inlet + "    }\n    outlet\n    {\n" + outlet +
          "    }\n    sides\n    {\n" + sides + "    }\n    \"body.*\"\n    {\n" + body + "    }\n}\n";
 }
-
-std::string allrun() {
-  return R"SH(#!/bin/sh
-# Reruns this case with Debian's OpenFOAM v1912 (apt-get install openfoam openmpi-bin); written by levelmorph.
-# ./Allrun             mesh and solve (ranks from system/decomposeParDict; 1 = serial)
-# ./Allrun mesh        mesh only
-# Logs: log.<application>. Cd history: postProcessing/forceCoeffs/*/coefficient.dat
-cd "${0%/*}" || exit 1
-export WM_PROJECT_DIR="${WM_PROJECT_DIR:-/usr/share/openfoam}"
-run() {
-    app=$1
-    echo "Running $*"
-    "$@" > "log.$app" 2>&1 || { echo "$app failed (exit $?): see log.$app" >&2; exit 1; }
-}
-NP=$(sed -n 's/^numberOfSubdomains *\([0-9]*\);.*/\1/p' system/decomposeParDict)
-NP=${NP:-1}
-ROOT=""
-[ "$(id -u)" -eq 0 ] && ROOT="--allow-run-as-root"
-
-rm -rf constant/polyMesh processor* 0
-run blockMesh
-run surfaceFeatureExtract
-run snappyHexMesh -overwrite
-run checkMesh
-mkdir -p 0 && cp 0.orig/* 0/
-[ "$1" = mesh ] && exit 0
-
-if [ "$NP" -gt 1 ]; then
-    run decomposePar -force
-    echo "Running mpirun -np $NP simpleFoam -parallel"
-    mpirun $ROOT --oversubscribe -np "$NP" simpleFoam -parallel > log.simpleFoam 2>&1 \
-        || { echo "simpleFoam failed: see log.simpleFoam" >&2; exit 1; }
-    run reconstructPar -latestTime
-else
-    run simpleFoam
-fi
-tail -n 1 postProcessing/forceCoeffs/*/coefficient.dat
-)SH";
-}
-
-std::string allclean() {
-  return "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\n"
-         "rm -rf constant/polyMesh constant/extendedFeatureEdgeMesh constant/triSurface/body.eMesh processor* "
-         "postProcessing log.* [1-9]* 0\n";
-}
-
 
 }  // namespace
 
@@ -359,12 +312,11 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
 
   const std::string slip = "        type            slip;\n";
   const std::string zeroGrad = "        type            zeroGradient;\n";
-  writeText(d / "0.orig/U",
-            field("volVectorField", "U", "[0 1 -1 0 0 0 0]", "uniform (1 0 0)",
-                  "        type            fixedValue;\n        value           uniform (1 0 0);\n",
-                  "        type            inletOutlet;\n        inletValue      uniform (0 0 0);\n"
-                  "        value           uniform (1 0 0);\n",
-                  slip, "        type            noSlip;\n"));
+  writeText(d / "0.orig/U", field("volVectorField", "U", "[0 1 -1 0 0 0 0]", "uniform (1 0 0)",
+                                  "        type            fixedValue;\n        value           uniform (1 0 0);\n",
+                                  "        type            inletOutlet;\n        inletValue      uniform (0 0 0);\n"
+                                  "        value           uniform (1 0 0);\n",
+                                  slip, "        type            noSlip;\n"));
   writeText(d / "0.orig/p",
             field("volScalarField", "p", "[0 2 -2 0 0 0 0]", "uniform 0", zeroGrad,
                   "        type            fixedValue;\n        value           uniform 0;\n", slip, zeroGrad));
@@ -379,20 +331,22 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
     return "        type            fixedValue;\n        value           uniform " + num(v) + ";\n";
   };
   // Written for laminar runs too (ignored there), so switching the model is one line in turbulenceProperties.
-  writeText(d / "0.orig/k", field("volScalarField", "k", "[0 2 -2 0 0 0 0]", "uniform " + num(k), fixed(k),
-                                  inletOutlet(k), slip,
-                                  "        type            kqRWallFunction;\n        value           uniform " +
-                                      num(k) + ";\n"));
-  writeText(d / "0.orig/omega",
-            field("volScalarField", "omega", "[0 0 -1 0 0 0 0]", "uniform " + num(omega), fixed(omega),
-                  inletOutlet(omega), slip,
-                  "        type            omegaWallFunction;\n        value           uniform " + num(omega) + ";\n"));
+  writeText(d / "0.orig/k",
+            field("volScalarField", "k", "[0 2 -2 0 0 0 0]", "uniform " + num(k), fixed(k), inletOutlet(k), slip,
+                  "        type            kqRWallFunction;\n        value           uniform " + num(k) + ";\n"));
+  writeText(
+      d / "0.orig/omega",
+      field("volScalarField", "omega", "[0 0 -1 0 0 0 0]", "uniform " + num(omega), fixed(omega), inletOutlet(omega),
+            slip, "        type            omegaWallFunction;\n        value           uniform " + num(omega) + ";\n"));
   const std::string calc = "        type            calculated;\n        value           uniform 0;\n";
   writeText(d / "0.orig/nut",
             field("volScalarField", "nut", "[0 2 -1 0 0 0 0]", "uniform 0", calc, calc, calc,
                   "        type            nutUSpaldingWallFunction;\n        value           uniform 0;\n"));
-  writeScript(d / "Allrun", allrun());
-  writeScript(d / "Allclean", allclean());
+  writeScript(d / "Allrun",
+              foam::allrunScript("case", "postProcessing/forceCoeffs/*/coefficient.dat",
+                                 {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh -overwrite", "checkMesh"}, {},
+                                 "simpleFoam"));
+  writeScript(d / "Allclean", foam::allcleanScript("constant/triSurface/body.eMesh"));
 
   nlohmann::json j;
   j["re"] = opt.re;
@@ -404,9 +358,8 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
   j["body_size"] = p.bodySize;
   j["body_bounds"] = {{p.body.lo.x, p.body.lo.y, p.body.lo.z}, {p.body.hi.x, p.body.hi.y, p.body.hi.z}};
   j["domain_bounds"] = {{p.domain.lo.x, p.domain.lo.y, p.domain.lo.z}, {p.domain.hi.x, p.domain.hi.y, p.domain.hi.z}};
-  j["domain_multiples"] = {{"upstream", opt.domain.upstream},
-                           {"downstream", opt.domain.downstream},
-                           {"lateral", opt.domain.lateral}};
+  j["domain_multiples"] = {
+      {"upstream", opt.domain.upstream}, {"downstream", opt.domain.downstream}, {"lateral", opt.domain.lateral}};
   j["background_cells"] = {p.cells[0], p.cells[1], p.cells[2]};
   j["background_cell"] = p.backgroundCell;
   j["surface_level"] = opt.surfaceLevel;

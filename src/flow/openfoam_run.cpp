@@ -14,13 +14,13 @@
 #include <sstream>
 #include <thread>
 
+#include "foam_files.h"
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluation_json.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
-#include "foam_files.h"
 
 extern char** environ;
 
@@ -119,7 +119,6 @@ namespace {
 
 using foam::fatalMessage;
 using foam::fmt;
-using foam::onPath;
 using foam::readFile;
 
 void writeTextFile(const fs::path& p, const std::string& text) { foam::writeText(p, text); }
@@ -127,13 +126,8 @@ void writeTextFile(const fs::path& p, const std::string& text) { foam::writeText
 }  // namespace
 
 void requireOpenFoam(const OpenFoamOptions& opt) {
-  std::vector<std::string> need = {"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "checkMesh", "simpleFoam"};
-  if (opt.np > 1) need.insert(need.end(), {"decomposePar", "reconstructPar", "mpirun"});
-  for (const auto& n : need)
-    if (!onPath(n))
-      throw Error("openfoam", n + " not found on PATH; run scripts/setup (installs Debian's openfoam and openmpi-bin)");
-  if (!fs::exists(fs::path(opt.foamDir) / "etc" / "controlDict"))
-    throw Error("openfoam", opt.foamDir + "/etc/controlDict not found; set foamDir to OpenFOAM's WM_PROJECT_DIR");
+  foam::requireTools({"blockMesh", "surfaceFeatureExtract", "snappyHexMesh", "checkMesh", "simpleFoam"}, opt.np,
+                     opt.foamDir);
 }
 
 Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt) {
@@ -143,13 +137,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   foam::Pipeline pl{opt.timeoutSeconds, fs::path(workDir), t0, ev, {"WM_PROJECT_DIR=" + opt.foamDir}};
   auto finish = [&]() -> Evaluation {
     ev.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    std::error_code ec;
-    if (fs::is_directory(workDir, ec)) {
-      try {
-        writeTextFile(fs::path(workDir) / "evaluation.json", evaluationToJson(ev));
-      } catch (const Error&) {
-      }
-    }
+    foam::writeEvaluationFile(workDir, ev);
     return ev;
   };
   requireOpenFoam(opt);  // a configuration problem: thrown, not a failed shape
