@@ -62,14 +62,26 @@ bool overlap(const SdfGrid& a, const SdfGrid& b) {
   throw Error("morph", msg);
 }
 
-// Frame times: equal pseudo-time steps, or equal steps of the remaining symmetric-difference volume, given
-// the arrival times at ranks among the samples that change by tEnd (timesAtRanks).
+// The last frame is cut where the front is this many voxels from S_B (or at the tolerance, if that is
+// smaller), not at the tolerance itself: a front stopped at the tolerance sits on one side of S_B all over,
+// which biases the last frame's volume by up to tolerance x area (sphere -> cylinder r 0.3, h 0.8 at
+// N = 64: +2.4%), while the target as the lattice represents it (its own samples f_B, the limit of every
+// frame) is within 0.15%. The arrival engine's frames are closed forms, so a later last frame costs
+// nothing; the PDE engine takes about 4 more units of pseudo-time (a few dozen steps).
+constexpr double kFinishVoxels = 0.01;
+
+double finishVoxels(const MorphOptions& opt) { return std::min(opt.tolerance, kFinishVoxels); }
+
+// Frame times: frames 0 .. K-2 at equal pseudo-time steps up to tEnd, the time by which the front is
+// within the tolerance of S_B, or at equal steps of the symmetric-difference volume that changes by
+// then, given the arrival times at ranks among the samples that change by tEnd (timesAtRanks); the
+// last frame at tLast (the finish, see kFinishVoxels).
 using TimesAtRanks = std::function<std::vector<double>(const std::function<std::vector<size_t>(size_t)>&)>;
-std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const TimesAtRanks& timesAtRanks) {
+std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, double tLast, const TimesAtRanks& timesAtRanks) {
   const int k = opt.frames;
   std::vector<double> t(static_cast<size_t>(k));
   for (int n = 0; n < k; ++n) t[size_t(n)] = tEnd * n / (k - 1);
-  t.back() = tEnd;  // exactly: the last probe of the convergence check is this frame
+  t.back() = tLast;  // exactly: the last probe of the convergence check is this frame
   if (opt.spacing == FrameSpacing::Time || !timesAtRanks) return t;
   // remaining(t) = #{T > t}; the n-th frame removes n/(k-1) of what changes by tEnd.
   std::vector<size_t> ranks;
@@ -80,6 +92,40 @@ std::vector<double> frameTimes(const MorphOptions& opt, double tEnd, const Times
   });
   for (int n = 1; n < k - 1; ++n) t[size_t(n)] = ranks[size_t(n - 1)] == 0 ? 0.0 : std::min(tEnd, at[size_t(n - 1)]);
   return t;
+}
+
+// The one meaning of "converged", for both engines (and, through summary.json, for the optimiser): the
+// last frame, as handed to the sink, has its surface within the tolerance of S_B (max |f_B| over its
+// crossings, FrameRecord::maxDistanceVoxels, measured the same way for both), and no sample of the target
+// farther than the tolerance from S_B lies on the wrong side of it (`missed`, the largest |f_B| among them
+// `depth` in voxels: a part of the target the front never reaches). Sets res.converged and, if not,
+// res.note, with what did stop the front (`stopped`, when the front itself did).
+void judge(MorphResult& res, const MorphOptions& opt, size_t missed, double depth, const std::string& stopped) {
+  const FrameRecord& last = res.frames.back();
+  const double h = res.voxelSize;
+  res.converged = missed == 0 && last.maxDistanceVoxels <= opt.tolerance;
+  char msg[400];
+  if (missed > 0 && depth < 1) {
+    // Measured, not assumed: every sample left out lies within a voxel of S_B, i.e. in a part of the target
+    // at most about two voxels thick whose samples do not connect to the rest along lattice edges.
+    std::snprintf(msg, sizeof msg,
+                  "%zu samples (%.4g volume) of the target, all within %.2g voxels of its surface, cannot be reached "
+                  "from the source through the target's lattice samples: parts of the target thinner than about two "
+                  "voxels (a sharp apex or edge) are finer than the lattice; use a finer --res",
+                  missed, double(missed) * h * h * h, depth);
+    res.note = msg;
+  } else if (missed > 0) {
+    std::snprintf(msg, sizeof msg,
+                  "%zu samples (%.4g volume) of the target, up to %.3g voxels from its surface, cannot be reached from "
+                  "the source through the target: place the shapes so that every part of the target overlaps the "
+                  "source or connects to it inside the target",
+                  missed, double(missed) * h * h * h, depth);
+    res.note = msg;
+  } else if (!res.converged) {
+    std::snprintf(msg, sizeof msg, "the last frame is %.3g voxels from the target (tolerance %.3g): %s",
+                  last.maxDistanceVoxels, opt.tolerance, stopped.c_str());
+    res.note = msg;
+  }
 }
 
 // The arrival frame at time t with its measures; the frame goes to *out if given.
@@ -101,63 +147,45 @@ MorphResult runArrival(SdfGrid& ga, TargetField& target, const SdfGrid* region, 
                        const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
   auto clock = std::chrono::steady_clock::now();
-  const double h = ga.voxelSize(), tol = opt.tolerance * h;
-  detail::ArrivalSolution sol = detail::solveArrival(ga, target, region, tol);
+  const double h = ga.voxelSize(), finish = finishVoxels(opt);
+  detail::ArrivalSolution sol = detail::solveArrival(ga, target, region, opt.tolerance * h, finish * h);
   res.seconds.push_back({"solve", secondsSince(clock)});
   if (report) report("morph", 0.3);
-  // Converged once the front is within the tolerance of S_B everywhere: by the end time of the solve
-  // (the latest T(x) + ln(|f_B(x)| / tol)), unless some of the target is never reached.
-  double tEnd = sol.endTime;
-  const size_t stuck = sol.stuck;
-  res.converged = stuck == 0 && tEnd <= opt.maxTime;
-  if (stuck > 0) {
-    char msg[200];
-    std::snprintf(msg, sizeof msg,
-                  "%zu samples (%.4g volume) of the target cannot be reached from the source through the target", stuck,
-                  double(stuck) * h * h * h);
-    res.note = msg;
-  } else if (tEnd > opt.maxTime) {
-    res.note = "stopped at the time limit before reaching the target";
-  }
-  // The estimate holds for the exact front; the discrete one lags by the fast-marching error, so check
-  // the frame itself and go on by the same exponential law until its surface is within the tolerance.
-  double previous = std::numeric_limits<double>::infinity(), previousVolume = previous;
-  // The last probe is the last frame when it passes: its record is kept so that it is not measured twice
-  // (the frame itself is cut again rather than held through the other frames: at fine lattices it is
-  // the largest of them).
+  // The front is within the tolerance of S_B by the solve's end time and within the finish by its finish
+  // time (the latest T(x) + ln(|f_B(x)| / distance) over the reached samples). Those hold for the exact
+  // front; the discrete one may lag by the fast-marching error, so the last frame is checked, and where
+  // it is farther than the finish the time goes on by the same law, e^{-t}, at least ln 2 at a time, so
+  // that each try halves the gap if the front still moves.
+  const double tEnd = std::min(sol.endTime, opt.maxTime);
+  double tLast = std::min(sol.finishTime, opt.maxTime);
+  // The last probe is the last frame: its record is kept so that it is not measured twice (the frame
+  // itself is cut again rather than held through the other frames: at fine lattices it is the largest).
   FrameRecord lastRecord;
-  double lastTime = -1;
-  for (int tries = 0; tries < 8 && res.converged; ++tries) {
-    const FrameRecord probe = measureArrivalFrame(ga, target, sol, tEnd, nullptr);
-    lastRecord = probe;
-    lastTime = tEnd;
-    if (probe.maxDistanceVoxels <= opt.tolerance) break;
-    // The gap shrinks by e per unit time; where neither it nor the remaining difference shrinks any
-    // more, the lattice cannot resolve the target closer (sharp edges, corners): say so and stop.
-    const bool stalled = probe.maxDistanceVoxels > 0.9 * previous && probe.symmetricDifference >= previousVolume;
-    if (stalled || tries == 7 || tEnd > opt.maxTime) {
-      res.converged = false;
-      char msg[200];
-      std::snprintf(msg, sizeof msg,
-                    "the front stalled %.3g voxels from the target (tolerance %.3g): features of the target finer "
-                    "than the lattice; use a finer --res or a larger --tolerance",
-                    probe.maxDistanceVoxels, opt.tolerance);
-      res.note = msg;
+  std::string stopped = "the front came no closer";
+  for (int tries = 0;; ++tries) {
+    lastRecord = measureArrivalFrame(ga, target, sol, tLast, nullptr);
+    if (lastRecord.maxDistanceVoxels <= finish) break;
+    if (tLast >= opt.maxTime) {
+      stopped = "stopped at the time limit before reaching the target";
       break;
     }
-    previous = probe.maxDistanceVoxels;
-    previousVolume = probe.symmetricDifference;
-    tEnd += std::log(probe.maxDistanceVoxels / opt.tolerance) + 1e-3;
+    if (tries == 8) {
+      char msg[160];
+      std::snprintf(msg, sizeof msg, "the front came no closer than that by pseudo-time %.4g", tLast);
+      stopped = msg;
+      break;
+    }
+    tLast = std::min(opt.maxTime, tLast + std::max(std::log(2.0), std::log(lastRecord.maxDistanceVoxels / finish)));
   }
-  tEnd = std::min(tEnd, opt.maxTime);
-  res.finalTime = tEnd;
+  res.finalTime = tLast;
   res.seconds.push_back({"probe", secondsSince(clock)});
   TimesAtRanks timesAtRanks;
   if (sol.changing > 0)
     timesAtRanks = [&](const std::function<std::vector<size_t>(size_t)>& ranksFor) {
       return detail::arrivalTimesAtRanks(ga, sol, tEnd, ranksFor);
     };
-  const std::vector<double> ts = opt.frameTimes.empty() ? frameTimes(opt, tEnd, timesAtRanks) : opt.frameTimes;
+  const std::vector<double> ts =
+      opt.frameTimes.empty() ? frameTimes(opt, std::min(tEnd, tLast), tLast, timesAtRanks) : opt.frameTimes;
   double sinkSeconds = 0;
   for (size_t n = 0; n < ts.size(); ++n) {
     // (T - t) |f_B| is a first-order distance to the front, so the zero set needs no re-initialisation;
@@ -169,7 +197,7 @@ MorphResult runArrival(SdfGrid& ga, TargetField& target, const SdfGrid* region, 
     if (n > 0) detail::releaseSettledLeaves(sol, ga);  // after frame 0, which is A itself
     if (n == 0) {
       detail::measureFrame(ga, target, rec, region, &sol.blocks);  // A's differing blocks are the solved ones
-    } else if (n + 1 == ts.size() && ts[n] == lastTime) {
+    } else if (n + 1 == ts.size() && ts[n] == tLast) {
       frame = detail::arrivalFrame(ga, target, sol, ts[n]);
       rec = lastRecord;
     } else {
@@ -185,13 +213,20 @@ MorphResult runArrival(SdfGrid& ga, TargetField& target, const SdfGrid* region, 
   }
   res.seconds.push_back({"frames", secondsSince(clock) - sinkSeconds});
   res.seconds.push_back({"sink", sinkSeconds});
+  // Every reached sample is on B's side from T + ln(|f_B| / tolerance) <= endTime on (the closed form of
+  // its frame value), so the samples a last frame at or after endTime misses by more than the tolerance
+  // are the stuck ones, which no frame reaches.
+  res.voxelSize = h;
+  judge(res, opt, sol.stuck, sol.stuckDepth, stopped);
   return res;
 }
 
 // Runs the PDE from A, stopping exactly at each frame time.
 MorphResult runPdeAt(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
-                     const std::vector<double>& ts, const FrameSink& sink, const ProgressFn& report, MorphResult res) {
+                     const std::vector<double>& ts, const FrameSink& sink, const ProgressFn& report, MorphResult res,
+                     const std::string& stopped) {
   detail::PdeMorpher run(ga, target, opt.pde, region);
+  SdfGrid last;
   for (size_t n = 0; n < ts.size(); ++n) {
     if (ts[n] > run.time()) run.advance(ts[n], 0.0, opt.maxSteps);
     SdfGrid frame = run.phi();
@@ -202,21 +237,26 @@ MorphResult runPdeAt(const SdfGrid& ga, TargetField& target, const SdfGrid* regi
     detail::measureFrame(frame, target, rec, region);
     if (sink) sink(frame, rec);
     res.frames.push_back(rec);
+    if (n + 1 == ts.size()) last = std::move(frame);
     if (report) report("morph", 0.5 + 0.5 * double(n + 1) / double(ts.size()));
   }
   res.steps = run.steps();
-  if (opt.frameTimes.size() > 0) {
-    res.finalTime = run.time();
-    res.converged = run.frontDistanceVoxels() <= opt.tolerance;
-  }
+  res.finalTime = run.time();
+  res.voxelSize = ga.voxelSize();
+  const detail::Missed missed = detail::missedSamples(last, target, opt.tolerance, region);
+  judge(res, opt, missed.count, missed.depth, stopped);
   return res;
 }
 
 MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region, const MorphOptions& opt,
                    const FrameSink& sink, const ProgressFn& report) {
   MorphResult res;
-  if (!opt.frameTimes.empty()) return runPdeAt(ga, target, region, opt, opt.frameTimes, sink, report, res);
-  // Pass 1: run to convergence, one step at a time, recording the remaining difference volume.
+  if (!opt.frameTimes.empty())
+    return runPdeAt(ga, target, region, opt, opt.frameTimes, sink, report, res, "at the last of the given times");
+  // Pass 1: run until the front is within the finish distance of S_B (kFinishVoxels), one step at a time,
+  // recording the remaining difference volume and the time it first comes within the tolerance; stop
+  // early where a unit of pseudo-time (which should shrink the gap by e) shrinks it by less than 10%.
+  const double finish = finishVoxels(opt);
   detail::PdeMorpher probe(ga, target, opt.pde, region);
   std::vector<std::pair<double, double>> history;  // (time, symmetric difference)
   auto remaining = [&](const SdfGrid& phi) {
@@ -225,16 +265,28 @@ MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region
     return r.symmetricDifference;
   };
   history.push_back({0.0, remaining(ga)});
-  while (probe.frontDistanceVoxels() > opt.tolerance && probe.steps() < opt.maxSteps && probe.time() < opt.maxTime) {
-    probe.advance(opt.maxTime, opt.tolerance, probe.steps() + 1);
-    if (opt.spacing == FrameSpacing::Volume) history.push_back({probe.time(), remaining(probe.phi())});
+  double tEnd = -1, d = probe.frontDistanceVoxels(), markTime = 0, markDistance = d;
+  std::string stopped = "stopped at the step or time limit before reaching the target";
+  while (d > finish && probe.steps() < opt.maxSteps && probe.time() < opt.maxTime) {
+    probe.advance(opt.maxTime, finish, probe.steps() + 1);
+    d = probe.frontDistanceVoxels();
+    if (tEnd < 0 && d <= opt.tolerance) tEnd = probe.time();
+    if (opt.spacing == FrameSpacing::Volume && tEnd < 0) history.push_back({probe.time(), remaining(probe.phi())});
     if (report) report("morph", 0.5 * std::min(1.0, double(probe.steps()) / 400.0));
+    if (probe.time() >= markTime + 1) {
+      if (d > 0.9 * markDistance) {
+        stopped = "the front came no closer over a unit of pseudo-time";
+        break;
+      }
+      markTime = probe.time();
+      markDistance = d;
+    }
   }
-  res.converged = probe.frontDistanceVoxels() <= opt.tolerance;
-  if (!res.converged) res.note = "stopped at the step or time limit before reaching the target";
-  res.finalTime = probe.time();
+  const double tLast = probe.time();
+  if (tEnd < 0) tEnd = tLast;
   std::vector<double> ts(static_cast<size_t>(opt.frames));
-  for (int n = 0; n < opt.frames; ++n) ts[size_t(n)] = res.finalTime * n / (opt.frames - 1);
+  for (int n = 0; n < opt.frames; ++n) ts[size_t(n)] = tEnd * n / (opt.frames - 1);
+  ts.back() = tLast;
   if (opt.spacing == FrameSpacing::Volume && history.size() > 1) {
     const double v0 = history.front().second, v1 = history.back().second;
     for (int n = 1; n < opt.frames - 1; ++n) {
@@ -246,7 +298,7 @@ MorphResult runPde(const SdfGrid& ga, TargetField& target, const SdfGrid* region
       ts[size_t(n)] = w0 == w1 ? t1 : t0 + (t1 - t0) * (w0 - want) / (w0 - w1);
     }
   }
-  return runPdeAt(ga, target, region, opt, ts, sink, report, res);
+  return runPdeAt(ga, target, region, opt, ts, sink, report, res, stopped);
 }
 
 }  // namespace
@@ -272,7 +324,6 @@ MorphResult morph(const Solid& a, const Solid& b, const MorphOptions& opt, const
   MorphResult res = opt.engine == MorphEngine::Arrival
                         ? runArrival(ga, target, region ? &*region : nullptr, opt, sink, progress)
                         : runPde(ga, target, region ? &*region : nullptr, opt, sink, progress);
-  res.voxelSize = ga.voxelSize();
   res.seconds.insert(res.seconds.begin(), {"rasterise", rasterised});
   return res;
 }

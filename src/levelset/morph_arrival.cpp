@@ -389,15 +389,15 @@ BlockCut cutOf(const SdfGrid& a, const Coord& b, const uint8_t* cls, const doubl
   return c;
 }
 
-// Per block: its tile windows (sol.cut), and its part of the end time and of the stuck samples.
-void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, ArrivalSolution& sol) {
+// Per block: its tile windows (sol.cut), and its part of the end and finish times and of the stuck samples.
+void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, double finish, ArrivalSolution& sol) {
   const int64_t nb = int64_t(sol.blocks.size());
   sol.cut.resize(size_t(nb));
   const float bg = a.background();
   const FrameTime atStart(0.0);
-  double endTime = 0;
+  double endTime = 0, finishTime = 0, stuckDepth = 0;
   size_t stuck = 0;
-#pragma omp parallel for schedule(dynamic, 64) reduction(max : endTime) reduction(+ : stuck)
+#pragma omp parallel for schedule(dynamic, 64) reduction(max : endTime, finishTime, stuckDepth) reduction(+ : stuck)
   for (int64_t n = 0; n < nb; ++n) {
     const Coord bc = a.blockCoord(sol.blocks[size_t(n)]);
     const int32_t slot = a.slot(bc);
@@ -416,23 +416,29 @@ void cutBlocks(const SdfGrid& a, const TargetField& target, double tolerance, Ar
       if (k[q] == kGrows || k[q] == kShrinks) {
         const double dist = std::fabs(double(fb[q]));
         // Beyond the sample the front approaches S_B exponentially (speed = distance, d delta/dt = -delta),
-        // so it reaches distance `tolerance` at T + ln(|f_B| / tolerance).
-        if (dist < tolerance) continue;
-        if (std::isinf(T[q]))
+        // so it reaches distance `tolerance` at T + ln(|f_B| / tolerance), and `finish` at T + ln(|f_B| / finish).
+        if (std::isinf(T[q])) {
+          if (dist < tolerance) continue;
           ++stuck;
-        else
-          endTime = std::max(endTime, T[q] + std::log(dist / tolerance));
+          stuckDepth = std::max(stuckDepth, dist / a.voxelSize());
+          continue;
+        }
+        if (dist >= tolerance) endTime = std::max(endTime, T[q] + std::log(dist / tolerance));
+        if (dist >= finish) finishTime = std::max(finishTime, T[q] + std::log(dist / finish));
       }
     }
     sol.cut[size_t(n)] = cutOf(a, bc, k, T, fb, start, bound, sol.region);
   }
   sol.endTime = endTime;
+  sol.finishTime = std::max(endTime, finishTime);
   sol.stuck = stuck;
+  sol.stuckDepth = stuckDepth;
 }
 
 }  // namespace
 
-ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance) {
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance,
+                             double finish) {
   ArrivalSolution sol;
   sol.region = region;
   sol.blocks = changingBlocks(a, target.grid());
@@ -479,7 +485,7 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
     sol.changing = changing;
     sol.unreachable = unreachable;
   }
-  cutBlocks(a, target, tolerance, sol);
+  cutBlocks(a, target, tolerance, finish, sol);
   return sol;
 }
 

@@ -73,10 +73,12 @@ struct ArrivalSolution {
   std::vector<int32_t> lastLeaf;
   size_t firstFrame = 0;
   size_t changing = 0, unreachable = 0;  // samples of B xor A, and those the front never reaches
-  // The time by which the front is within `tolerance` of S_B at every reached sample (by the exponential
-  // law beyond the sample), and the samples farther than that from S_B that it never reaches.
-  double endTime = 0;
+  // The times by which the front is within `tolerance` and within `finish` of S_B at every reached
+  // sample (by the exponential law beyond the sample), and the samples farther than `tolerance` from S_B
+  // that it never reaches, with the largest |f_B| among them (voxels).
+  double endTime = 0, finishTime = 0;
   size_t stuck = 0;
+  double stuckDepth = 0;
 };
 
 // The symmetric difference of a frame and B, by samples, and M (sum of |f_B| over them).
@@ -87,8 +89,10 @@ struct FrameCounts {
 
 // Solves |grad T| |f_B| = 1 from S_A by fast marching (first-order upwind), through the samples where
 // A and B disagree. `region` (optional, same lattice): only samples with region < 0 may change.
-// `tolerance` (world units) sets endTime. Releases the target's band (see TargetField::releaseBand).
-ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance);
+// `tolerance` and `finish` (world units) set endTime and finishTime. Releases the target's band (see
+// TargetField::releaseBand).
+ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGrid* region, double tolerance,
+                             double finish);
 
 // The frame at pseudo-time t as a (not yet re-initialised) field on A's lattice; `counts` (optional)
 // receives its difference to B. Only blocks where the frame is not a whole tile are computed.

@@ -253,14 +253,20 @@ double crossingDistance(const SdfGrid& frame, TargetField& target, const std::ve
   return far;
 }
 
-void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region,
-                  const std::vector<int64_t>* known) {
-  const std::vector<int64_t> blocks = known ? *known : differingBlocks(frame, target.grid());
+namespace {
+// Per block: the samples where the frame and B differ (inside the region, if any), their summed |f_B|,
+// and those of them farther than `far` (world units) from S_B with their largest |f_B|.
+struct BlockDiff {
+  int64_t differ = 0, farther = 0;
+  double weighted = 0, depth = 0;
+};
+
+std::vector<BlockDiff> diffBlocks(const SdfGrid& frame, TargetField& target, const SdfGrid* region,
+                                  const std::vector<int64_t>& blocks, double far) {
   target.prepare(blocks);
-  // Per-block partial results, summed in block order afterwards: the report is then identical for any
+  // Per-block partial results, summed in block order by the callers: the report is then identical for any
   // thread count.
-  std::vector<int64_t> differ(blocks.size(), 0);
-  std::vector<double> weighted(blocks.size(), 0.0);
+  std::vector<BlockDiff> out(blocks.size());
 #pragma omp parallel for schedule(static)
   for (int64_t n = 0; n < int64_t(blocks.size()); ++n) {
     const int32_t slot = frame.slotLinear(blocks[size_t(n)]);
@@ -270,22 +276,40 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, c
     const bool tileInside = slot == SdfGrid::kInsideTile;
     const BlockView inRegion =
         region ? viewOf(*region, frame.blockCoord(blocks[size_t(n)])) : BlockView{nullptr, -1.0f, true};
-    int64_t diff = 0;
-    double wsum = 0;
+    BlockDiff& b = out[size_t(n)];
     for (int l = 0; l < kBlockVoxels; ++l) {
       const bool in = v ? v[l] < 0 : tileInside;
       const bool d = in != (fb[l] < 0) && inRegion.at(l) < 0;
-      diff += d;
-      wsum += d ? std::fabs(double(fb[l])) : 0.0;
+      const double f = std::fabs(double(fb[l]));
+      b.differ += d;
+      b.weighted += d ? f : 0.0;
+      b.farther += d && f > far;
+      b.depth = std::max(b.depth, d ? f : 0.0);
     }
-    differ[size_t(n)] = diff;
-    weighted[size_t(n)] = wsum;
   }
+  return out;
+}
+}  // namespace
+
+Missed missedSamples(const SdfGrid& frame, TargetField& target, double tolerance, const SdfGrid* region) {
+  const double h = frame.voxelSize();
+  Missed m;
+  for (const BlockDiff& b : diffBlocks(frame, target, region, differingBlocks(frame, target.grid()), tolerance * h))
+    if (b.farther > 0) {
+      m.count += size_t(b.farther);
+      m.depth = std::max(m.depth, b.depth / h);
+    }
+  return m;
+}
+
+void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& rec, const SdfGrid* region,
+                  const std::vector<int64_t>* known) {
+  const std::vector<int64_t> blocks = known ? *known : differingBlocks(frame, target.grid());
   int64_t count = 0;
   double sum = 0;
-  for (size_t n = 0; n < blocks.size(); ++n) {
-    count += differ[n];
-    sum += weighted[n];
+  for (const BlockDiff& b : diffBlocks(frame, target, region, blocks, 0.0)) {
+    count += b.differ;
+    sum += b.weighted;
   }
   const double h = frame.voxelSize();
   rec.symmetricDifference = double(count) * h * h * h;

@@ -18,6 +18,14 @@ void measureFrame(const SdfGrid& frame, TargetField& target, FrameRecord& record
 double crossingDistance(const SdfGrid& frame, TargetField& target, const std::vector<int64_t>& blocks,
                         const SdfGrid* region = nullptr);
 
+// The samples of the target farther than `tolerance` voxels from S_B that `frame` has on the other side
+// (inside the region, if any), and the largest |f_B| among them in voxels.
+struct Missed {
+  size_t count = 0;
+  double depth = 0;
+};
+Missed missedSamples(const SdfGrid& frame, TargetField& target, double tolerance, const SdfGrid* region = nullptr);
+
 // Blocks whose samples or +x/+y/+z lattice edges can hold a zero crossing (leaves, and tiles next to a
 // leaf or a tile of the other sign).
 std::vector<int64_t> crossingBlocks(const SdfGrid& g);

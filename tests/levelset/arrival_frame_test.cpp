@@ -41,7 +41,7 @@ struct Solved {
   Solved(const Solid& a, const Solid& b, int n) : ga(latticeOf(a, b, n)), target(b, ga) {
     rasteriseSolid(a, ga);
     gb = target.grid();
-    sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize());
+    sol = solveArrival(ga, target, nullptr, 0.5 * ga.voxelSize(), 0.5 * ga.voxelSize());
   }
   static SdfGrid latticeOf(const Solid& a, const Solid& b, int n) {
     BBox box = a.bounds();

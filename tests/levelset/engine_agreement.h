@@ -3,11 +3,14 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/morph.h"
+#include "levelmorph/reinitialise.h"
 
 namespace lm::test {
 
@@ -38,7 +41,33 @@ inline double disagreement(const SdfGrid& x, const SdfGrid& y) {
   return double(n) * h * h * h;
 }
 
+// The largest separation of the two frames' surfaces, in voxels: over the samples where one frame is
+// inside and the other is not (which lie between the two surfaces), the sum of their distances to the
+// two surfaces, from re-initialised copies (the arrival frame's values are a distance to first order
+// only). Where the mean separation averages an edge away, this sees it.
+inline double maxSeparation(const SdfGrid& x, const SdfGrid& y) {
+  SdfGrid rx = x, ry = y;
+  reinitialise(rx);
+  reinitialise(ry);
+  const Coord d = x.voxelDims();
+  double most = 0;
+  for (int k = 0; k < d.k; ++k)
+    for (int j = 0; j < d.j; ++j)
+      for (int i = 0; i < d.i; ++i) {
+        const float u = rx.value({i, j, k}), v = ry.value({i, j, k});
+        if ((u < 0) != (v < 0)) most = std::max(most, double(std::fabs(u) + std::fabs(v)));
+      }
+  return most / x.voxelSize();
+}
+
+// The largest separation must stay under 1 voxel, twice the tolerance: near S_B each engine's front is
+// within the tolerance (0.5 voxel) of it, possibly on opposite sides, and a sharp edge is where they part
+// most: the PDE engine's re-initialised WENO5 front rounds an inclined edge off and comes no closer there
+// than about 0.1 voxel, while the arrival engine's last frame is the target's own rasterisation.
+// Measured (N = 30): 0.12 voxel (sphere -> cube), 0.28 (rotated cube), 0.82 at the last frame of the
+// rotated prism (its 60-degree edges; mean 0.004 voxel there).
 inline void expectEnginesAgree(const Solid& a, const Solid& b, int res) {
+  constexpr double maxBound = 1.0;
   MorphOptions opt;
   opt.frames = 6;
   opt.lattice.resolution = res;
@@ -54,8 +83,10 @@ inline void expectEnginesAgree(const Solid& a, const Solid& b, int res) {
     // consistent discretisations of the same front. Measured: at most 0.024 (sphere -> cube, N = 50)
     // and 0.051 (cube -> cone, N = 40).
     const double sep = disagreement(arrival.grids[n], pde.grids[n]) / arrival.areas[n] / h;
-    std::printf("frame %zu t=%.3f mean separation %.3f voxel\n", n, arrival.records[n].time, sep);
+    const double most = maxSeparation(arrival.grids[n], pde.grids[n]);
+    std::printf("frame %zu t=%.3f mean separation %.3f voxel, max %.3f voxel\n", n, arrival.records[n].time, sep, most);
     EXPECT_LT(sep, 0.15) << "frame " << n;
+    EXPECT_LT(most, maxBound) << "frame " << n;
   }
 }
 

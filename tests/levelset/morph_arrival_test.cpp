@@ -47,9 +47,14 @@ TEST(MorphArrival, GrowingSphereFollowsTheExponentialApproach) {
     // bound at 0.5 voxel (the morph's own convergence tolerance).
     EXPECT_NEAR(radiusOf(c.meshes[n].volume), expect, 0.5 * h) << "frame " << n << " t=" << t;
   }
-  // Converged: within the tolerance of the target, at t ~ ln((R - r0) / (0.5 h)).
-  EXPECT_LE(c.records.back().maxDistanceVoxels, 0.5 + 1e-6);
-  EXPECT_NEAR(res.finalTime, std::log((R - r0) / (0.5 * h)), 0.3);
+  // Converged: the frames before the last step evenly up to the time the front is within the tolerance,
+  // t ~ ln((R - r0) / (0.5 h)); the last frame is cut where it is within the finish distance, 0.01 voxel,
+  // at t ~ ln((R - r0) / (0.01 h)).
+  EXPECT_LE(c.records.back().maxDistanceVoxels, 0.01 + 1e-6);
+  const double step = c.records[1].time;
+  EXPECT_NEAR(step * double(opt.frames - 1), std::log((R - r0) / (0.5 * h)), 0.3);
+  EXPECT_NEAR(res.finalTime, std::log((R - r0) / (0.01 * h)), 0.3);
+  EXPECT_EQ(res.finalTime, c.records.back().time);
 }
 
 TEST(MorphArrival, ShrinkingSphereFollowsTheExponentialApproach) {

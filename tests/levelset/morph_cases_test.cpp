@@ -75,11 +75,10 @@ TEST(MorphCases, RegionRestrictedMorphKeepsTheRestOfA) {
 // The seed's two region cases, with a target that is only the new part (as a designer's STL of it would
 // be): the region keeps everything else of A. Checked on samples clear of every surface by 2 voxels: inside
 // the region the last frame is B, outside it every frame is A.
-void expectRegionMorph(const Solid& a, const Solid& b, const Solid& region, int resolution, double tolerance = 0.5) {
+void expectRegionMorph(const Solid& a, const Solid& b, const Solid& region, int resolution) {
   MorphOptions opt;
   opt.frames = 3;
   opt.lattice.resolution = resolution;
-  opt.tolerance = tolerance;
   opt.region = region;
   std::vector<SdfGrid> g;
   MorphResult r;
@@ -119,17 +118,15 @@ TEST(MorphCases, CoolingHoleExitMorphsInsideThePlate) {
   const double side = r * std::sqrt(std::numbers::pi);
   const Solid square = Solid::box({side, side, len}).rotatedDeg({0, tilt, 0}).translated({0, 0, 0.05});
   const Solid exitHalf = Solid::box({0.5, 0.24, 0.1}).translated({0, 0, 0.1});  // z in [0.05, 0.15]
-  // The square's four edges run at 35 degrees to the lattice; the front closes on such an inclined right
-  // angle to 0.50-0.51 voxel and no closer (reported as stalled at 0.501 with the default 0.5), so the
-  // test asks for 0.6 voxel.
-  expectRegionMorph(mainstream | plenum | round, square, exitHalf, 140, 0.6);
+  // The square's four edges run at 35 degrees to the lattice: converged at the default tolerance.
+  expectRegionMorph(mainstream | plenum | round, square, exitHalf, 140);
 }
 
 // Pin fins: round pins across a passage become diamonds; the walls are not in the target, and the region
 // (the gap between the walls) keeps them.
 TEST(MorphCases, PinFinsMorphInsideAFixedPassage) {
-  const Solid walls = Solid::box({1.0, 0.5, 0.05}).translated({0, 0, -0.175}) |
-                      Solid::box({1.0, 0.5, 0.05}).translated({0, 0, 0.175});
+  const Solid walls =
+      Solid::box({1.0, 0.5, 0.05}).translated({0, 0, -0.175}) | Solid::box({1.0, 0.5, 0.05}).translated({0, 0, 0.175});
   Solid round = Solid::cylinder(0.07, 0.34).translated({-0.25, 0, 0});
   Solid diamond = Solid::box({0.124, 0.124, 0.34}).rotatedDeg({0, 0, 45}).translated({-0.25, 0, 0});
   for (double x : {0.0, 0.25}) {
