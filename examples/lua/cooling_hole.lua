@@ -29,10 +29,8 @@ else
 end
 local exitHalf = lm.box(0.5, 0.24, 0.1):translate(0, 0, 0.1)        -- the plate's upper half, z in [0.05, 0.15]
 
--- The square's and the triangle's edges run at 35 degrees to the lattice; the front closes on such an
--- edge to about 0.5 voxel, so converge at 0.6.
 local frames = lm.morph(mainstream + plenum + round, target,
-                        {frames = nframes, res = res, region = exitHalf, tolerance = 0.6, output = out})
+                        {frames = nframes, res = res, region = exitHalf, output = out})
 for _, f in ipairs(frames) do
   print(string.format("frame %d  t=%7.4f  volume=%.6f  area=%.5f  genus=%d  distance to the %s hole %.2f voxels",
                       f.index, f.time, f.volume, f.area, f.genus, exit, f.max_distance))
