@@ -105,21 +105,18 @@ void judge(MorphResult& res, const MorphOptions& opt, size_t missed, double dept
   const double h = res.voxelSize;
   res.converged = missed == 0 && last.maxDistanceVoxels <= opt.tolerance;
   char msg[400];
-  if (missed > 0 && depth < 1) {
-    // Measured, not assumed: every sample left out lies within a voxel of S_B, i.e. in a part of the target
-    // at most about two voxels thick whose samples do not connect to the rest along lattice edges.
-    std::snprintf(msg, sizeof msg,
-                  "%zu samples (%.4g volume) of the target, all within %.2g voxels of its surface, cannot be reached "
-                  "from the source through the target's lattice samples: parts of the target thinner than about two "
-                  "voxels (a sharp apex or edge) are finer than the lattice; use a finer --res",
-                  missed, double(missed) * h * h * h, depth);
-    res.note = msg;
-  } else if (missed > 0) {
+  if (missed > 0) {
+    // Measured, not assumed: when every sample left out lies within a voxel of S_B, they are in a part of
+    // the target at most about two voxels thick whose samples do not connect to the rest along lattice
+    // edges; deeper ones are in a part that does not connect to the source through the target at all.
+    const char* why = depth < 1 ? "through the target's lattice samples: parts of the target thinner than about two "
+                                  "voxels (a sharp apex or edge) are finer than the lattice; use a finer --res"
+                                : "through the target: place the shapes so that every part of the target overlaps "
+                                  "the source or connects to it inside the target";
     std::snprintf(msg, sizeof msg,
                   "%zu samples (%.4g volume) of the target, up to %.3g voxels from its surface, cannot be reached from "
-                  "the source through the target: place the shapes so that every part of the target overlaps the "
-                  "source or connects to it inside the target",
-                  missed, double(missed) * h * h * h, depth);
+                  "the source %s",
+                  missed, double(missed) * h * h * h, depth, why);
     res.note = msg;
   } else if (!res.converged) {
     std::snprintf(msg, sizeof msg, "the last frame is %.3g voxels from the target (tolerance %.3g): %s",

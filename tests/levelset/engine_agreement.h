@@ -15,6 +15,7 @@
 namespace lm::test {
 
 struct Frames {
+  MorphResult result;
   std::vector<SdfGrid> grids;
   std::vector<FrameRecord> records;
   std::vector<double> areas;
@@ -22,7 +23,7 @@ struct Frames {
 
 inline Frames run(const Solid& a, const Solid& b, const MorphOptions& opt) {
   Frames f;
-  morph(a, b, opt, [&](const SdfGrid& g, FrameRecord& r) {
+  f.result = morph(a, b, opt, [&](const SdfGrid& g, FrameRecord& r) {
     f.grids.push_back(g);
     f.records.push_back(r);
     f.areas.push_back(analyse(extractSurface(g)).area);
@@ -76,6 +77,10 @@ inline void expectEnginesAgree(const Solid& a, const Solid& b, int res) {
   for (const auto& r : arrival.records) opt.frameTimes.push_back(r.time);
   const Frames pde = run(a, b, opt);
   ASSERT_EQ(arrival.grids.size(), pde.grids.size());
+  // One meaning of "converged" (issue 16): both engines end within the tolerance at the same time.
+  EXPECT_TRUE(arrival.result.converged) << arrival.result.note;
+  EXPECT_TRUE(pde.result.converged) << pde.result.note;
+  EXPECT_LE(pde.records.back().maxDistanceVoxels, opt.tolerance);
   const double h = arrival.grids[0].voxelSize();
   for (size_t n = 0; n < arrival.grids.size(); ++n) {
     // The disagreement volume over the surface area is the mean separation of the two surfaces.

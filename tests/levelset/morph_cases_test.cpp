@@ -158,24 +158,31 @@ namespace lm {
 namespace {
 
 // A part of B that A cannot reach through B (here a second, separate ball) is never reached by the
-// front -- in either engine -- so the morph reports it instead of claiming convergence.
+// front -- in either engine -- so both report it, with the same verdict, instead of claiming convergence.
 TEST(MorphCases, UnreachablePartOfTheTargetIsReported) {
   MorphOptions opt;
   opt.frames = 4;
   opt.lattice.resolution = 50;
   const Solid a = Solid::sphere(0.3);
   const Solid b = Solid::sphere(0.35) | Solid::sphere(0.15).translated({0.7, 0, 0});
-  MorphResult r;
-  const auto f = frames(a, b, opt, nullptr, &r);
-  EXPECT_FALSE(r.converged);
-  EXPECT_NE(r.note.find("cannot be reached"), std::string::npos) << r.note;
-  // The reachable part converged: the last frame is the big ball, its surface within the 0.5-voxel
-  // tolerance (a sphere approaches uniformly, so its radius is between R - 0.5 h and R; 0.5% for the
-  // extraction).
-  EXPECT_EQ(f.back().shells, 1u);
-  const double h = r.voxelSize, R = 0.35;
-  EXPECT_GT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R - 0.5 * h, 3) * 0.995);
-  EXPECT_LT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R, 3) * 1.005);
+  for (MorphEngine engine : {MorphEngine::Arrival, MorphEngine::Pde}) {
+    SCOPED_TRACE(engine == MorphEngine::Arrival ? "arrival" : "pde");
+    opt.engine = engine;
+    MorphResult r;
+    const auto f = frames(a, b, opt, nullptr, &r);
+    EXPECT_FALSE(r.converged);
+    EXPECT_NE(r.note.find("cannot be reached"), std::string::npos) << r.note;
+    // The note says why, as measured: the small ball is 7 voxels deep, not a feature finer than the lattice.
+    EXPECT_NE(r.note.find("place the shapes"), std::string::npos) << r.note;
+    EXPECT_EQ(r.note.find("finer than the lattice"), std::string::npos) << r.note;
+    // The reachable part converged: the last frame is the big ball, its surface within the 0.5-voxel
+    // tolerance (a sphere approaches uniformly, so its radius is between R - 0.5 h and R; 0.5% for the
+    // extraction).
+    EXPECT_EQ(f.back().shells, 1u);
+    const double h = r.voxelSize, R = 0.35;
+    EXPECT_GT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R - 0.5 * h, 3) * 0.995);
+    EXPECT_LT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R, 3) * 1.005);
+  }
 }
 
 }  // namespace
