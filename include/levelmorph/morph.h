@@ -31,18 +31,18 @@ enum class TimeScheme { Rk3, Rk2, Euler };
 struct PdeOptions {
   SpatialScheme space = SpatialScheme::Weno5;
   TimeScheme time = TimeScheme::Rk3;
-  double cfl = 0.5;       // dt = cfl * h / max |F| over the band
-  int reinitEvery = 4;    // steps between re-initialisations (eq. 5)
+  double cfl = 0.5;     // dt = cfl * h / max |F| over the band
+  int reinitEvery = 4;  // steps between re-initialisations (eq. 5)
 };
 
 struct MorphOptions {
-  LatticeOptions lattice;   // resolution over the bounding box of both (placed) shapes
-  int frames = 25;          // K >= 2 saved shapes: frame 0 is A, frame K-1 the converged B
+  LatticeOptions lattice;  // resolution over the bounding box of both (placed) shapes
+  int frames = 25;         // K >= 2 saved shapes: frame 0 is A, frame K-1 B as the lattice represents it
   MorphEngine engine = MorphEngine::Arrival;
   FrameSpacing spacing = FrameSpacing::Time;
-  double tolerance = 0.5;   // converged when the front is within this many voxels of S_B
-  double maxTime = 1e9;     // pseudo-time limit
-  int maxSteps = 100000;    // PDE step limit
+  double tolerance = 0.5;  // converged when the front is within this many voxels of S_B
+  double maxTime = 1e9;    // pseudo-time limit
+  int maxSteps = 100000;   // PDE step limit
   PdeOptions pde;
   std::optional<Solid> region;  // morph only inside this solid; A is kept outside it
   // Explicit frame times (pseudo-time, ascending, first 0). Overrides `frames` and `spacing`; used to
@@ -53,22 +53,24 @@ struct MorphOptions {
 // Per-frame record (the JSON/CSV summary).
 struct FrameRecord {
   int index = 0;
-  double time = 0;             // pseudo-time
-  double volume = 0, area = 0; // of the extracted surface
+  double time = 0;              // pseudo-time
+  double volume = 0, area = 0;  // of the extracted surface
   int64_t genus = 0;
   bool watertight = false;
-  double similarity = 0;       // M of eq. (3), see docs/ALGORITHMS.md for the sign convention
+  double similarity = 0;           // M of eq. (3), see docs/ALGORITHMS.md for the sign convention
   double symmetricDifference = 0;  // volume of (T xor B), voxel count * h^3
   double maxDistanceVoxels = 0;    // max |f_B| over the frame's extracted vertices, in voxels
 };
 
 struct MorphResult {
   std::vector<FrameRecord> frames;
+  // The last frame is within the tolerance of S_B and misses no part of the target farther than that (the
+  // same test for both engines; docs/ALGORITHMS.md, "The last frame and converged").
   bool converged = false;
-  double finalTime = 0;
-  int steps = 0;               // PDE steps (0 for the arrival engine)
+  double finalTime = 0;  // pseudo-time of the last frame
+  int steps = 0;         // PDE steps (0 for the arrival engine)
   double voxelSize = 0;
-  std::string note;            // why it did not converge, if it did not
+  std::string note;  // why it did not converge, if it did not
   // Wall seconds per stage ("rasterise", "solve", "probe", "frames" incl. the sink), for benchmarks.
   std::vector<std::pair<std::string, double>> seconds;
 };
