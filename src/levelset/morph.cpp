@@ -152,21 +152,26 @@ MorphResult runArrival(SdfGrid& ga, TargetField& target, const SdfGrid* region, 
   // time (the latest T(x) + ln(|f_B(x)| / distance) over the reached samples). Those hold for the exact
   // front; the discrete one may lag by the fast-marching error, so the last frame is checked, and where
   // it is farther than the finish the time goes on by the same law, e^{-t}, at least ln 2 at a time, so
-  // that each try halves the gap if the front still moves.
+  // that each try at least halves the gap if the front still moves. Where a try shrinks it by less than
+  // 10% the gap is not the front's lag (a region-restricted morph keeps A's surface where it meets the
+  // region's boundary, and the crossings there stay a fraction of a voxel from S_B), so it stops there.
   const double tEnd = std::min(sol.endTime, opt.maxTime);
   double tLast = std::min(sol.finishTime, opt.maxTime);
   // The last probe is the last frame: its record is kept so that it is not measured twice (the frame
   // itself is cut again rather than held through the other frames: at fine lattices it is the largest).
   FrameRecord lastRecord;
   std::string stopped = "the front came no closer";
+  double previous = std::numeric_limits<double>::infinity();
   for (int tries = 0;; ++tries) {
     lastRecord = measureArrivalFrame(ga, target, sol, tLast, nullptr);
     if (lastRecord.maxDistanceVoxels <= finish) break;
+    const bool stalled = lastRecord.maxDistanceVoxels > 0.9 * previous;
+    previous = lastRecord.maxDistanceVoxels;
     if (tLast >= opt.maxTime) {
       stopped = "stopped at the time limit before reaching the target";
       break;
     }
-    if (tries == 8) {
+    if (stalled || tries == 8) {
       char msg[160];
       std::snprintf(msg, sizeof msg, "the front came no closer than that by pseudo-time %.4g", tLast);
       stopped = msg;
