@@ -75,11 +75,10 @@ TEST(MorphCases, RegionRestrictedMorphKeepsTheRestOfA) {
 // The seed's two region cases, with a target that is only the new part (as a designer's STL of it would
 // be): the region keeps everything else of A. Checked on samples clear of every surface by 2 voxels: inside
 // the region the last frame is B, outside it every frame is A.
-void expectRegionMorph(const Solid& a, const Solid& b, const Solid& region, int resolution, double tolerance = 0.5) {
+void expectRegionMorph(const Solid& a, const Solid& b, const Solid& region, int resolution) {
   MorphOptions opt;
   opt.frames = 3;
   opt.lattice.resolution = resolution;
-  opt.tolerance = tolerance;
   opt.region = region;
   std::vector<SdfGrid> g;
   MorphResult r;
@@ -119,17 +118,15 @@ TEST(MorphCases, CoolingHoleExitMorphsInsideThePlate) {
   const double side = r * std::sqrt(std::numbers::pi);
   const Solid square = Solid::box({side, side, len}).rotatedDeg({0, tilt, 0}).translated({0, 0, 0.05});
   const Solid exitHalf = Solid::box({0.5, 0.24, 0.1}).translated({0, 0, 0.1});  // z in [0.05, 0.15]
-  // The square's four edges run at 35 degrees to the lattice; the front closes on such an inclined right
-  // angle to 0.50-0.51 voxel and no closer (reported as stalled at 0.501 with the default 0.5), so the
-  // test asks for 0.6 voxel.
-  expectRegionMorph(mainstream | plenum | round, square, exitHalf, 140, 0.6);
+  // The square's four edges run at 35 degrees to the lattice: converged at the default tolerance.
+  expectRegionMorph(mainstream | plenum | round, square, exitHalf, 140);
 }
 
 // Pin fins: round pins across a passage become diamonds; the walls are not in the target, and the region
 // (the gap between the walls) keeps them.
 TEST(MorphCases, PinFinsMorphInsideAFixedPassage) {
-  const Solid walls = Solid::box({1.0, 0.5, 0.05}).translated({0, 0, -0.175}) |
-                      Solid::box({1.0, 0.5, 0.05}).translated({0, 0, 0.175});
+  const Solid walls =
+      Solid::box({1.0, 0.5, 0.05}).translated({0, 0, -0.175}) | Solid::box({1.0, 0.5, 0.05}).translated({0, 0, 0.175});
   Solid round = Solid::cylinder(0.07, 0.34).translated({-0.25, 0, 0});
   Solid diamond = Solid::box({0.124, 0.124, 0.34}).rotatedDeg({0, 0, 45}).translated({-0.25, 0, 0});
   for (double x : {0.0, 0.25}) {
@@ -161,24 +158,31 @@ namespace lm {
 namespace {
 
 // A part of B that A cannot reach through B (here a second, separate ball) is never reached by the
-// front -- in either engine -- so the morph reports it instead of claiming convergence.
+// front -- in either engine -- so both report it, with the same verdict, instead of claiming convergence.
 TEST(MorphCases, UnreachablePartOfTheTargetIsReported) {
   MorphOptions opt;
   opt.frames = 4;
   opt.lattice.resolution = 50;
   const Solid a = Solid::sphere(0.3);
   const Solid b = Solid::sphere(0.35) | Solid::sphere(0.15).translated({0.7, 0, 0});
-  MorphResult r;
-  const auto f = frames(a, b, opt, nullptr, &r);
-  EXPECT_FALSE(r.converged);
-  EXPECT_NE(r.note.find("cannot be reached"), std::string::npos) << r.note;
-  // The reachable part converged: the last frame is the big ball, its surface within the 0.5-voxel
-  // tolerance (a sphere approaches uniformly, so its radius is between R - 0.5 h and R; 0.5% for the
-  // extraction).
-  EXPECT_EQ(f.back().shells, 1u);
-  const double h = r.voxelSize, R = 0.35;
-  EXPECT_GT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R - 0.5 * h, 3) * 0.995);
-  EXPECT_LT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R, 3) * 1.005);
+  for (MorphEngine engine : {MorphEngine::Arrival, MorphEngine::Pde}) {
+    SCOPED_TRACE(engine == MorphEngine::Arrival ? "arrival" : "pde");
+    opt.engine = engine;
+    MorphResult r;
+    const auto f = frames(a, b, opt, nullptr, &r);
+    EXPECT_FALSE(r.converged);
+    EXPECT_NE(r.note.find("cannot be reached"), std::string::npos) << r.note;
+    // The note says why, as measured: the small ball is 7 voxels deep, not a feature finer than the lattice.
+    EXPECT_NE(r.note.find("place the shapes"), std::string::npos) << r.note;
+    EXPECT_EQ(r.note.find("finer than the lattice"), std::string::npos) << r.note;
+    // The reachable part converged: the last frame is the big ball, its surface within the 0.5-voxel
+    // tolerance (a sphere approaches uniformly, so its radius is between R - 0.5 h and R; 0.5% for the
+    // extraction).
+    EXPECT_EQ(f.back().shells, 1u);
+    const double h = r.voxelSize, R = 0.35;
+    EXPECT_GT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R - 0.5 * h, 3) * 0.995);
+    EXPECT_LT(f.back().volume, 4.0 / 3 * M_PI * std::pow(R, 3) * 1.005);
+  }
 }
 
 }  // namespace
