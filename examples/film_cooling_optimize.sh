@@ -25,7 +25,7 @@ mkdir -p "$run"
 "$lm" optimize "$parents/square.stl" "$parents/circle.stl" "$parents/triangle.stl" -o "$run/run" \
   --solver openfoam --case film-cooling --mesh "$MESH" --np "$NP" \
   --objective eta:max --objective mdot:min \
-  --voxel 3.125e-5 --frames "$FRAMES" --tolerance 0.6 \
+  --voxel 3.125e-5 --frames "$FRAMES" \
   --max-generations "$GENERATIONS" --explore "$EXPLORE" --seed 1 \
   --executor "$EXECUTOR" -j "$JOBS" --export-csv "$run/run/shapes.csv"
 test -s "$run/run/report.html"
