@@ -196,6 +196,10 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   // side walls and snapping left faces of skewness 11-17 in that corner.
   p.plenumA = p.colA - g.plenumMargin * D;
   p.plenumB = p.colB + g.plenumMargin * D;
+  // The blocks share one lattice of x breaks, which must ascend: the plenum ends before the test surface.
+  if (!(p.plenumB < p.xTestEnd))
+    throw Error("plenum_margin",
+                "the plenum must end before the test surface does (shorten it or lengthen test_length)");
   p.cellsXPlenum[0] = std::max(1, int(std::lround((p.colA - p.plenumA) / (2 * p.h))));
   p.cellsXPlenum[1] = std::max(1, int(std::lround((p.plenumB - p.colB) / (2 * p.h))));
   p.cellsYPlenum = std::max(2, int(std::lround(p.plenumDepth / (2 * p.h))));

@@ -71,6 +71,7 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.geometry.inclinationDeg = 5; }, "inclination");
   fails([](FilmCoolingOptions& o) { o.geometry.pitchOverD = 1; }, "pitch");
   fails([](FilmCoolingOptions& o) { o.geometry.downstream = 10; }, "downstream");
+  fails([](FilmCoolingOptions& o) { o.geometry.plenumMargin = 16; }, "plenum_margin");
   fails([](FilmCoolingOptions& o) { o.conditions.plenumTotalTemperature = 1700; }, "plenum_total_temperature");
   fails([](FilmCoolingOptions& o) { o.conditions.plenumTotalPressure = 12e5; }, "plenum_total_pressure");
   fails([](FilmCoolingOptions& o) { o.conditions.reynolds = 1e7; }, "reynolds");
