@@ -5,9 +5,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -91,24 +91,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
                   (std::string(p) == "plenumInlet" ? " (the hole does not join the plenum to the channel)" : "");
       return finish();
     }
-  if (!pl.step("checkMesh", {"checkMesh"})) return finish();
-  const CheckMeshReport check = parseCheckMesh(readFile(pl.dir / "log.checkMesh"));
-  ev.diagnostics["cells"] = double(check.cells);
-  ev.diagnostics["max_non_orthogonality"] = check.maxNonOrtho;
-  ev.diagnostics["max_skewness"] = check.maxSkewness;
-  if (!check.ok) {
-    std::string what;
-    for (const auto& e : check.errors) what += (what.empty() ? "" : "; ") + e;
-    ev.reason = "mesh: checkMesh failed " + std::to_string(check.failedChecks) + " check(s)" +
-                (what.empty() ? "" : ": " + what);
-    return finish();
-  }
-  {
-    std::error_code ec;
-    fs::create_directories(pl.dir / "0", ec);
-    for (const auto& e : fs::directory_iterator(pl.dir / "0.orig", ec))
-      fs::copy_file(e.path(), pl.dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
-  }
+  if (!pl.checkMesh()) return finish();
+  pl.copyInitialFields();
   if (!pl.step("setFields", {"setFields"})) return finish();
   ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
 

@@ -184,6 +184,27 @@ bool Pipeline::step(const std::string& logName, const std::vector<std::string>& 
   return false;
 }
 
+bool Pipeline::checkMesh() {
+  if (!step("checkMesh", {"checkMesh"})) return false;
+  const CheckMeshReport check = parseCheckMesh(readFile(dir / "log.checkMesh"));
+  ev.diagnostics["cells"] = double(check.cells);
+  ev.diagnostics["max_non_orthogonality"] = check.maxNonOrtho;
+  ev.diagnostics["max_skewness"] = check.maxSkewness;
+  if (check.ok) return true;
+  std::string what;
+  for (const auto& e : check.errors) what += (what.empty() ? "" : "; ") + e;
+  ev.reason =
+      "mesh: checkMesh failed " + std::to_string(check.failedChecks) + " check(s)" + (what.empty() ? "" : ": " + what);
+  return false;
+}
+
+void Pipeline::copyInitialFields() const {
+  std::error_code ec;
+  fs::create_directories(dir / "0", ec);
+  for (const auto& e : fs::directory_iterator(dir / "0.orig", ec))
+    fs::copy_file(e.path(), dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
+}
+
 std::vector<std::string> Pipeline::solverCommand(const std::string& solver, int np) {
   if (np <= 1) return {solver};
   std::vector<std::string> argv = {"mpirun"};

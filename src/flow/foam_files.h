@@ -63,6 +63,11 @@ struct Pipeline {
             const std::function<void()>& watch = {});
   // The solver, serial or as `mpirun -np N ... -parallel`.
   static std::vector<std::string> solverCommand(const std::string& solver, int np);
+  // Runs checkMesh and records cells, max non-orthogonality and skewness; a failed check is a failure with
+  // its "***" lines as the reason.
+  bool checkMesh();
+  // Copies 0.orig/* into 0/ (the fields a solve starts from).
+  void copyInitialFields() const;
 };
 
 }  // namespace lm::foam

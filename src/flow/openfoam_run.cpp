@@ -188,25 +188,9 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     ev.reason = "mesh: the body has no faces in the mesh (the shape is smaller than the cells or outside the domain)";
     return finish();
   }
-  if (!pl.step("checkMesh", {"checkMesh"})) return finish();
-  const CheckMeshReport check = parseCheckMesh(readFile(pl.dir / "log.checkMesh"));
-  ev.diagnostics["cells"] = double(check.cells);
-  ev.diagnostics["max_non_orthogonality"] = check.maxNonOrtho;
-  ev.diagnostics["max_skewness"] = check.maxSkewness;
-  if (!check.ok) {
-    std::string what;
-    for (const auto& e : check.errors) what += (what.empty() ? "" : "; ") + e;
-    ev.reason = "mesh: checkMesh failed " + std::to_string(check.failedChecks) + " check(s)" +
-                (what.empty() ? "" : ": " + what);
-    return finish();
-  }
+  if (!pl.checkMesh()) return finish();
   ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
-  {
-    std::error_code ec;
-    fs::create_directories(pl.dir / "0", ec);
-    for (const auto& e : fs::directory_iterator(pl.dir / "0.orig", ec))
-      fs::copy_file(e.path(), pl.dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
-  }
+  pl.copyInitialFields();
 
   // --- Solve (and continue once to twice the iterations when Cd has not settled) ---
   const auto ts = Clock::now();
