@@ -1,13 +1,10 @@
 // Running a film-cooling case: mesh, solve (doubled once when the objectives have not settled), and the
 // objectives and side figures of eq. 6 read back.
-#include <fcntl.h>
-#include <sys/stat.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -120,26 +117,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     if (!cdStatistics(eta, opt.averageWindow, opt.tolerance).converged ||
         !cdStatistics(mdot, opt.averageWindow, opt.tolerance).converged)
       return;
-    const fs::path cd = pl.dir / "system/controlDict";
-    std::string text = readFile(cd);
-    const std::string from = "stopAt          endTime;", to = "stopAt          writeNow;";
-    const size_t at = text.find(from);
-    if (at == std::string::npos) return;
-    try {
-      // OpenFOAM re-reads a file whose time stamp is more than fileModificationSkew (10 s in v1912's
-      // etc/controlDict) past the one it read: the new file is stamped at least 11 s after the old one, or
-      // a solver that converged within 10 s of the case being written would never see it.
-      struct stat before {};
-      const bool stamped = ::stat(cd.c_str(), &before) == 0;
-      foam::writeText(cd, text.replace(at, from.size(), to));
-      if (stamped) {
-        const time_t when = std::max(std::time(nullptr), before.st_mtime + 11);
-        const struct timespec times[2] = {{when, 0}, {when, 0}};
-        ::utimensat(AT_FDCWD, cd.c_str(), times, 0);
-      }
-      stopped = true;
-    } catch (const Error&) {
-    }
+    stopped = pl.requestWriteNow();
   };
   for (int round = 0; round < 2; ++round) {
     const std::string logName = round == 0 ? "rhoSimpleFoam" : "rhoSimpleFoam.continued";

@@ -1,12 +1,15 @@
 // What every OpenFOAM case writer and runner of the flow layer shares (foam_files.h).
 #include "foam_files.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 
@@ -203,6 +206,30 @@ void Pipeline::copyInitialFields() const {
   fs::create_directories(dir / "0", ec);
   for (const auto& e : fs::directory_iterator(dir / "0.orig", ec))
     fs::copy_file(e.path(), dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
+}
+
+bool Pipeline::requestWriteNow() const {
+  const fs::path cd = dir / "system/controlDict";
+  std::string text = readFile(cd);
+  const std::string from = "stopAt          endTime;", to = "stopAt          writeNow;";
+  const size_t at = text.find(from);
+  if (at == std::string::npos) return false;
+  try {
+    // OpenFOAM re-reads a file whose time stamp is more than fileModificationSkew (10 s in v1912's
+    // etc/controlDict) past the one it read: the new file is stamped at least 11 s after the old one, or
+    // a solver that converged within 10 s of the case being written would never see it.
+    struct stat before {};
+    const bool stamped = ::stat(cd.c_str(), &before) == 0;
+    writeText(cd, text.replace(at, from.size(), to));
+    if (stamped) {
+      const time_t when = std::max(std::time(nullptr), before.st_mtime + 11);
+      const struct timespec times[2] = {{when, 0}, {when, 0}};
+      ::utimensat(AT_FDCWD, cd.c_str(), times, 0);
+    }
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
 }
 
 std::vector<std::string> Pipeline::solverCommand(const std::string& solver, int np) {

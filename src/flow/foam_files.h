@@ -68,6 +68,10 @@ struct Pipeline {
   bool checkMesh();
   // Copies 0.orig/* into 0/ (the fields a solve starts from).
   void copyInitialFields() const;
+  // Tells a running solver to write its fields and stop: system/controlDict's `stopAt endTime;` becomes
+  // `writeNow;` (OpenFOAM re-reads controlDict while it runs). False when the file has no such line or
+  // cannot be written. Used by the stop-on-convergence watchers of the drag and film-cooling runs.
+  bool requestWriteNow() const;
 };
 
 }  // namespace lm::foam
