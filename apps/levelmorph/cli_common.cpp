@@ -186,8 +186,8 @@ void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::s
 
 void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a) {
   cmd.add_option("--blowing-ratio", a.blowingRatio,
-                 "film-cooling: set the plenum's total pressure for this blowing ratio (estimate with a discharge "
-                 "coefficient of 0.7; the case reports the M it gets)")
+                 "film-cooling: run at this blowing ratio: the plenum's total pressure is estimated, then corrected "
+                 "after the solve until the measured M is within 3%")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--plenum-pressure", a.fc.conditions.plenumTotalPressure,
                  "film-cooling: plenum total pressure, Pa (default 13.44e5, table 2)")
@@ -211,7 +211,7 @@ FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingAr
   if (cmd.count("--np")) fc.np = of.np;
   if (a.blowingRatio > 0) {
     if (cmd.count("--plenum-pressure")) throw Error("--blowing-ratio", "give it or --plenum-pressure, not both");
-    fc.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(fc, a.blowingRatio);
+    fc.conditions.blowingRatio = a.blowingRatio;
   }
   return fc;
 }

@@ -46,9 +46,12 @@ struct FilmCoolingConditions {
   double crossflowTotalPressure = 13.128e5;  // Pa
   double plenumTotalTemperature = 700;       // K
   double plenumTotalPressure = 13.44e5;      // Pa
-  double reynolds = 1e4;                     // mainstream rho U D / mu: sets the outlet static pressure
-  double turbulenceIntensity = 0.01;         // both inlets
-  double viscosityRatio = 10;                // nut / nu at the inlets, sets omega
+  // > 0: a target blowing ratio M. The plenum total pressure is then estimated from it (the value above is
+  // not used) and corrected after the solve until the measured M is within blowingRatioTolerance.
+  double blowingRatio = 0;
+  double reynolds = 1e4;              // mainstream rho U D / mu: sets the outlet static pressure
+  double turbulenceIntensity = 0.01;  // both inlets
+  double viscosityRatio = 10;         // nut / nu at the inlets, sets omega
 };
 
 struct FilmCoolingMesh {
@@ -75,10 +78,12 @@ struct FilmCoolingOptions {
   int iterations = 1000;    // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
   int minIterations = 300;  // the solver stops once the objectives have converged, but not before this
   bool doubleIfNotConverged = true;
-  int averageWindow = 200;       // the objectives are averaged over the last this many iterations
-  double tolerance = 0.01;       // converged when each objective's (max - min) / |mean| over the window is below
-  int np = 1;                    // MPI ranks (decomposePar hierarchical; 1 = serial)
-  double timeoutSeconds = 3600;  // whole evaluation; the process group is killed past it
+  int averageWindow = 200;              // the objectives are averaged over the last this many iterations
+  double tolerance = 0.01;              // converged when each objective's (max - min) / |mean| over the window is below
+  double blowingRatioTolerance = 0.03;  // |M / target - 1| accepted for a target blowing ratio
+  int maxPressureCorrections = 3;       // plenum-pressure corrections (restarts) towards a target M
+  int np = 1;                           // MPI ranks (decomposePar hierarchical; 1 = serial)
+  double timeoutSeconds = 3600;         // whole evaluation; the process group is killed past it
   std::string foamDir = "/usr/share/openfoam";
 };
 
@@ -127,6 +132,8 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt);
 // settings as in `opt`. An estimate for choosing a pressure: the case reports the M it gets. Throws
 // lm::Error ("blowing_ratio") for M <= 0 or one beyond a choked jet.
 double plenumPressureForBlowingRatio(const FilmCoolingOptions& opt, double blowingRatio, double cd = 0.7);
+// The blowing ratio of an ideal jet (Cd = 1) from plenum total pressure `p0`, the inverse of the above.
+double idealBlowingRatio(const FilmCoolingOptions& opt, double p0);
 
 // The surface snappyHexMesh carves the hole's column with: the plate inside the column (slightly wider in
 // x and z) minus the hole, rasterised on a lattice of D / `voxelsPerD` and extracted. Its top and bottom

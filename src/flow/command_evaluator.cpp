@@ -79,7 +79,8 @@ Evaluation CommandEvaluator::evaluate(const std::string& stlPath, const std::str
   const std::string script = "exec 2>\"$LM_STDERR\"; " + opt_.command;
   const ProcessResult r =
       runProcess({"/bin/sh", "-c", script, "sh", shape}, workDir, out.string(), opt_.timeoutSeconds,
-                 {"LM_SHAPE=" + shape, "LM_STDERR=" + fs::absolute(err, ec).string(), "LM_WORKDIR=" + fs::absolute(dir, ec).string(), "LM_SEED=" + std::to_string(seed)});
+                 {"LM_SHAPE=" + shape, "LM_STDERR=" + fs::absolute(err, ec).string(),
+                  "LM_WORKDIR=" + fs::absolute(dir, ec).string(), "LM_SEED=" + std::to_string(seed)});
   ev.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string errText = readFile(err);
   if (!r.started) {
@@ -127,8 +128,8 @@ Evaluation CommandEvaluator::evaluate(const std::string& stlPath, const std::str
       ev.reason = "the command reported a non-finite " + k;
       return ev;
     }
-    const bool objective =
-        opt_.objectives.empty() || std::find(opt_.objectives.begin(), opt_.objectives.end(), k) != opt_.objectives.end();
+    const bool objective = opt_.objectives.empty() ||
+                           std::find(opt_.objectives.begin(), opt_.objectives.end(), k) != opt_.objectives.end();
     (objective ? ev.objectives : ev.diagnostics)[k] = v;
   }
   ev.status = Evaluation::Status::Done;

@@ -90,6 +90,7 @@ void filmCoolingConditionFields(V& v, O& c) {
   v("crossflow_total_pressure", c.crossflowTotalPressure);
   v("plenum_total_temperature", c.plenumTotalTemperature);
   v("plenum_total_pressure", c.plenumTotalPressure);
+  v("blowing_ratio", c.blowingRatio);
   v("reynolds", c.reynolds);
   v("turbulence_intensity", c.turbulenceIntensity);
   v("viscosity_ratio", c.viscosityRatio);
@@ -117,6 +118,8 @@ void filmCoolingFields(V& v, O& o) {
   v("double_if_not_converged", o.doubleIfNotConverged);
   v("average_window", o.averageWindow);
   v("tolerance", o.tolerance);
+  v("blowing_ratio_tolerance", o.blowingRatioTolerance);
+  v("max_pressure_corrections", o.maxPressureCorrections);
   v("np", o.np);
   v("timeout_seconds", o.timeoutSeconds);
   v("foam_dir", o.foamDir);

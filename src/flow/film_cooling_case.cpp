@@ -1,5 +1,6 @@
 // The film-cooling OpenFOAM case (rhoSimpleFoam, k-omega SST): blocks, snappyHexMesh, the test-surface
 // patch, thermophysics, boundary conditions of table 2, the monitors the objectives are read from.
+#include <algorithm>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>

@@ -130,6 +130,12 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
   if (opt.averageWindow < 1) throw Error("average", "must be at least 1");
   if (opt.np < 1) throw Error("np", "must be at least 1");
+  if (!(c.blowingRatio >= 0) || !std::isfinite(c.blowingRatio))
+    throw Error("blowing_ratio", "must be a positive number (or 0: the plenum pressure as given)");
+  if (!(opt.blowingRatioTolerance > 0) || !(opt.blowingRatioTolerance < 1))
+    throw Error("blowing_ratio_tolerance", "must lie between 0 and 1");
+  if (opt.maxPressureCorrections < 0 || opt.maxPressureCorrections > 20)
+    throw Error("max_pressure_corrections", "must be between 0 and 20");
 
   FilmCoolingPlan p;
   const double D = g.diameter, a = g.inclinationDeg * kPi / 180;
@@ -206,28 +212,45 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   return p;
 }
 
+namespace {
+// The mass flux of a jet from the plenum's totals expanded isentropically to the outlet pressure pInf, with
+// discharge coefficient cd, against the mainstream's rho U (the blowing ratio's denominator).
+struct JetFlux {
+  FilmCoolingPlan p;
+  double T0 = 0;
+  explicit JetFlux(const FilmCoolingOptions& opt) : T0(opt.conditions.plenumTotalTemperature) {
+    FilmCoolingOptions o = opt;
+    o.conditions.plenumTotalPressure = 2 * o.conditions.crossflowTotalPressure;  // plan needs a flowing jet
+    p = planFilmCooling(o);
+  }
+  double mainstream() const { return p.rhoInf * p.uInf; }
+  double choke() const { return p.pInf * std::pow(0.5 * (kGammaAir + 1), kGammaAir / (kGammaAir - 1)); }
+  double operator()(double p0, double cd) const {  // below the choking ratio
+    const double T = T0 * std::pow(p.pInf / p0, (kGammaAir - 1) / kGammaAir);
+    return cd * p.pInf / (kGasConstantAir * T) * std::sqrt(2 * kCpAir * std::max(0.0, T0 - T));
+  }
+};
+}  // namespace
+
 double plenumPressureForBlowingRatio(const FilmCoolingOptions& opt, double blowingRatio, double cd) {
   if (!(blowingRatio > 0) || !std::isfinite(blowingRatio)) throw Error("blowing_ratio", "must be a positive number");
   requirePositive("discharge_coefficient", cd);
-  FilmCoolingOptions o = opt;
-  o.conditions.plenumTotalPressure = 2 * o.conditions.crossflowTotalPressure;  // plan needs a flowing jet
-  const FilmCoolingPlan p = planFilmCooling(o);
-  const double gInf = p.rhoInf * p.uInf, gm = kGammaAir, T0 = opt.conditions.plenumTotalTemperature;
-  // Ideal jet mass flux for a plenum total pressure p0, expanded to pInf (below the choking ratio).
-  auto flux = [&](double p0) {
-    const double T = T0 * std::pow(p.pInf / p0, (gm - 1) / gm);
-    return cd * p.pInf / (kGasConstantAir * T) * std::sqrt(2 * kCpAir * (T0 - T));
-  };
-  const double pChoke = p.pInf * std::pow(0.5 * (gm + 1), gm / (gm - 1));
-  if (flux(pChoke) < blowingRatio * gInf)
+  const JetFlux flux(opt);
+  const double gInf = flux.mainstream(), pChoke = flux.choke();
+  if (flux(pChoke, cd) < blowingRatio * gInf)
     throw Error("blowing_ratio",
-                "too high: the jet would choke (M at most " + std::to_string(flux(pChoke) / gInf) + ")");
-  double lo = p.pInf, hi = pChoke;
+                "too high: the jet would choke (M at most " + std::to_string(flux(pChoke, cd) / gInf) + ")");
+  double lo = flux.p.pInf, hi = pChoke;
   for (int i = 0; i < 200; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (flux(mid) < blowingRatio * gInf ? lo : hi) = mid;
+    (flux(mid, cd) < blowingRatio * gInf ? lo : hi) = mid;
   }
   return 0.5 * (lo + hi);
+}
+
+double idealBlowingRatio(const FilmCoolingOptions& opt, double p0) {
+  const JetFlux flux(opt);
+  return flux(std::min(p0, flux.choke()), 1.0) / flux.mainstream();
 }
 
 TriMesh filmCoolingPlatePiece(const TriMesh& hole, const FilmCoolingPlan& p, int voxelsPerD) {

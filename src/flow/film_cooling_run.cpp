@@ -43,7 +43,12 @@ void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
                      opt.np, opt.foamDir);
 }
 
-Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt) {
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
+                              const FilmCoolingOptions& given) {
+  // A target blowing ratio starts from the estimated plenum pressure (corrected after the first solve).
+  FilmCoolingOptions opt = given;
+  if (given.conditions.blowingRatio > 0)
+    opt.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(given, given.conditions.blowingRatio);
   Evaluation ev;
   ev.workDir = workDir;
   const auto t0 = Clock::now();
@@ -56,9 +61,10 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   requireFilmCoolingTools(opt);  // a configuration problem: thrown, not a failed shape
   const FilmCoolingPlan plan = planFilmCooling(opt);
 
+  TriMesh platePiece;
   try {
-    const TriMesh hole = readMesh(holePath);
-    writeFilmCoolingCase(workDir, filmCoolingPlatePiece(hole, plan), opt, plan);
+    platePiece = filmCoolingPlatePiece(readMesh(holePath), plan);
+    writeFilmCoolingCase(workDir, platePiece, opt, plan);
   } catch (const Error& e) {
     ev.reason = std::string("case set-up: ") + e.what();
     return finish();
@@ -110,44 +116,114 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // While the solver runs: once both objectives have converged (and the floor is passed), it is told to
   // write and stop (controlDict is re-read at run time), rather than running out its iterations.
   bool stopped = false;
+  int floor = opt.minIterations;
   auto watch = [&] {
     if (stopped) return;
     readHistories();
-    if (int(eta.size()) < opt.minIterations) return;
+    if (int(eta.size()) < floor) return;
     if (!cdStatistics(eta, opt.averageWindow, opt.tolerance).converged ||
         !cdStatistics(mdot, opt.averageWindow, opt.tolerance).converged)
       return;
     stopped = pl.requestWriteNow();
   };
-  for (int round = 0; round < 2; ++round) {
-    const std::string logName = round == 0 ? "rhoSimpleFoam" : "rhoSimpleFoam.continued";
-    if (!pl.step(logName, foam::Pipeline::solverCommand("rhoSimpleFoam", opt.np), nullptr, watch)) return finish();
-    const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
-    readHistories();
-    if (eta.empty() || mdot.empty()) {
-      ev.reason =
-          "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "
-          "massFlux_plenumInlet)";
-      return finish();
+  // One leg: from iteration `start` to start + iterations, continued once to start + 2 iterations when the
+  // objectives have not settled. False (ev.reason filled) on a failed step or a diverged solution.
+  auto solveLeg = [&](int start, const std::string& name) -> bool {
+    for (int round = 0; round < 2; ++round) {
+      const std::string logName = round == 0 ? name : name + ".continued";
+      stopped = false;
+      if (!pl.step(logName, foam::Pipeline::solverCommand("rhoSimpleFoam", opt.np), nullptr, watch)) return false;
+      const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
+      readHistories();
+      if (eta.empty() || mdot.empty()) {
+        ev.reason =
+            "solver: no history of eta or the coolant mass flow (postProcessing/wallTemperature, "
+            "massFlux_plenumInlet)";
+        return false;
+      }
+      etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
+      mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
+      if (s.nan || !etaStats.finite || !mdotStats.finite || std::isnan(s.maxInitialResidual)) {
+        ev.reason =
+            "solver diverged: NaN in the residuals or the objectives at iteration " + std::to_string(s.lastIteration);
+        return false;
+      }
+      for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
+      const bool settled = etaStats.converged && mdotStats.converged;
+      if (settled || !opt.doubleIfNotConverged || round == 1) return true;
+      try {
+        foam::writeText(pl.dir / "system/controlDict", filmCoolingControlDict(start + 2 * opt.iterations));
+      } catch (const Error& e) {
+        ev.reason = e.what();
+        return false;
+      }
     }
-    etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
-    mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
-    if (s.nan || !etaStats.finite || !mdotStats.finite || std::isnan(s.maxInitialResidual)) {
-      ev.reason =
-          "solver diverged: NaN in the residuals or the objectives at iteration " + std::to_string(s.lastIteration);
-      return finish();
+    return true;
+  };
+  if (!solveLeg(0, "rhoSimpleFoam")) return finish();
+
+  // --- A target blowing ratio: the plenum pressure corrected until the measured M is within tolerance ---
+  // Each correction solves again from the initial fields at the new pressure, on the same mesh, so the result
+  // is the ordinary case at the recorded plenum pressure (its Allrun reruns it). A restart from the converged
+  // fields with the pressure jumped, or ramped over 100 iterations, diverged at low M (tiny mesh, M 0.3 -> 0.5).
+  auto measuredBlowingRatio = [&] {
+    const double mIn = -lastOf(readFieldValues(workDir, "massFlux_crossflowInlet").column("sum(phi)"));
+    return (mdotStats.mean / (0.125 * kPi * plan.D * plan.D)) / (mIn / (plan.height * plan.halfPitch));
+  };
+  double p0 = opt.conditions.plenumTotalPressure;
+  const double target = opt.conditions.blowingRatio;
+  int corrections = 0;
+  // The secant runs on log M against log x, x(p0) the ideal blowing ratio (Cd = 1): M = Cd x, and this hole's
+  // Cd grows about as M^0.3 (measured 0.41 at M 0.30, 0.66 at 1.37), so M ~ x^1.5 is the first step's slope.
+  std::vector<std::pair<double, double>> tried;  // (log x, log measured M)
+  int iterationsBefore = 0;
+  while (target > 0) {
+    const double M = measuredBlowingRatio();
+    tried.emplace_back(std::log(idealBlowingRatio(opt, p0)), std::log(M));
+    ev.diagnostics["blowing_ratio_try" + std::to_string(corrections)] = M;
+    if (std::fabs(M / target - 1) <= opt.blowingRatioTolerance) break;
+    if (corrections == opt.maxPressureCorrections) {
+      ev.note = "blowing ratio " + fmt(M, "%.3g") + " after " + std::to_string(corrections) +
+                " plenum-pressure corrections (target " + fmt(target, "%.3g") + ")";
+      break;
     }
-    for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
-    const bool settled = etaStats.converged && mdotStats.converged;
-    if (settled || !opt.doubleIfNotConverged || round == 1) break;
-    if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
+    const auto [x1, m1] = tried.back();
+    double slope = 1.5;
+    if (tried.size() > 1) {
+      const auto [x0, m0] = tried[tried.size() - 2];
+      if (std::fabs(m1 - m0) > 1e-6 && std::fabs(x1 - x0) > 1e-9) slope = std::clamp((m1 - m0) / (x1 - x0), 0.5, 4.0);
+    }
+    const double x = std::exp(x1 + (std::log(target) - m1) / slope);
+    iterationsBefore += int(eta.size());
+    ++corrections;
     try {
-      foam::writeText(pl.dir / "system/controlDict", filmCoolingControlDict(2 * opt.iterations));
+      p0 = plenumPressureForBlowingRatio(opt, x, 1.0);
+      opt.conditions.plenumTotalPressure = p0;
+      const FilmCoolingPlan again = planFilmCooling(opt);
+      writeFilmCoolingCase(workDir, platePiece, opt, again);
+      // What the solve wrote goes (the mesh stays); its logs are kept as log.try<N>.*.
+      std::error_code ec;
+      std::vector<fs::path> entries;
+      for (const auto& e : fs::directory_iterator(pl.dir, ec)) entries.push_back(e.path());
+      for (const fs::path& e : entries) {
+        const std::string n = e.filename().string();
+        const bool time = n.find_first_not_of("0123456789") == std::string::npos && n != "0";
+        if (time || n == "postProcessing" || n.rfind("processor", 0) == 0) fs::remove_all(e, ec);
+        if (n.rfind("log.rhoSimpleFoam", 0) == 0)
+          fs::rename(e, pl.dir / ("log.try" + std::to_string(corrections - 1) + n.substr(3)), ec);
+      }
     } catch (const Error& e) {
-      ev.reason = e.what();
+      ev.reason = "blowing ratio " + fmt(target, "%.3g") + ": " + e.what();
       return finish();
     }
+    pl.copyInitialFields();
+    if (!pl.step("setFields", {"setFields"})) return finish();
+    if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
+    if (!solveLeg(0, "rhoSimpleFoam")) return finish();
   }
+  ev.diagnostics["plenum_total_pressure"] = p0;
+  ev.diagnostics["iterations_all_tries"] = iterationsBefore + int(eta.size());
+  ev.diagnostics["pressure_corrections"] = corrections;
   if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
   ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
   ev.diagnostics["iterations"] = double(eta.size());
@@ -165,15 +241,14 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   const double eIn = -(enthalpyFlux(workDir, "crossflowInlet") + enthalpyFlux(workDir, "plenumInlet"));
   const double eOut = enthalpyFlux(workDir, "outlet");
   ev.diagnostics["energy_imbalance"] = std::fabs(eIn - eOut) / eIn;
-  const double gInf = mIn / (plan.height * plan.halfPitch);  // mainstream mass flux rho U at the inlet
-  const double gJet = mdotStats.mean / (0.125 * kPi * plan.D * plan.D);
-  const double M = gJet / gInf, DR = plan.tInf / opt.conditions.plenumTotalTemperature;
+  const double M = measuredBlowingRatio(), DR = plan.tInf / opt.conditions.plenumTotalTemperature;
   ev.diagnostics["blowing_ratio"] = M;
   ev.diagnostics["density_ratio"] = DR;
   ev.diagnostics["momentum_flux_ratio"] = M * M / DR;
   ev.diagnostics["velocity_ratio"] = M / DR;
-  ev.diagnostics["discharge_coefficient"] = mdotStats.mean / plan.massFlowIdeal;
-  ev.diagnostics["reynolds"] = gInf * plan.D / plan.muInf;
+  // Against the ideal jet at the plenum pressure the solution ran at.
+  ev.diagnostics["discharge_coefficient"] = mdotStats.mean / planFilmCooling(opt).massFlowIdeal;
+  ev.diagnostics["reynolds"] = mIn / (plan.height * plan.halfPitch) * plan.D / plan.muInf;
 
   // eta on every face of the test surface, at the last iteration: the extremes and the curves.
   try {
@@ -202,10 +277,10 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   ev.objectives["mdot"] = mdotStats.mean;
   ev.status = Evaluation::Status::Done;
   if (!converged)
-    ev.note = "not converged after " + std::to_string(eta.size()) + " iterations (spread over the last " +
-              std::to_string(etaStats.samples) + ": eta " +
-              fmt(100 * (etaStats.max - etaStats.min) / std::fabs(etaStats.mean), "%.2g") + "%, mass flow " +
-              fmt(100 * (mdotStats.max - mdotStats.min) / std::fabs(mdotStats.mean), "%.2g") + "%)";
+    ev.note += std::string(ev.note.empty() ? "" : "; ") + "not converged after " + std::to_string(eta.size()) +
+               " iterations (spread over the last " + std::to_string(etaStats.samples) + ": eta " +
+               fmt(100 * (etaStats.max - etaStats.min) / std::fabs(etaStats.mean), "%.2g") + "%, mass flow " +
+               fmt(100 * (mdotStats.max - mdotStats.min) / std::fabs(mdotStats.mean), "%.2g") + "%)";
   return finish();
 }
 
@@ -224,6 +299,8 @@ std::string FilmCoolingEvaluator::name() const {
                 g.diameter, g.inclinationDeg, g.lengthOverD, g.pitchOverD, c.crossflowTotalTemperature,
                 c.plenumTotalTemperature, c.crossflowTotalPressure, c.plenumTotalPressure, c.reynolds, m.cellsPerD,
                 m.channelCellsY, m.wallGrading, m.surfaceLevel, m.jetLevel, m.holeLayers, opt_.iterations);
+  // A target blowing ratio replaces the given plenum pressure (named only when set: older stores match).
+  if (c.blowingRatio > 0) return s + (":M=" + fmt(c.blowingRatio, "%g"));
   return s;
 }
 

@@ -46,8 +46,9 @@ std::pair<double, double> meanDistanceOneWay(const TriMesh& from, const Triangle
     const double A = 0.5 * length(cross(q - p, r - p));
     if (!(A > 0)) continue;
     const Vec3 c = (p + q + r) / 3.0;
-    const double d = (to.distance(c) * 2 + to.distance((c + p) * 0.5) + to.distance((c + q) * 0.5) +
-                      to.distance((c + r) * 0.5)) / 5.0;
+    const double d =
+        (to.distance(c) * 2 + to.distance((c + p) * 0.5) + to.distance((c + q) * 0.5) + to.distance((c + r) * 0.5)) /
+        5.0;
     sum += A * d;
     area += A;
   }
@@ -99,12 +100,16 @@ Evaluation GeometricEvaluator::evaluate(const std::string& stlPath, const std::s
     if (!s.watertight()) ev.note = "the shape is not watertight; volume and distances are approximate";
     for (const auto& o : opt_.objectives) {
       double v = 0;
-      if (o == "volume") v = s.volume;
-      else if (o == "area") v = s.area;
-      else if (o == "compactness") v = s.area > 0 ? s.volume / s.area : 0;
+      if (o == "volume")
+        v = s.volume;
+      else if (o == "area")
+        v = s.area;
+      else if (o == "compactness")
+        v = s.area > 0 ? s.volume / s.area : 0;
       else if (o == "sphericity")
         v = s.area > 0 ? std::cbrt(std::numbers::pi) * std::pow(6 * std::fabs(s.volume), 2.0 / 3.0) / s.area : 0;
-      else if (o == "symmetric_difference") v = symmetricDifference(m, reference_, opt_.resolution);
+      else if (o == "symmetric_difference")
+        v = symmetricDifference(m, reference_, opt_.resolution);
       else if (o == "mean_distance") {
         const TriangleBvh toRef(reference_), toShape(m);
         const auto [s1, a1] = meanDistanceOneWay(m, toRef);

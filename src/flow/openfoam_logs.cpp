@@ -61,9 +61,12 @@ CheckMeshReport parseCheckMesh(const std::string& log) {
     if (l.find("Mesh stats") != std::string::npos) inStats = true;
     if (inStats && std::regex_search(l, m, count)) {
       const long v = std::atol(m[2].str().c_str());
-      if (m[1] == "cells") r.cells = v, inStats = false;  // "cells:" ends the block we need
-      else if (m[1] == "faces") r.faces = v;
-      else r.points = v;
+      if (m[1] == "cells")
+        r.cells = v, inStats = false;  // "cells:" ends the block we need
+      else if (m[1] == "faces")
+        r.faces = v;
+      else
+        r.points = v;
     }
     if (std::regex_search(l, m, failed)) r.failedChecks = std::atoi(m[1].str().c_str());
     if (l.find("Mesh OK.") != std::string::npos) r.ok = true;
@@ -161,8 +164,10 @@ SolverReport parseSolverLog(const std::string& log) {
   r.maxInitialResidual = 0;
   for (const std::string& f : order) {
     r.lastResiduals.push_back({f, current[f]});
-    if (std::isnan(current[f])) r.maxInitialResidual = NAN;
-    else if (!std::isnan(r.maxInitialResidual)) r.maxInitialResidual = std::max(r.maxInitialResidual, current[f]);
+    if (std::isnan(current[f]))
+      r.maxInitialResidual = NAN;
+    else if (!std::isnan(r.maxInitialResidual))
+      r.maxInitialResidual = std::max(r.maxInitialResidual, current[f]);
   }
   return r;
 }

@@ -196,7 +196,7 @@ const OptionDoc kOptions[] = {
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
   {"openfoam", "mesh", "string", "mesh preset: drag \"default\" or \"coarse\"; film-cooling \"tiny\", \"coarse\" (default) or \"fine\""},
   {"openfoam", "timeout", "number", "seconds per evaluation (default 3600)"},
-  {"openfoam", "blowing_ratio", "number", "film-cooling: plenum total pressure for this blowing ratio (estimate)"},
+  {"openfoam", "blowing_ratio", "number", "film-cooling: run at this blowing ratio (plenum pressure corrected to it)"},
   {"openfoam", "plenum_pressure", "number", "film-cooling: plenum total pressure, Pa (default 13.44e5)"},
   {"openfoam", "diameter", "number", "film-cooling: hole diameter D, m (default 1e-3)"},
   {"openfoam", "inclination", "number", "film-cooling: hole axis to the plate, degrees (default 35)"},

@@ -72,7 +72,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       if (find(opts, "blowing_ratio")) {
         if (find(opts, "plenum_pressure"))
           throw Error("openfoam", "give 'blowing_ratio' or 'plenum_pressure', not both");
-        fc.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(fc, number(opts, op, "blowing_ratio", 0));
+        fc.conditions.blowingRatio = number(opts, op, "blowing_ratio", 0);
       }
     } else {
       for (const char* film : {"blowing_ratio", "plenum_pressure", "diameter", "inclination", "length", "pitch"})

@@ -92,11 +92,12 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
   // M about 0.5, DR about 2 (table 2's temperatures): laterally averaged eta of a row of 35-degree round
   // holes at P/D 3 lies in 0.10-0.40 over 0 <= x/D <= 15, falls downstream, and the centreline is above
   // the lateral average (validation.md; RANS over-predicts the centreline, so the margin is generous).
+  // The plenum pressure is corrected until M is within the evaluator's 3%.
   FilmCoolingOptions low;
-  low.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(low, 0.5);
+  low.conditions.blowingRatio = 0.5;
   const CaseRun a = run("fc_m05", "circle", low);
   expectPhysical(a);
-  EXPECT_NEAR(a.d("blowing_ratio"), 0.5, 0.15);
+  EXPECT_NEAR(a.d("blowing_ratio"), 0.5, 0.03 * 0.5);
   const double eta = a.e.objectives.at("eta");
   EXPECT_GE(eta, 0.10);
   EXPECT_LE(eta, 0.40);
@@ -107,10 +108,10 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
   // M about 2: the jet lifts off (I = M^2/DR about 1.8 > 0.8, Sinha et al. 1991) and eta near the hole
   // falls below the attached jet's.
   FilmCoolingOptions high;
-  high.conditions.plenumTotalPressure = plenumPressureForBlowingRatio(high, 2.0);
+  high.conditions.blowingRatio = 2.0;
   const CaseRun b = run("fc_m2", "circle", high);
   expectPhysical(b);
-  EXPECT_GT(b.d("blowing_ratio"), 1.6);
+  EXPECT_NEAR(b.d("blowing_ratio"), 2.0, 0.03 * 2.0);
   EXPECT_LT(b.lateralMean(0, 5), a.lateralMean(0, 5));
 }
 

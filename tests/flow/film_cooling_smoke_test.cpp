@@ -64,6 +64,38 @@ TEST(FilmCoolingSmoke, TinyRoundHoleEndToEnd) {
     EXPECT_TRUE(fs::exists(dir + "/case/" + f)) << f;
 }
 
+TEST(FilmCoolingSmoke, TinyRoundHoleReachesATargetBlowingRatio) {
+  // A target M: the plenum pressure is estimated (C_D 0.7), solved, corrected by the secant and solved
+  // again until the measured M is within the tolerance (10% here to keep the quick test to two or three
+  // tiny solves; the evaluator's default is 3%). The result records the pressure it ran at and each try.
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  o.iterations = 300;
+  o.averageWindow = 100;
+  o.conditions.blowingRatio = 0.8;
+  o.blowingRatioTolerance = 0.10;
+  const std::string dir = test::tempDir("fc_smoke_m");
+  const std::string stl = holeStl(o.geometry, "circle", dir + "/round.stl");
+  const Evaluation e = FilmCoolingEvaluator(o).evaluate(stl, dir + "/case", 0);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  EXPECT_TRUE(e.note.empty()) << e.note;
+  EXPECT_NEAR(e.diagnostics.at("blowing_ratio"), 0.8, 0.10 * 0.8);
+  const int tries = int(e.diagnostics.at("pressure_corrections"));
+  EXPECT_GE(tries, 1);  // the C_D 0.7 estimate misses the tiny mesh's jet (C_D about 0.45 at this M)
+  EXPECT_LE(tries, o.maxPressureCorrections);
+  // The first try ran at the estimate; the case kept is the last one, at the recorded pressure.
+  EXPECT_GT(std::fabs(e.diagnostics.at("blowing_ratio_try0") / 0.8 - 1), 0.10);
+  // The case written last (its levelmorph_case.json, what Allrun reruns) holds the final pressure.
+  const double p0 = e.diagnostics.at("plenum_total_pressure");
+  EXPECT_TRUE(fs::exists(dir + "/case/log.try0.rhoSimpleFoam"));
+  const std::string json = [&] {
+    std::ifstream in(dir + "/case/levelmorph_case.json");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  EXPECT_NE(json.find("\"plenum_total_pressure\": " + std::to_string(long(p0)).substr(0, 5)), std::string::npos)
+      << json.substr(0, 400);
+}
+
 TEST(FilmCoolingSmoke, AHoleThatMissesThePlenumIsAFailedEvaluation) {
   FilmCoolingOptions o;
   applyFilmCoolingPreset(o.mesh, "tiny");

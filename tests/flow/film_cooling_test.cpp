@@ -54,6 +54,8 @@ TEST(FilmCoolingPlan, PlenumPressureForABlowingRatio) {
   EXPECT_LT(13.44e5, plenumPressureForBlowingRatio(o, 2.0));
   EXPECT_THROW(plenumPressureForBlowingRatio(o, -1), Error);
   EXPECT_THROW(plenumPressureForBlowingRatio(o, 50), Error);
+  // idealBlowingRatio is its inverse at C_D 1 (what the target-M secant steps in).
+  for (double M : {0.3, 1.0, 2.5}) EXPECT_NEAR(idealBlowingRatio(o, plenumPressureForBlowingRatio(o, M, 1.0)), M, 1e-9);
 }
 
 TEST(FilmCoolingPlan, BadSettingsNameTheField) {
@@ -78,6 +80,10 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.conditions.reynolds = NAN; }, "reynolds");
   fails([](FilmCoolingOptions& o) { o.mesh.surfaceLevel = 9; }, "surface_level");
   fails([](FilmCoolingOptions& o) { o.iterations = 0; }, "iterations");
+  fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = NAN; }, "blowing_ratio");
+  fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = -1; }, "blowing_ratio");
+  fails([](FilmCoolingOptions& o) { o.blowingRatioTolerance = 0; }, "blowing_ratio_tolerance");
+  fails([](FilmCoolingOptions& o) { o.maxPressureCorrections = -1; }, "max_pressure_corrections");
   FilmCoolingMesh m;
   EXPECT_THROW(applyFilmCoolingPreset(m, "huge"), Error);
 }
