@@ -1,8 +1,8 @@
 // Film-cooling accuracy checks (label "slow"; each case is a coarse mesh of ~50-70k cells, a few minutes
 // serial): the round 35-degree hole against the published band of its effectiveness, discharge
-// coefficient and lift-off, the table 2 operating point, two mesh levels, and the three parents' mass
-// flows. Reference facts: /work/shared/reference/validation.md ("Film cooling"); docs/FLOW.md has the
-// measured table.
+// coefficient and lift-off, the table 2 operating point, two mesh levels, the three parents' mass flows,
+// and a decomposed run against a serial one. Reference facts: /work/shared/reference/validation.md
+// ("Film cooling"); docs/FLOW.md has the measured table.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -130,6 +130,22 @@ TEST(FilmCoolingSlow, TwoMeshLevelsAgree) {
   std::printf("mesh levels: eta %.4f (%.0f cells) vs %.4f (%.0f cells): %.1f%%\n", ea, a.d("cells"), eb, b.d("cells"),
               100 * (ea - eb) / eb);
   EXPECT_NEAR(ea, eb, 0.10 * eb);
+}
+
+TEST(FilmCoolingSlow, DecomposedRunMatchesSerial) {
+  // Two MPI ranks (decomposePar hierarchical) against serial on the tiny mesh: both objectives agree within
+  // the convergence tolerance (1% spread over the window), the only difference being the order of the
+  // parallel sums and the iteration the run stopped at. Measured: eta 0.15304 / 0.15306, mdot 0.003% apart.
+  FilmCoolingOptions serial;
+  applyFilmCoolingPreset(serial.mesh, "tiny");
+  FilmCoolingOptions parallel = serial;
+  parallel.np = 2;
+  const CaseRun a = run("fc_np1", "circle", serial);
+  const CaseRun b = run("fc_np2", "circle", parallel);
+  expectPhysical(a);
+  expectPhysical(b);
+  for (const char* k : {"eta", "mdot"})
+    EXPECT_NEAR(a.e.objectives.at(k), b.e.objectives.at(k), serial.tolerance * a.e.objectives.at(k)) << k;
 }
 
 TEST(FilmCoolingSlow, ParentsPassDifferentMassFlows) {
