@@ -46,12 +46,12 @@ struct FilmCoolingConditions {
   double crossflowTotalPressure = 13.128e5;  // Pa
   double plenumTotalTemperature = 700;       // K
   double plenumTotalPressure = 13.44e5;      // Pa
+  double reynolds = 1e4;                     // mainstream rho U D / mu: sets the outlet static pressure
+  double turbulenceIntensity = 0.01;         // both inlets
+  double viscosityRatio = 10;                // nut / nu at the inlets, sets omega
   // > 0: a target blowing ratio M. The plenum total pressure is then estimated from it (the value above is
   // not used) and corrected after the solve until the measured M is within blowingRatioTolerance.
   double blowingRatio = 0;
-  double reynolds = 1e4;              // mainstream rho U D / mu: sets the outlet static pressure
-  double turbulenceIntensity = 0.01;  // both inlets
-  double viscosityRatio = 10;         // nut / nu at the inlets, sets omega
 };
 
 struct FilmCoolingMesh {

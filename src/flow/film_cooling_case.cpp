@@ -140,11 +140,7 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
        "    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    nSmoothThickness 10;\n"
        "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
        "    nBufferCellsNoExtrude 0;\n    nLayerIter 50;\n}\n\n";
-  o << "meshQualityControls\n{\n    maxNonOrtho 65;\n    maxBoundarySkewness 20;\n    maxInternalSkewness 4;\n"
-       "    maxConcave 80;\n    minVol 1e-30;\n    minTetQuality 1e-15;\n    minArea -1;\n    minTwist 0.02;\n"
-       "    minDeterminant 0.001;\n    minFaceWeight 0.05;\n    minVolRatio 0.01;\n    minTriangleTwist -1;\n"
-       "    nSmoothScale 4;\n    errorReduction 0.75;\n    relaxed\n    {\n        maxNonOrtho 75;\n    }\n}\n\n"
-       "mergeTolerance 1e-6;\n";
+  o << foam::snappyQualityControls(1e-30) << "mergeTolerance 1e-6;\n";
   return o.str();
 }
 

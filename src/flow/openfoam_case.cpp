@@ -190,11 +190,8 @@ std::string snappyHexMeshDict(const OpenFoamOptions& opt, const CasePlan& p) {
        "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
        "    nBufferCellsNoExtrude 0;\n    nLayerIter 50;\n}\n\n";
   // Quality settings inline: #includeEtc "caseDicts/meshQualityDict" fails with Debian's package.
-  o << "meshQualityControls\n{\n    maxNonOrtho 65;\n    maxBoundarySkewness 20;\n    maxInternalSkewness 4;\n"
-       "    maxConcave 80;\n    minVol 1e-13;\n    minTetQuality 1e-15;\n    minArea -1;\n    minTwist 0.02;\n"
-       "    minDeterminant 0.001;\n    minFaceWeight 0.05;\n    minVolRatio 0.01;\n    minTriangleTwist -1;\n"
-       "    nSmoothScale 4;\n    errorReduction 0.75;\n    relaxed\n    {\n        maxNonOrtho 75;\n    }\n}\n\n"
-       "writeFlags\n(\n    scalarLevels\n    layerSets\n    layerFields\n);\n\nmergeTolerance 1e-6;\n";
+  o << foam::snappyQualityControls(1e-13)
+    << "writeFlags\n(\n    scalarLevels\n    layerSets\n    layerFields\n);\n\nmergeTolerance 1e-6;\n";
   return o.str();
 }
 

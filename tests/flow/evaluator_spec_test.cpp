@@ -97,13 +97,15 @@ EvaluatorSpec everyFieldSet() {
   o.foamDir = "/opt/openfoam";
   FilmCoolingOptions& f = s.filmCooling;
   f.geometry = {2e-3, 30, 4, 3.5, 12, 30, 6, 4, 1.5, 3, 0.4, 12};
-  f.conditions = {1500, 12e5, 650, 12.5e5, 2e4, 0.02, 20};
+  f.conditions = {1500, 12e5, 650, 12.5e5, 2e4, 0.02, 20, 0.8};
   f.mesh = {5, 16, 10, 3, 2, 12, 1.25, 2};
   f.iterations = 1500;
   f.minIterations = 400;
   f.doubleIfNotConverged = false;
   f.averageWindow = 250;
   f.tolerance = 0.005;
+  f.blowingRatioTolerance = 0.05;
+  f.maxPressureCorrections = 5;
   f.np = 8;
   f.timeoutSeconds = 7200;
   f.foamDir = "/opt/of";
