@@ -7,6 +7,7 @@
 // union and everywhere a conservative bound (|d| <= true distance); re-initialisation makes it exact.
 #pragma once
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -78,24 +79,45 @@ class Solid {
   bool analytic() const;
   // A box that contains the solid (tight for primitives).
   BBox bounds() const;
-  // A one-line description, e.g. "sphere:r=0.5" or "union(sphere:r=0.5, box:size=0.8,0.8,0.8)".
+  // A one-line description, e.g. "sphere:r=0.5" or "union(sphere:r=0.5, box:size=0.8,0.8,0.8)". Nested
+  // unions (and intersections) print as one n-ary node, whatever order they were built in.
   std::string describe() const;
+  // Operands of this node with nested nodes of the same kind expanded, in build order: the n operands of
+  // a union built one operand at a time, or the subtrahends of a chain (a - b) - c as {a, b, c}.
+  std::vector<Solid> operands() const;
 
   struct Node;
   const Node& node() const { return *node_; }
 
  private:
+  struct NodeRelease;  // frees a subtree without recursion
+  static std::shared_ptr<Node> newNode(SolidKind kind);
+  static Solid make(std::shared_ptr<Node> n);  // fills in the node's derived fields
   explicit Solid(std::shared_ptr<const Node> n) : node_(std::move(n)) {}
   std::shared_ptr<const Node> node_;
 };
 
+// A node of the tree. CSG nodes are binary as built (a | b costs O(1), so a union built one operand at a
+// time costs O(N)); every walk treats chains of one kind as one n-ary node (operands()) and none recurses
+// along a chain, so trees of any depth are safe. Depth, analytic() and the boxes are computed as the node
+// is built, from its children's.
 struct Solid::Node {
+  struct Program;  // the compiled evaluator of a deep tree (solid_eval.cpp), built on its first query
+
   SolidKind kind;
   std::vector<double> params;   // primitive dimensions, in the order of the factory's arguments
-  std::vector<Solid> children;  // CSG operands, or the one transformed child
+  std::vector<Solid> children;  // CSG operands (two; difference: minuend, subtrahend), or the one transformed child
   Similarity xf;                // for Transform
   std::shared_ptr<const TriMesh> mesh;
   std::string name;
+  int depth = 1;         // nodes on the longest path to a leaf
+  bool analytic = true;  // no Mesh leaf below
+  BBox box;              // bounds()
+  // A box with distance(p) >= distance from p to this box for every p outside it (the pruning bound of
+  // a union's operand search; bounds() is not one for an intersection: its min/max distance is smaller).
+  BBox pruneBox;
+  mutable std::once_flag programOnce;
+  mutable std::shared_ptr<const Program> program;
 };
 
 // Parses a primitive spec such as "sphere:r=0.5", "box:size=0.8", "box:size=0.8,0.4,0.2",

@@ -29,6 +29,20 @@ def test_solids_operators_and_transforms():
     assert str(s) == "sphere:r=0.5"
 
 
+def test_deep_trees_from_loops():
+    # Issue 14, item 4: describe() overflowed the stack at about 20k differences, and a union built one
+    # operand at a time was quadratic. Both now build in O(N) and walk chains without recursion.
+    s, u = lm.cube(2), lm.sphere(0.01)
+    for i in range(50000):
+        h = lm.sphere(0.001).translate((i * 0.618) % 2 - 1, (i * 0.414) % 2 - 1, 0)
+        s, u = s - h, u + h
+    assert s.describe().count("difference(") == 50000
+    assert u.describe().count("union(") == 1
+    assert s.distance(0, 0, 0.9) == pytest.approx(-0.1, abs=1e-12)  # no hole reaches z = 0.9
+    assert u.distance(0, 0, 0.9) > 0.8
+    del s, u  # freeing a chain recursively overflowed too
+
+
 def test_grid_views_are_zero_copy_and_consistent():
     g = lm.voxelise(lm.sphere(0.5), res=24, band=3)
     vals = g.leaf_values()

@@ -15,6 +15,7 @@
 
 #include "levelmorph/error.h"
 #include "sdf2d.h"
+#include "solid_tree.h"
 
 namespace lm {
 
@@ -64,124 +65,8 @@ void requirePositive(const char* primitive, const char* key, double v) {
                 std::string("parameter '") + key + "' must be a positive finite number (got " + formatNumber(v) + ")");
 }
 
-double distanceOf(const Solid::Node& n, const Vec3& p);
-
-// The box's distance, one select per statement so that the batch loop vectorises; the point-wise
-// distance uses it too, so both give the same values.
-inline double boxDistance(const Vec3& p, double hx, double hy, double hz) {
-  const double dx = std::fabs(p.x) - hx, dy = std::fabs(p.y) - hy, dz = std::fabs(p.z) - hz;
-  const double ox = dx > 0 ? dx : 0.0, oy = dy > 0 ? dy : 0.0, oz = dz > 0 ? dz : 0.0;
-  double inner = dx > dy ? dx : dy;
-  inner = inner > dz ? inner : dz;
-  inner = inner < 0 ? inner : 0.0;
-  return std::sqrt(ox * ox + oy * oy + oz * oz) + inner;
-}
-
-double csgDistance(const Solid::Node& n, const Vec3& p) {
-  switch (n.kind) {
-    case SolidKind::Union: {
-      double d = distanceOf(n.children[0].node(), p);
-      for (size_t c = 1; c < n.children.size(); ++c) d = std::min(d, distanceOf(n.children[c].node(), p));
-      return d;
-    }
-    case SolidKind::Intersection: {
-      double d = distanceOf(n.children[0].node(), p);
-      for (size_t c = 1; c < n.children.size(); ++c) d = std::max(d, distanceOf(n.children[c].node(), p));
-      return d;
-    }
-    default:  // Difference
-      return std::max(distanceOf(n.children[0].node(), p), -distanceOf(n.children[1].node(), p));
-  }
-}
-
-double distanceOf(const Solid::Node& n, const Vec3& p) {
-  const auto& q = n.params;
-  switch (n.kind) {
-    case SolidKind::Sphere:
-      return length(p) - q[0];
-    case SolidKind::Box:
-      return boxDistance(p, q[0] * 0.5, q[1] * 0.5, q[2] * 0.5);
-    case SolidKind::Cylinder:
-      return detail::boxDistance2({detail::norm2(p.x, p.y), p.z}, q[0], q[1] * 0.5);
-    case SolidKind::Cone: {
-      // Meridian half-plane (rho >= 0, z): the section is the triangle (0,-h/2), (r,-h/2), (0,h/2).
-      // Its edge on the axis is not part of the surface, so |d| is the distance to the base segment and
-      // the slant segment only; the sign is membership of the triangle.
-      const double r = q[0], h = q[1], hh = 0.5 * h;
-      V2 x{detail::norm2(p.x, p.y), p.z};
-      double d =
-          std::min(detail::segmentDistance(x, {0, -hh}, {r, -hh}), detail::segmentDistance(x, {r, -hh}, {0, hh}));
-      bool in = x.y >= -hh && x.x * h + (x.y + hh) * r <= r * h;
-      return in ? -d : d;
-    }
-    case SolidKind::Torus:
-      return detail::norm2(detail::norm2(p.x, p.y) - q[0], p.z) - q[1];
-    case SolidKind::Prism:
-      return detail::extrude(detail::equilateralTriangleDistance({p.x, p.y}, q[0]), p.z, q[1] * 0.5);
-    case SolidKind::Capsule: {
-      double z = std::clamp(p.z, -0.5 * q[1], 0.5 * q[1]);
-      return length(Vec3{p.x, p.y, p.z - z}) - q[0];
-    }
-    case SolidKind::Mesh:
-      throw Error("solid",
-                  "the solid has a mesh leaf ('" + n.name + "') with no closed-form distance; rasterise it instead");
-    case SolidKind::Transform:
-      return n.xf.scale * distanceOf(n.children[0].node(), n.xf.applyInverse(p));
-    case SolidKind::Union:
-    case SolidKind::Intersection:
-    case SolidKind::Difference:
-      return csgDistance(n, p);
-  }
-  return 0;
-}
-
-// distanceOf over a batch of points, node by node.
-void distancesOf(const Solid::Node& n, const Vec3* p, size_t count, double* out) {
-  const auto& q = n.params;
-  switch (n.kind) {
-    case SolidKind::Sphere:
-      for (size_t i = 0; i < count; ++i) out[i] = length(p[i]) - q[0];
-      return;
-    case SolidKind::Box: {
-      const double hx = q[0] * 0.5, hy = q[1] * 0.5, hz = q[2] * 0.5;
-#pragma omp simd
-      for (size_t i = 0; i < count; ++i) out[i] = boxDistance(p[i], hx, hy, hz);
-      return;
-    }
-    case SolidKind::Transform: {
-      std::vector<Vec3> local(count);
-      for (size_t i = 0; i < count; ++i) local[i] = n.xf.applyInverse(p[i]);
-      distancesOf(n.children[0].node(), local.data(), count, out);
-      for (size_t i = 0; i < count; ++i) out[i] *= n.xf.scale;
-      return;
-    }
-    case SolidKind::Union:
-    case SolidKind::Intersection:
-    case SolidKind::Difference: {
-      distancesOf(n.children[0].node(), p, count, out);
-      std::vector<double> other(count);
-      for (size_t c = 1; c < n.children.size(); ++c) {
-        distancesOf(n.children[c].node(), p, count, other.data());
-        for (size_t i = 0; i < count; ++i)
-          out[i] = n.kind == SolidKind::Union          ? std::min(out[i], other[i])
-                   : n.kind == SolidKind::Intersection ? std::max(out[i], other[i])
-                                                       : std::max(out[i], -other[i]);
-      }
-      return;
-    }
-    default:  // the other primitives (and a mesh leaf, which throws) point by point
-      for (size_t i = 0; i < count; ++i) out[i] = distanceOf(n, p[i]);
-  }
-}
-
-bool analyticOf(const Solid::Node& n) {
-  if (n.kind == SolidKind::Mesh) return false;
-  for (const auto& c : n.children)
-    if (!analyticOf(c.node())) return false;
-  return true;
-}
-
-BBox boundsOf(const Solid::Node& n) {
+// A box of a primitive in its own frame (tight).
+BBox primitiveBounds(const Solid::Node& n) {
   const auto& q = n.params;
   auto sym = [](double x, double y, double z) { return BBox{{-x, -y, -z}, {x, y, z}}; };
   switch (n.kind) {
@@ -200,35 +85,68 @@ BBox boundsOf(const Solid::Node& n) {
     }
     case SolidKind::Capsule:
       return sym(q[0], q[0], 0.5 * q[1] + q[0]);
+    default:
+      return {};
+  }
+}
+
+BBox transformedBox(const BBox& c, const Similarity& xf) {
+  if (c.empty()) return c;
+  BBox b;
+  for (int k = 0; k < 8; ++k)
+    b.add(xf.apply({k & 1 ? c.hi.x : c.lo.x, k & 2 ? c.hi.y : c.lo.y, k & 4 ? c.hi.z : c.lo.z}));
+  return b;
+}
+
+double volumeOf(const BBox& b) {
+  const Vec3 s = b.size();
+  return s.x * s.y * s.z;
+}
+
+// Depth, analytic flag, bounds and pruning box of a new node, from its children's (O(1): no walk).
+void finish(Solid::Node& n) {
+  for (const auto& c : n.children) {
+    n.depth = std::max(n.depth, c.node().depth + 1);
+    n.analytic = n.analytic && c.node().analytic;
+  }
+  switch (n.kind) {
     case SolidKind::Mesh:
-      return n.mesh ? n.mesh->bounds() : BBox{};
-    case SolidKind::Union: {
-      BBox b;
-      for (const auto& c : n.children) b.add(boundsOf(c.node()));
-      return b;
-    }
-    case SolidKind::Intersection: {
-      BBox b = boundsOf(n.children[0].node());
-      for (size_t c = 1; c < n.children.size() && !b.empty(); ++c) {
-        BBox o = boundsOf(n.children[c].node());
-        if (o.empty()) return BBox{};
-        b.lo = vmax(b.lo, o.lo);
-        b.hi = vmin(b.hi, o.hi);
+      n.analytic = false;
+      n.box = n.mesh ? n.mesh->bounds() : BBox{};
+      n.pruneBox = n.box;
+      return;
+    case SolidKind::Union:
+      for (const auto& c : n.children) {
+        n.box.add(c.node().box);
+        n.pruneBox.add(c.node().pruneBox);  // min of the operands >= distance to the box around theirs
       }
-      return b.empty() ? BBox{} : b;
+      return;
+    case SolidKind::Intersection: {
+      const BBox& a = n.children[0].node().box;
+      const BBox& b = n.children[1].node().box;
+      if (!a.empty() && !b.empty()) {
+        n.box = BBox{vmax(a.lo, b.lo), vmin(a.hi, b.hi)};
+        if (n.box.empty()) n.box = BBox{};
+      }
+      // max of the operands >= either operand's bound; not the boxes' intersection (for a point beyond
+      // a corner of it, max(a, b) can be smaller than the distance to that corner). The smaller prunes more.
+      const BBox& pa = n.children[0].node().pruneBox;
+      const BBox& pb = n.children[1].node().pruneBox;
+      n.pruneBox = volumeOf(pb) < volumeOf(pa) ? pb : pa;
+      return;
     }
     case SolidKind::Difference:
-      return boundsOf(n.children[0].node());
-    case SolidKind::Transform: {
-      BBox c = boundsOf(n.children[0].node());
-      if (c.empty()) return c;
-      BBox b;
-      for (int k = 0; k < 8; ++k)
-        b.add(n.xf.apply({k & 1 ? c.hi.x : c.lo.x, k & 2 ? c.hi.y : c.lo.y, k & 4 ? c.hi.z : c.lo.z}));
-      return b;
-    }
+      n.box = n.children[0].node().box;
+      n.pruneBox = n.children[0].node().pruneBox;  // max(a, -b) >= a
+      return;
+    case SolidKind::Transform:
+      n.box = transformedBox(n.children[0].node().box, n.xf);
+      n.pruneBox = transformedBox(n.children[0].node().pruneBox, n.xf);
+      return;
+    default:  // primitives: exact distance >= distance to any box containing the solid
+      n.box = primitiveBounds(n);
+      n.pruneBox = n.box;
   }
-  return {};
 }
 
 std::string primitiveSpec(const Solid::Node& n) {
@@ -277,23 +195,63 @@ std::string placementSpec(const Similarity& s) {
   return out;
 }
 
-std::string describeOf(const Solid::Node& n) {
-  if (isPrimitive(n.kind)) return primitiveSpec(n);
-  switch (n.kind) {
-    case SolidKind::Mesh:
-      return "mesh(" + n.name + ")";
-    case SolidKind::Transform: {
-      const Solid::Node& c = n.children[0].node();
-      std::string place = placementSpec(n.xf);
-      if (isPrimitive(c.kind)) return place.empty() ? primitiveSpec(c) : primitiveSpec(c) + "," + place;
-      return "transform(" + describeOf(c) + (place.empty() ? "" : ", " + place) + ")";
+// Iterative (a union of 100k operands is a chain that deep): a stack of nodes still to print and of
+// text to append after them.
+std::string describeOf(const Solid& root) {
+  struct Task {
+    const Solid* solid;  // null: append `text`
+    std::string text;
+  };
+  std::string out;
+  std::vector<Task> todo;
+  todo.push_back({&root, {}});
+  std::vector<const Solid*> operands;
+  while (!todo.empty()) {
+    Task t = std::move(todo.back());
+    todo.pop_back();
+    if (!t.solid) {
+      out += t.text;
+      continue;
     }
-    default: {
-      std::string out = std::string(kindName(n.kind)) + "(";
-      for (size_t c = 0; c < n.children.size(); ++c) out += (c ? ", " : "") + describeOf(n.children[c].node());
-      return out + ")";
+    const Solid::Node& n = t.solid->node();
+    if (isPrimitive(n.kind)) {
+      out += primitiveSpec(n);
+      continue;
+    }
+    switch (n.kind) {
+      case SolidKind::Mesh:
+        out += "mesh(" + n.name + ")";
+        break;
+      case SolidKind::Transform: {
+        const Solid::Node& c = n.children[0].node();
+        std::string place = placementSpec(n.xf);
+        if (isPrimitive(c.kind)) {
+          out += place.empty() ? primitiveSpec(c) : primitiveSpec(c) + "," + place;
+          break;
+        }
+        out += "transform(";
+        todo.push_back({nullptr, (place.empty() ? "" : ", " + place) + ")"});
+        todo.push_back({&n.children[0], {}});
+        break;
+      }
+      default: {
+        // Unions and intersections print n-ary (as they were flattened when built); a difference prints
+        // its two operands.
+        operands.clear();
+        if (n.kind == SolidKind::Difference)
+          operands = {&n.children[0], &n.children[1]};
+        else
+          detail::collectOperands(*t.solid, operands);
+        out += std::string(kindName(n.kind)) + "(";
+        todo.push_back({nullptr, ")"});
+        for (size_t c = operands.size(); c-- > 0;) {
+          todo.push_back({operands[c], {}});
+          if (c) todo.push_back({nullptr, ", "});
+        }
+      }
     }
   }
+  return out;
 }
 
 void checkSimilarity(const Similarity& s) {
@@ -316,19 +274,40 @@ void checkSimilarity(const Similarity& s) {
 
 }  // namespace
 
-namespace {
-std::shared_ptr<Solid::Node> newNode(SolidKind kind) {
-  auto n = std::make_shared<Solid::Node>();
+// Releases a node's subtree without recursion: freeing a chain of 100k nodes through the children's
+// destructors, each releasing the next, overflows the stack. Children held only by the dying nodes are
+// detached first and freed one at a time.
+struct Solid::NodeRelease {
+  void operator()(Solid::Node* n) const {
+    std::vector<std::shared_ptr<const Node>> pending;
+    for (Solid& c : n->children) pending.push_back(std::move(c.node_));
+    delete n;
+    while (!pending.empty()) {
+      std::shared_ptr<const Node> p = std::move(pending.back());
+      pending.pop_back();
+      // The only owner: no one else can reach the node, so taking its children is safe.
+      if (p.use_count() == 1)
+        for (Solid& c : const_cast<Node*>(p.get())->children) pending.push_back(std::move(c.node_));
+    }  // p released here, childless
+  }
+};
+
+std::shared_ptr<Solid::Node> Solid::newNode(SolidKind kind) {
+  std::shared_ptr<Node> n(new Node, NodeRelease{});
   n->kind = kind;
   return n;
 }
-}  // namespace
+
+Solid Solid::make(std::shared_ptr<Node> n) {
+  finish(*n);
+  return Solid(std::move(n));
+}
 
 Solid Solid::sphere(double r) {
   requirePositive("sphere", "r", r);
   auto n = newNode(SolidKind::Sphere);
   n->params = {r};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::box(const Vec3& size) {
@@ -338,7 +317,7 @@ Solid Solid::box(const Vec3& size) {
                              formatNumber(size.y) + "," + formatNumber(size.z) + ")");
   auto n = newNode(SolidKind::Box);
   n->params = {size.x, size.y, size.z};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::cylinder(double r, double height) {
@@ -346,7 +325,7 @@ Solid Solid::cylinder(double r, double height) {
   requirePositive("cylinder", "h", height);
   auto n = newNode(SolidKind::Cylinder);
   n->params = {r, height};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::cone(double r, double height) {
@@ -354,7 +333,7 @@ Solid Solid::cone(double r, double height) {
   requirePositive("cone", "h", height);
   auto n = newNode(SolidKind::Cone);
   n->params = {r, height};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::torus(double major, double minor) {
@@ -365,7 +344,7 @@ Solid Solid::torus(double major, double minor) {
                              ") must be smaller than 'R' (major radius, " + formatNumber(major) + ")");
   auto n = newNode(SolidKind::Torus);
   n->params = {major, minor};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::prism(double side, double height) {
@@ -373,7 +352,7 @@ Solid Solid::prism(double side, double height) {
   requirePositive("prism", "h", height);
   auto n = newNode(SolidKind::Prism);
   n->params = {side, height};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::capsule(double r, double height) {
@@ -381,7 +360,7 @@ Solid Solid::capsule(double r, double height) {
   requirePositive("capsule", "h", height);
   auto n = newNode(SolidKind::Capsule);
   n->params = {r, height};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::mesh(TriMesh m, std::string name) {
@@ -392,7 +371,7 @@ Solid Solid::mesh(TriMesh m, std::string name) {
   auto n = newNode(SolidKind::Mesh);
   n->mesh = std::make_shared<const TriMesh>(std::move(m));
   n->name = std::move(name);
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::transformed(const Similarity& s) const {
@@ -408,7 +387,7 @@ Solid Solid::transformed(const Similarity& s) const {
   auto n = newNode(SolidKind::Transform);
   n->xf = combined;
   n->children = {child};
-  return Solid(std::move(n));
+  return make(std::move(n));
 }
 
 Solid Solid::translated(const Vec3& t) const { return transformed(Similarity::translation(t)); }
@@ -418,39 +397,66 @@ Solid Solid::rotatedDeg(const Vec3& xyz) const {
 }
 Solid Solid::scaled(double s) const { return transformed(Similarity::scaling(s)); }
 
-namespace {
-// Union and intersection are associative: flatten nested operands into one n-ary node.
-void appendOperands(SolidKind kind, const Solid& a, const Solid& b, std::vector<Solid>& out) {
-  for (const Solid* s : {&a, &b}) {
-    if (s->kind() == kind)
-      out.insert(out.end(), s->node().children.begin(), s->node().children.end());
-    else
-      out.push_back(*s);
-  }
-}
-}  // namespace
-
+// Binary nodes: O(1) per operator, whatever the operands hold (copying a flattened operand list made
+// a union built one operand at a time quadratic). Walks see chains as n-ary nodes (collectOperands).
 Solid operator|(const Solid& a, const Solid& b) {
-  auto n = newNode(SolidKind::Union);
-  appendOperands(SolidKind::Union, a, b, n->children);
-  return Solid(std::move(n));
+  auto n = Solid::newNode(SolidKind::Union);
+  n->children = {a, b};
+  return Solid::make(std::move(n));
 }
 Solid operator&(const Solid& a, const Solid& b) {
-  auto n = newNode(SolidKind::Intersection);
-  appendOperands(SolidKind::Intersection, a, b, n->children);
-  return Solid(std::move(n));
+  auto n = Solid::newNode(SolidKind::Intersection);
+  n->children = {a, b};
+  return Solid::make(std::move(n));
 }
 Solid operator-(const Solid& a, const Solid& b) {
-  auto n = newNode(SolidKind::Difference);
+  auto n = Solid::newNode(SolidKind::Difference);
   n->children = {a, b};
-  return Solid(std::move(n));
+  return Solid::make(std::move(n));
+}
+
+void detail::collectOperands(const Solid& s, std::vector<const Solid*>& out) {
+  const Solid::Node& n = s.node();
+  switch (n.kind) {
+    case SolidKind::Union:
+    case SolidKind::Intersection: {
+      std::vector<const Solid*> stack{&s};
+      while (!stack.empty()) {
+        const Solid* x = stack.back();
+        stack.pop_back();
+        if (x->kind() != n.kind) {
+          out.push_back(x);
+          continue;
+        }
+        const auto& ch = x->node().children;
+        for (auto it = ch.rbegin(); it != ch.rend(); ++it) stack.push_back(&*it);
+      }
+      return;
+    }
+    case SolidKind::Difference: {
+      const size_t first = out.size();
+      const Solid* x = &s;
+      for (; x->kind() == SolidKind::Difference; x = &x->node().children[0]) out.push_back(&x->node().children[1]);
+      out.push_back(x);
+      std::reverse(out.begin() + std::ptrdiff_t(first), out.end());
+      return;
+    }
+    default:
+      for (const auto& c : n.children) out.push_back(&c);
+  }
 }
 
 SolidKind Solid::kind() const { return node_->kind; }
-double Solid::distance(const Vec3& p) const { return distanceOf(*node_, p); }
-void Solid::distances(const Vec3* p, size_t count, double* out) const { distancesOf(*node_, p, count, out); }
-bool Solid::analytic() const { return analyticOf(*node_); }
-BBox Solid::bounds() const { return boundsOf(*node_); }
-std::string Solid::describe() const { return describeOf(*node_); }
+bool Solid::analytic() const { return node_->analytic; }
+BBox Solid::bounds() const { return node_->box; }
+std::string Solid::describe() const { return describeOf(*this); }
+std::vector<Solid> Solid::operands() const {
+  std::vector<const Solid*> ops;
+  detail::collectOperands(*this, ops);
+  std::vector<Solid> out;
+  out.reserve(ops.size());
+  for (const Solid* o : ops) out.push_back(*o);
+  return out;
+}
 
 }  // namespace lm

@@ -79,11 +79,26 @@ void rasteriseAnalytic(const Solid& solid, SdfGrid& g, const ProgressFn& progres
   g.compact();
 }
 
+// The operands a non-analytic CSG node combines on the grid, in order: a union's or intersection's
+// operands with nested ones of its kind expanded (Solid::operands); a difference's minuend and
+// subtrahends, expanding the chain only through non-analytic minuends (an analytic one is one part).
+std::vector<Solid> gridOperands(const Solid& s) {
+  if (s.kind() != SolidKind::Difference) return s.operands();
+  std::vector<Solid> out;
+  const Solid* x = &s;
+  for (; x->kind() == SolidKind::Difference && !x->analytic(); x = &x->node().children[0])
+    out.push_back(x->node().children[1]);
+  out.push_back(*x);
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
 // Analytic subtrees plus mesh leaves (the parts rasterised on their own) in a non-analytic tree.
 int partCount(const Solid& s) {
   if (s.analytic() || s.kind() == SolidKind::Mesh) return 1;
+  if (s.kind() == SolidKind::Transform) return partCount(s.node().children[0]);
   int n = 0;
-  for (const auto& c : s.node().children) n += partCount(c);
+  for (const auto& c : gridOperands(s)) n += partCount(c);
   return n;
 }
 
@@ -125,15 +140,15 @@ SdfGrid rasteriseTree(const Solid& s, const Similarity& xf, bool hasXf, TreeCont
     case SolidKind::Transform:
       return rasteriseTree(n.children[0], hasXf ? n.xf.then(xf) : n.xf, true, ctx);
     case SolidKind::Union:
-    case SolidKind::Intersection: {
-      const GridCsg op = n.kind == SolidKind::Union ? GridCsg::Union : GridCsg::Intersect;
-      SdfGrid g = rasteriseTree(n.children[0], xf, hasXf, ctx);
-      for (size_t c = 1; c < n.children.size(); ++c) combine(g, rasteriseTree(n.children[c], xf, hasXf, ctx), op);
-      return g;
-    }
+    case SolidKind::Intersection:
     case SolidKind::Difference: {
-      SdfGrid g = rasteriseTree(n.children[0], xf, hasXf, ctx);
-      combine(g, rasteriseTree(n.children[1], xf, hasXf, ctx), GridCsg::Subtract);
+      // Chains as n-ary nodes: the recursion goes one level per change of kind, not per operand.
+      const GridCsg op = n.kind == SolidKind::Union          ? GridCsg::Union
+                         : n.kind == SolidKind::Intersection ? GridCsg::Intersect
+                                                             : GridCsg::Subtract;
+      const std::vector<Solid> ops = gridOperands(s);
+      SdfGrid g = rasteriseTree(ops[0], xf, hasXf, ctx);
+      for (size_t c = 1; c < ops.size(); ++c) combine(g, rasteriseTree(ops[c], xf, hasXf, ctx), op);
       return g;
     }
     default:

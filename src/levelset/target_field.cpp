@@ -11,28 +11,40 @@ namespace lm {
 
 namespace {
 
-// All mesh leaves of a solid, transformed into world space (a solid may hold several).
-void collectMeshes(const Solid& s, const Similarity& xf, TriMesh& out) {
-  const Solid::Node& n = s.node();
-  if (n.kind == SolidKind::Mesh) {
-    TriMesh m = *n.mesh;
-    for (auto& v : m.vertices) v = xf.apply(v);
-    out.append(m);
-  } else if (n.kind == SolidKind::Transform) {
-    collectMeshes(n.children[0], n.xf.then(xf), out);
-  } else {
-    for (const auto& c : n.children) collectMeshes(c, xf, out);
+// All mesh leaves of a solid, transformed into world space (a solid may hold several). Iterative and
+// only through subtrees holding a mesh: a tree may be 100k nodes deep.
+void collectMeshes(const Solid& root, TriMesh& out) {
+  std::vector<std::pair<const Solid*, Similarity>> todo{{&root, Similarity{}}};
+  while (!todo.empty()) {
+    const auto [s, xf] = todo.back();
+    todo.pop_back();
+    const Solid::Node& n = s->node();
+    if (n.kind == SolidKind::Mesh) {
+      TriMesh m = *n.mesh;
+      for (auto& v : m.vertices) v = xf.apply(v);
+      out.append(m);
+    } else if (n.kind == SolidKind::Transform) {
+      todo.push_back({&n.children[0], n.xf.then(xf)});
+    } else {
+      // Reversed onto the stack: the meshes are appended in the tree's left-to-right order.
+      for (auto it = n.children.rbegin(); it != n.children.rend(); ++it)
+        if (!it->analytic()) todo.push_back({&*it, xf});
+    }
   }
 }
 
 // True when every leaf is a mesh (transforms and unions of meshes are fine: the BVH holds them all and
 // the rasterised grid gives the union's sign).
-bool meshOnly(const Solid& s) {
-  const Solid::Node& n = s.node();
-  if (n.kind == SolidKind::Mesh) return true;
-  if (n.kind == SolidKind::Transform) return meshOnly(n.children[0]);
-  if (n.kind == SolidKind::Union) return meshOnly(n.children[0]) && meshOnly(n.children[1]);
-  return false;
+bool meshOnly(const Solid& root) {
+  std::vector<const Solid*> todo{&root};
+  while (!todo.empty()) {
+    const Solid::Node& n = todo.back()->node();
+    todo.pop_back();
+    if (n.kind == SolidKind::Mesh) continue;
+    if (n.kind != SolidKind::Transform && n.kind != SolidKind::Union) return false;
+    for (const Solid& c : n.children) todo.push_back(&c);
+  }
+  return true;
 }
 
 }  // namespace
@@ -46,7 +58,7 @@ TargetField::TargetField(const Solid& target, const SdfGrid& lattice)
                   "CSG that mixes meshes and primitives is not supported as a morph target yet; "
                   "extract it to an STL first (levelmorph extract) and morph to that");
     TriMesh all;
-    collectMeshes(target, Similarity{}, all);
+    collectMeshes(target, all);
     bvh_ = TriangleBvh(all);
   }
 }

@@ -93,11 +93,17 @@ std::string pvd(const MorphResult& r) {
 constexpr const char* kMarkerName = ".levelmorph-morph";
 
 // The files the solids were read from (Mesh leaves are named by their path when loaded from a file).
-void collectInputFiles(const Solid& s, std::vector<fs::path>& out) {
-  const Solid::Node& n = s.node();
-  std::error_code ec;
-  if (n.kind == SolidKind::Mesh && fs::is_regular_file(n.name, ec)) out.push_back(fs::canonical(n.name, ec));
-  for (const Solid& c : n.children) collectInputFiles(c, out);
+// Iterative, and only through subtrees holding a mesh leaf: a solid's tree may be 100k nodes deep.
+void collectInputFiles(const Solid& root, std::vector<fs::path>& out) {
+  std::vector<const Solid*> todo{&root};
+  while (!todo.empty()) {
+    const Solid::Node& n = todo.back()->node();
+    todo.pop_back();
+    std::error_code ec;
+    if (n.kind == SolidKind::Mesh && fs::is_regular_file(n.name, ec)) out.push_back(fs::canonical(n.name, ec));
+    for (const Solid& c : n.children)
+      if (!c.analytic()) todo.push_back(&c);
+  }
 }
 
 bool isInside(const fs::path& file, const fs::path& dir) {

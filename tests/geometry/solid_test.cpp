@@ -401,8 +401,10 @@ TEST(SolidCsg, OperatorsAreMinMaxAndDifference) {
   const Solid c = Solid::torus(0.5, 0.1);
   const Solid un = a | b | c, in = a & b & c, di = a - b;
   EXPECT_EQ(un.kind(), SolidKind::Union);
-  EXPECT_EQ(un.node().children.size(), 3u);  // flattened
-  EXPECT_EQ(in.node().children.size(), 3u);
+  // Built as binary nodes (O(1) each), seen as one n-ary node.
+  EXPECT_EQ(un.operands().size(), 3u);
+  EXPECT_EQ(in.operands().size(), 3u);
+  EXPECT_EQ(un.describe(), "union(" + a.describe() + ", " + b.describe() + ", " + c.describe() + ")");
   for (int n = 0; n < 500; ++n) {
     const Vec3 p{u(rng), u(rng), u(rng)};
     const double da = a.distance(p), db = b.distance(p), dc = c.distance(p);
