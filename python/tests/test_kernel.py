@@ -43,6 +43,13 @@ def test_deep_trees_from_loops():
     del s, u  # freeing a chain recursively overflowed too
 
 
+def test_out_of_range_sizes_and_coordinates():
+    with pytest.raises(lm.Error, match="parameter 'r' = 1e-300 is out of range"):
+        lm.sphere(1e-300)
+    with pytest.raises(lm.Error, match="coordinates must lie within"):
+        lm.sphere(0.5).translate(1e15, 0, 0)
+
+
 def test_grid_views_are_zero_copy_and_consistent():
     g = lm.voxelise(lm.sphere(0.5), res=24, band=3)
     vals = g.leaf_values()

@@ -59,10 +59,23 @@ bool isPrimitive(SolidKind k) {
          k == SolidKind::Torus || k == SolidKind::Prism || k == SolidKind::Capsule;
 }
 
+// The range of sizes and coordinates levelmorph models (world units; in metres, a nanometre to a
+// million kilometres). Beyond it the lattice's arithmetic and the 32-bit output formats lose the shape:
+// a sphere of r = 1e-300 got a voxel OpenVDB cannot represent ("Non-zero scale values required"), one
+// at x = 1e15 samples coarser than its radius.
+constexpr double kMinSize = 1e-9, kMaxSize = 1e9, kMaxCoordinate = 1e9;
+
+std::string rangeText() {
+  return "sizes must lie between " + formatNumber(kMinSize) + " and " + formatNumber(kMaxSize) + " world units";
+}
+
 void requirePositive(const char* primitive, const char* key, double v) {
   if (!(v > 0) || !std::isfinite(v))
     throw Error(primitive,
                 std::string("parameter '") + key + "' must be a positive finite number (got " + formatNumber(v) + ")");
+  if (v < kMinSize || v > kMaxSize)
+    throw Error(primitive,
+                std::string("parameter '") + key + "' = " + formatNumber(v) + " is out of range: " + rangeText());
 }
 
 // A box of a primitive in its own frame (tight).
@@ -257,7 +270,14 @@ std::string describeOf(const Solid& root) {
 void checkSimilarity(const Similarity& s) {
   if (!(s.scale > 0) || !std::isfinite(s.scale))
     throw Error("transform", "scale must be a positive finite number (got " + formatNumber(s.scale) + ")");
+  if (s.scale < kMinSize || s.scale > kMaxSize)
+    throw Error("transform", "scale = " + formatNumber(s.scale) + " is out of range: it must lie between " +
+                                 formatNumber(kMinSize) + " and " + formatNumber(kMaxSize));
   if (!isFinite(s.t)) throw Error("transform", "translation must be finite");
+  if (std::max({std::fabs(s.t.x), std::fabs(s.t.y), std::fabs(s.t.z)}) > kMaxCoordinate)
+    throw Error("transform", "translation (at=) " + formatNumber(s.t.x) + "," + formatNumber(s.t.y) + "," +
+                                 formatNumber(s.t.z) + " is out of range: coordinates must lie within +-" +
+                                 formatNumber(kMaxCoordinate));
   for (double v : s.r)
     if (!std::isfinite(v)) throw Error("transform", "rotation must be finite");
   // Orthonormal with determinant +1 (a proper rotation), to a tolerance that admits rounding.
@@ -311,10 +331,13 @@ Solid Solid::sphere(double r) {
 }
 
 Solid Solid::box(const Vec3& size) {
-  for (int a = 0; a < 3; ++a)
+  const std::string got = formatNumber(size.x) + "," + formatNumber(size.y) + "," + formatNumber(size.z);
+  for (int a = 0; a < 3; ++a) {
     if (!(size[a] > 0) || !std::isfinite(size[a]))
-      throw Error("box", "parameter 'size' must be positive finite numbers (got " + formatNumber(size.x) + "," +
-                             formatNumber(size.y) + "," + formatNumber(size.z) + ")");
+      throw Error("box", "parameter 'size' must be positive finite numbers (got " + got + ")");
+    if (size[a] < kMinSize || size[a] > kMaxSize)
+      throw Error("box", "parameter 'size' = " + got + " is out of range: " + rangeText());
+  }
   auto n = newNode(SolidKind::Box);
   n->params = {size.x, size.y, size.z};
   return make(std::move(n));

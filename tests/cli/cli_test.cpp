@@ -7,6 +7,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
@@ -105,6 +107,38 @@ TEST_F(Cli, BadSpecsAndOptionsNameTheProblem) {
   // Sizes OpenVDB cannot store were reported as a failed write ("Non-zero scale values required").
   expectOneLineError("voxelize sphere:r=1e-6 -q -o " + p("tiny.vdb"), "tiny.vdb", "below the smallest OpenVDB stores");
   EXPECT_FALSE(fs::exists(p("tiny.vdb")));
+}
+
+// Tiny and huge sizes and coordinates (issue 14, item 8) came out as OpenVDB's "Non-zero scale values
+// required" or "Inversion of singular 4x4 matrix", shown as a failed write of the output.
+TEST_F(Cli, SizesAndCoordinatesOutOfRangeNameTheParameter) {
+  struct Case {
+    std::string spec, name, say;
+  };
+  const std::vector<Case> cases = {
+      {"sphere:r=0.5,at=1e15,0,0", "sphere:r=0.5,at=1e15,0,0", "translation (at=) 1e+15,0,0 is out of range"},
+      {"sphere:r=1e300", "sphere:r=1e300", "parameter 'r' = 1e+300 is out of range"},
+      {"sphere:r=1e-300", "sphere:r=1e-300", "parameter 'r' = 1e-300 is out of range"},
+      {"box:size=1e-12,1,1", "box:size=1e-12,1,1", "parameter 'size'"},
+      {"cylinder:r=0.5,h=1e10", "cylinder:r=0.5,h=1e10", "parameter 'h'"},
+      {"torus:R=1e12,r=1", "torus:R=1e12,r=1", "parameter 'R'"},
+      {"sphere:r=1,scale=1e-12", "sphere:r=1,scale=1e-12", "scale = 1e-12 is out of range"},
+      {"sphere:r=1,at=0,-2e9,0", "sphere:r=1,at=0,-2e9,0", "coordinates must lie within"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.spec);
+    expectOneLineError("voxelize " + c.spec + " -o " + p("s.vdb"), c.name, c.say);
+    expectOneLineError("morph sphere:r=0.5 " + c.spec + " -o " + p("m"), c.name, c.say);
+  }
+  // In range, but the voxel is below what the coordinates' digits resolve.
+  expectOneLineError("voxelize sphere:r=1,at=1e8,0,0 --voxel 1e-4 -o " + p("s.vdb"), "--voxel", "too fine for coordinates");
+  writeBytes(p("far.obj"), "v 1e12 0 0\nv 1e12 1 0\nv 1e12 0 1\nv 1.000000000001e12 0 0\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  expectOneLineError("voxelize " + p("far.obj") + " -o " + p("s.vdb"), "--res", "too fine for coordinates as large as 1e+12");
+  EXPECT_FALSE(fs::exists(p("s.vdb")));
+  EXPECT_FALSE(fs::exists(p("m")));
+  // The edges of the range still work.
+  std::string out;
+  EXPECT_EQ(test::runCli("voxelize sphere:r=0.5,at=1e4,0,0 --res 16 -q -o " + p("ok.vti"), &out), 0) << out;
 }
 
 // A morph whose .vdb frames fill the disk fails, naming the file, and leaves neither DIR nor DIR.partial.
