@@ -11,11 +11,15 @@
 //   generations  one row per finished generation (ring, statistics, selected shapes).
 //   meta         key/value: configuration of the run, parent specs.
 //
+// Paths of the run's own files are stored relative to the run folder (RunPaths), and the records come
+// back with absolute paths under wherever the folder is now.
+//
 // The database uses WAL journaling and one transaction per change, so a process killed at any point
 // leaves a consistent store; rows left "running" by a dead process are reset to "pending" on resume.
 // All methods are thread-safe (one connection behind a mutex).
 #pragma once
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -111,6 +115,19 @@ struct GenerationRecord {
   bool converged = false;             // cv under the threshold
 };
 
+// How the store writes the paths of the run's files: relative to the run folder (the store's folder)
+// when inside it, so a moved or copied run folder finds its own files; absolute otherwise. Reading
+// resolves relative text against the store's current folder and keeps absolute text (older stores).
+class RunPaths {
+ public:
+  explicit RunPaths(const std::string& storePath);
+  std::string store(const std::string& path) const;
+  std::string resolve(const std::string& text) const;
+
+ private:
+  std::filesystem::path root_;
+};
+
 class EvalStore {
  public:
   // Opens (creating when missing) the database at `path`.
@@ -153,6 +170,7 @@ class EvalStore {
  private:
   void exec(const char* sql) const;
   std::string path_;
+  RunPaths paths_;
   sqlite3* db_ = nullptr;
   mutable std::mutex mu_;
 };

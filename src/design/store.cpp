@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -16,6 +17,7 @@
 namespace lm {
 
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 const char* shapeStatusName(ShapeStatus s) {
   switch (s) {
@@ -138,11 +140,35 @@ std::vector<std::string> parseList(const std::string& text) {
   return v;
 }
 
+}  // namespace
+
+// Files of the run (frame STLs, evaluation and path folders) are stored relative to the run folder, the
+// store's own folder, so that a run folder can be moved or copied: a copy reads its own files, never
+// the original's. A path outside the run folder is stored absolute. Relative text is read against
+// where the store is now; absolute text (stores written before, or files outside) is read as it is.
+RunPaths::RunPaths(const std::string& storePath)
+    : root_(fs::absolute(fs::path(storePath)).lexically_normal().parent_path()) {}
+
+std::string RunPaths::store(const std::string& path) const {
+  if (path.empty()) return path;
+  const fs::path abs = fs::absolute(fs::path(path)).lexically_normal();
+  const fs::path rel = abs.lexically_relative(root_);
+  if (!rel.empty() && *rel.begin() != ".." && rel.is_relative()) return rel.generic_string();
+  return abs.string();
+}
+
+std::string RunPaths::resolve(const std::string& text) const {
+  if (text.empty() || fs::path(text).is_absolute()) return text;
+  return (root_ / fs::path(text)).lexically_normal().string();
+}
+
+namespace {
+
 constexpr const char* kShapeColumns =
     "id, hash, status, reason, objectives, diagnostics, note, seconds, work_dir, job_id, attempts, created, "
     "started, finished, generation, phase, path, path_index, frame, time, parent_a, parent_b, mutation, stl";
 
-ShapeRecord readShape(const Stmt& q) {
+ShapeRecord readShape(const Stmt& q, const RunPaths& paths) {
   ShapeRecord r;
   r.id = q.i64(0);
   r.hash = q.s(1);
@@ -152,7 +178,7 @@ ShapeRecord readShape(const Stmt& q) {
   r.diagnostics = parseObjectives(q.s(5));
   r.note = q.s(6);
   r.seconds = q.d(7);
-  r.workDir = q.s(8);
+  r.workDir = paths.resolve(q.s(8));
   r.jobId = q.s(9);
   r.attempts = int(q.i64(10));
   r.created = q.d(11);
@@ -168,7 +194,7 @@ ShapeRecord readShape(const Stmt& q) {
   l.parentA = q.s(20);
   l.parentB = q.s(21);
   l.mutation = q.s(22);
-  l.stl = q.s(23);
+  l.stl = paths.resolve(q.s(23));
   return r;
 }
 
@@ -181,7 +207,7 @@ std::string csvField(const std::string& s) {
 
 }  // namespace
 
-EvalStore::EvalStore(const std::string& path) : path_(path) {
+EvalStore::EvalStore(const std::string& path) : path_(path), paths_(path) {
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
                       nullptr) != SQLITE_OK) {
     std::string msg = db_ ? sqlite3_errmsg(db_) : "cannot open";
@@ -229,7 +255,7 @@ ShapeRecord EvalStore::findOrInsert(const std::string& hash, const Lineage& l, b
     q.bind(1, hash);
     if (q.step()) {
       if (inserted) *inserted = false;
-      return readShape(q);
+      return readShape(q, paths_);
     }
   }
   Stmt ins(db_,
@@ -237,20 +263,20 @@ ShapeRecord EvalStore::findOrInsert(const std::string& hash, const Lineage& l, b
            " parent_b, mutation, stl) VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)");
   ins.bind(1, hash).bind(2, std::string("pending")).bind(3, nowSeconds()).bind(4, l.generation).bind(5, l.phase);
   ins.bind(6, l.path).bind(7, l.pathIndex).bind(8, l.frame).bind(9, l.time).bind(10, l.parentA).bind(11, l.parentB);
-  ins.bind(12, l.mutation).bind(13, l.stl);
+  ins.bind(12, l.mutation).bind(13, paths_.store(l.stl));
   ins.step();
   if (inserted) *inserted = true;
   Stmt q(db_, (std::string("SELECT ") + kShapeColumns + " FROM shapes WHERE id = ?").c_str());
   q.bind(1, int64_t(sqlite3_last_insert_rowid(db_)));
   q.step();
-  return readShape(q);
+  return readShape(q, paths_);
 }
 
 std::optional<ShapeRecord> EvalStore::find(const std::string& hash) const {
   std::lock_guard lock(mu_);
   Stmt q(db_, (std::string("SELECT ") + kShapeColumns + " FROM shapes WHERE hash = ?").c_str());
   q.bind(1, hash);
-  if (q.step()) return readShape(q);
+  if (q.step()) return readShape(q, paths_);
   return std::nullopt;
 }
 
@@ -258,7 +284,7 @@ std::optional<ShapeRecord> EvalStore::get(int64_t id) const {
   std::lock_guard lock(mu_);
   Stmt q(db_, (std::string("SELECT ") + kShapeColumns + " FROM shapes WHERE id = ?").c_str());
   q.bind(1, id);
-  if (q.step()) return readShape(q);
+  if (q.step()) return readShape(q, paths_);
   return std::nullopt;
 }
 
@@ -266,7 +292,7 @@ std::vector<ShapeRecord> EvalStore::shapes() const {
   std::lock_guard lock(mu_);
   Stmt q(db_, (std::string("SELECT ") + kShapeColumns + " FROM shapes ORDER BY id").c_str());
   std::vector<ShapeRecord> v;
-  while (q.step()) v.push_back(readShape(q));
+  while (q.step()) v.push_back(readShape(q, paths_));
   return v;
 }
 
@@ -277,7 +303,7 @@ void EvalStore::markRunning(int64_t id, const std::string& workDir, const std::s
   Stmt q(db_,
          "UPDATE shapes SET status='running', work_dir=?, started=?,"
          " attempts=attempts+CASE WHEN ?<>'' AND job_id=? THEN 0 ELSE 1 END, job_id=? WHERE id=?");
-  q.bind(1, workDir).bind(2, nowSeconds()).bind(3, jobId).bind(4, jobId).bind(5, jobId).bind(6, id);
+  q.bind(1, paths_.store(workDir)).bind(2, nowSeconds()).bind(3, jobId).bind(4, jobId).bind(5, jobId).bind(6, id);
   q.step();
 }
 
@@ -288,7 +314,8 @@ void EvalStore::markFinished(int64_t id, const Evaluation& e) {
          " work_dir=CASE WHEN ?='' THEN work_dir ELSE ? END WHERE id=?");
   q.bind(1, std::string(e.ok() ? "done" : "failed")).bind(2, e.ok() ? std::string() : e.reason);
   q.bind(3, objectivesJson(e.objectives)).bind(4, objectivesJson(e.diagnostics)).bind(5, e.note);
-  q.bind(6, e.seconds).bind(7, nowSeconds()).bind(8, e.workDir).bind(9, e.workDir).bind(10, id);
+  const std::string workDir = paths_.store(e.workDir);
+  q.bind(6, e.seconds).bind(7, nowSeconds()).bind(8, workDir).bind(9, workDir).bind(10, id);
   q.step();
 }
 
@@ -306,7 +333,8 @@ void EvalStore::addOccurrence(const Occurrence& o) {
          "INSERT OR IGNORE INTO occurrences(shape_id, generation, phase, path, path_index, frame, time, parent_a,"
          " parent_b, mutation, stl, cached) VALUES(?,?,?,?,?,?,?,?,?,?,?,?)");
   q.bind(1, o.shapeId).bind(2, l.generation).bind(3, l.phase).bind(4, l.path).bind(5, l.pathIndex);
-  q.bind(6, l.frame).bind(7, l.time).bind(8, l.parentA).bind(9, l.parentB).bind(10, l.mutation).bind(11, l.stl);
+  q.bind(6, l.frame).bind(7, l.time).bind(8, l.parentA).bind(9, l.parentB).bind(10, l.mutation);
+  q.bind(11, paths_.store(l.stl));
   q.bind(12, int(o.cached));
   q.step();
 }
@@ -330,7 +358,7 @@ std::vector<Occurrence> EvalStore::occurrences() const {
     l.parentA = q.s(7);
     l.parentB = q.s(8);
     l.mutation = q.s(9);
-    l.stl = q.s(10);
+    l.stl = paths_.resolve(q.s(10));
     o.cached = q.i64(11) != 0;
     v.push_back(o);
   }
@@ -343,7 +371,7 @@ void EvalStore::putPath(const PathRecord& p) {
          "INSERT OR REPLACE INTO paths(generation, label, phase, path_index, source, target, mutation, dir,"
          " refinements, times, note) VALUES(?,?,?,?,?,?,?,?,?,?,?)");
   q.bind(1, p.generation).bind(2, p.label).bind(3, p.phase).bind(4, p.pathIndex).bind(5, p.source);
-  q.bind(6, p.target).bind(7, p.mutation).bind(8, p.dir).bind(9, p.refinements).bind(10, json(p.times).dump());
+  q.bind(6, p.target).bind(7, p.mutation).bind(8, paths_.store(p.dir)).bind(9, p.refinements).bind(10, json(p.times).dump());
   q.step();
 }
 
@@ -362,7 +390,7 @@ std::vector<PathRecord> EvalStore::paths() const {
     p.source = q.s(4);
     p.target = q.s(5);
     p.mutation = q.s(6);
-    p.dir = q.s(7);
+    p.dir = paths_.resolve(q.s(7));
     p.refinements = int(q.i64(8));
     json t = json::parse(q.s(9), nullptr, false);
     if (t.is_array())
@@ -415,7 +443,8 @@ std::vector<GenerationRecord> EvalStore::generations() const {
 void EvalStore::putNode(const NodeRecord& n) {
   std::lock_guard lock(mu_);
   Stmt q(db_, "INSERT OR REPLACE INTO nodes(label, shape_id, source, generation) VALUES(?,?,?,?)");
-  q.bind(1, n.label).bind(2, n.shapeId).bind(3, n.source).bind(4, n.generation);
+  // A root's source is the user's spec or file, kept as given; a selected frame's is the run's STL.
+  q.bind(1, n.label).bind(2, n.shapeId).bind(3, n.shapeId ? paths_.store(n.source) : n.source).bind(4, n.generation);
   q.step();
 }
 
@@ -423,7 +452,10 @@ std::vector<NodeRecord> EvalStore::nodes() const {
   std::lock_guard lock(mu_);
   Stmt q(db_, "SELECT label, shape_id, source, generation FROM nodes ORDER BY generation, length(label), label");
   std::vector<NodeRecord> v;
-  while (q.step()) v.push_back({q.s(0), q.i64(1), q.s(2), int(q.i64(3))});
+  while (q.step()) {
+    const int64_t shape = q.i64(1);
+    v.push_back({q.s(0), shape, shape ? paths_.resolve(q.s(2)) : q.s(2), int(q.i64(3))});
+  }
   return v;
 }
 
