@@ -8,6 +8,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -81,6 +82,23 @@ struct Entry {
   std::vector<double> values;
 };
 
+// The spec as it may appear in a one-line message: control characters (a newline pasted into an
+// argument, bytes from a file) written as \xNN.
+std::string printable(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      char b[5];
+      std::snprintf(b, sizeof b, "\\x%02x", u);
+      out += b;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 bool isSolidSpec(const std::string& text) {
@@ -100,7 +118,8 @@ bool isSolidSpec(const std::string& text) {
 }
 
 Solid parseSolidSpec(const std::string& spec) {
-  auto fail = [&](const std::string& problem) -> void { throw Error(spec, problem); };
+  const std::string shown = printable(spec);
+  auto fail = [&](const std::string& problem) -> void { throw Error(shown, printable(problem)); };
   std::string names;
   for (const auto& p : primitives()) names += std::string(names.empty() ? "" : ", ") + p.name;
 
@@ -126,7 +145,8 @@ Solid parseSolidSpec(const std::string& spec) {
     size_t pos = 0;
     while (true) {
       size_t comma = body.find(',', pos);
-      std::string_view tok = trim(body.substr(pos, comma == std::string_view::npos ? std::string_view::npos : comma - pos));
+      std::string_view tok =
+          trim(body.substr(pos, comma == std::string_view::npos ? std::string_view::npos : comma - pos));
       std::string_view valueText = tok;
       if (tok.empty()) {
         fail(entries.empty() ? std::string("empty value before the first key")
@@ -168,8 +188,7 @@ Solid parseSolidSpec(const std::string& spec) {
     const KeySpec* k = findKey(e.key);
     const int n = int(e.values.size());
     const bool ok = k->minCount == k->maxCount ? n == k->minCount : (n == k->minCount || n == k->maxCount);
-    if (!ok)
-      fail("key '" + e.key + "' takes " + countText(*k) + ", got " + std::to_string(n));
+    if (!ok) fail("key '" + e.key + "' takes " + countText(*k) + ", got " + std::to_string(n));
   }
   for (const auto& k : prim->keys)
     if (k.required && !get(k.name)) fail(std::string("missing required key '") + k.name + "' for " + prim->name);
@@ -198,7 +217,7 @@ Solid parseSolidSpec(const std::string& spec) {
     if (const Entry* e = get("at")) xf = xf.then(Similarity::translation({e->values[0], e->values[1], e->values[2]}));
     return s.transformed(xf);
   } catch (const Error& e) {
-    if (e.source() == spec) throw;
+    if (e.source() == shown) throw;
     fail(e.problem());
   }
   return Solid::sphere(1);  // unreachable

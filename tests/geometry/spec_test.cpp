@@ -68,40 +68,40 @@ struct Bad {
 
 TEST(SolidSpec, BadSpecsNameTheKey) {
   const std::vector<Bad> bad = {
-      {"blob:r=1", "'blob'"},                  // unknown primitive
-      {"sphere", "primitive"},                 // no ':'
-      {"sphere:q=1", "'q'"},                   // unknown key
-      {"sphere:R=1", "'R'"},                   // keys are case-sensitive
-      {"torus:R=1,r=0.1,side=2", "'side'"},    // a key of another primitive
-      {"sphere:", "'r'"},                      // missing required key
+      {"blob:r=1", "'blob'"},                // unknown primitive
+      {"sphere", "primitive"},               // no ':'
+      {"sphere:q=1", "'q'"},                 // unknown key
+      {"sphere:R=1", "'R'"},                 // keys are case-sensitive
+      {"torus:R=1,r=0.1,side=2", "'side'"},  // a key of another primitive
+      {"sphere:", "'r'"},                    // missing required key
       {"cylinder:r=1", "'h'"},
       {"torus:r=0.1", "'R'"},
       {"prism:h=1", "'side'"},
       {"box:at=0,0,0", "'size'"},
-      {"box:size=1,2", "'size'"},              // wrong value count
+      {"box:size=1,2", "'size'"},  // wrong value count
       {"box:size=1,2,3,4", "'size'"},
       {"sphere:r=1,2", "'r'"},
       {"sphere:r=1,at=1,2", "'at'"},
       {"sphere:r=1,rot=45", "'rot'"},
       {"sphere:r=1,scale=1,2", "'scale'"},
-      {"sphere:r=abc", "'r'"},                 // non-numeric
+      {"sphere:r=abc", "'r'"},  // non-numeric
       {"sphere:r=1x", "'r'"},
       {"sphere:r=0x10", "'r'"},
       {"sphere:r=nan", "'r'"},
       {"sphere:r=inf", "'r'"},
       {"sphere:r=1,at=0,y,0", "'at'"},
-      {"sphere:r=", "'r'"},                    // empty value
-      {"sphere:r=1,", "'r'"},                  // stray comma
+      {"sphere:r=", "'r'"},    // empty value
+      {"sphere:r=1,", "'r'"},  // stray comma
       {"sphere:r=1,,at=0,0,0", "'r'"},
-      {"sphere:r=1,r=2", "'r'"},               // duplicate
-      {"sphere:0.5", "key"},                   // value without a key
+      {"sphere:r=1,r=2", "'r'"},  // duplicate
+      {"sphere:0.5", "key"},      // value without a key
       {"sphere:=0.5", "key"},
-      {"sphere:r=0", "'r'"},                   // out of range (the factory's check, re-sourced)
+      {"sphere:r=0", "'r'"},  // out of range (the factory's check, re-sourced)
       {"sphere:r=-1", "'r'"},
       {"box:size=1,0,1", "'size'"},
       {"cylinder:r=1,h=-1", "'h'"},
       {"cone:r=-0.5,h=1", "'r'"},
-      {"torus:R=0.1,r=0.2", "'r'"},            // minor radius must be below major
+      {"torus:R=0.1,r=0.2", "'r'"},  // minor radius must be below major
       {"torus:R=0.2,r=0.2", "'r'"},
       {"prism:side=0,h=1", "'side'"},
       {"capsule:r=0.1,h=0", "'h'"},
@@ -125,13 +125,35 @@ TEST(SolidSpec, MessagesAreUseful) {
     parseSolidSpec("cylinder:r=0.3,height=1");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "cylinder:r=0.3,height=1: unknown key 'height' for cylinder (keys: r, h, at, rot, scale)");
+    EXPECT_EQ(std::string(e.what()),
+              "cylinder:r=0.3,height=1: unknown key 'height' for cylinder (keys: r, h, at, rot, scale)");
   }
   try {
     parseSolidSpec("box:size=1,2");
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.problem(), "key 'size' takes 1 or 3 values, got 2");
+  }
+}
+
+// Found by fuzz/fuzz_spec: a control character in the spec (a newline pasted into an argument) was
+// copied into the message, which then took two lines.
+TEST(SolidSpec, ControlCharactersAreEscapedInMessages) {
+  for (const std::string spec :
+       {std::string("sm:sihd=:ca\n\0psuler", 20), std::string("sphere:r=\x01"), std::string("box:size=1\r\n,2")}) {
+    try {
+      parseSolidSpec(spec);
+      ADD_FAILURE() << spec;
+    } catch (const Error& e) {
+      const std::string w = e.what();
+      EXPECT_EQ(w.find_first_of(std::string("\n\r\0\x01", 4)), std::string::npos) << w;
+    }
+  }
+  try {
+    parseSolidSpec("sphere:r=x\ny");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "sphere:r=x\\x0ay: key 'r': 'x\\x0ay' is not a finite number");
   }
 }
 
