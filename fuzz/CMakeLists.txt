@@ -1,9 +1,15 @@
 # libFuzzer targets; configure with CC=clang CXX=clang++ -DLM_FUZZ=ON (scripts/fuzz does this).
+# Each target links the one layer it fuzzes.
+set(lm_fuzz_links_stl lm_io)
+set(lm_fuzz_links_obj lm_io)
+set(lm_fuzz_links_spec lm_geometry)
+set(lm_fuzz_links_lua lm_lua levelmorph_core)
 file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src ${fuzz_srcs})
   get_filename_component(name ${src} NAME_WE)
+  string(REPLACE "fuzz_" "" kind ${name})
   add_executable(${name} ${src})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${name} PRIVATE lm_io)
+  target_link_libraries(${name} PRIVATE ${lm_fuzz_links_${kind}})
 endforeach()

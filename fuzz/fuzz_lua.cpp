@@ -1,0 +1,22 @@
+// libFuzzer entry point for the Lua loader and the bindings: any bytes, run as a script in the sandbox
+// (no io/os: the fuzzer must not write files or run commands) with an instruction limit, must either run
+// or fail with lm::Error (a script's own error message may hold newlines, so lines are not checked).
+// A binary chunk must never run. A crash, a sanitizer report or another exception is a finding.
+#include <cstdint>
+#include <string>
+
+#include "levelmorph/error.h"
+#include "levelmorph/lua.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string code(reinterpret_cast<const char*>(data), size);
+  lm::lua::RunOptions opt;
+  opt.sandbox = true;
+  opt.instructionLimit = 200000;
+  try {
+    lm::lua::runString(code, "fuzz.lua", {}, opt);
+    if (code.rfind("\x1bLua", 0) == 0) __builtin_trap();  // a binary chunk ran
+  } catch (const lm::Error&) {
+  }
+  return 0;
+}
