@@ -83,9 +83,13 @@ TEST(StorePaths, RunFilesAreRelativeAndFollowAMovedFolder) {
   EXPECT_EQ(st.occurrences().at(1).lineage.stl, outside);
   EXPECT_EQ(st.paths().at(0).dir, (b / "paths" / "g1_A-B").string());
   for (const NodeRecord& n : st.nodes()) {
-    if (n.label == "A") EXPECT_EQ(n.source, "parts/a.stl");
-    if (n.label == "B") EXPECT_EQ(n.source, "sphere:r=0.5");
-    if (n.label == "D") EXPECT_EQ(n.source, r.lineage.stl);
+    if (n.label == "A") {
+      EXPECT_EQ(n.source, "parts/a.stl");
+    } else if (n.label == "B") {
+      EXPECT_EQ(n.source, "sphere:r=0.5");
+    } else {
+      EXPECT_EQ(n.source, r.lineage.stl);
+    }
   }
 }
 
