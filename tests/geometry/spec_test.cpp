@@ -139,7 +139,7 @@ TEST(SolidSpec, MessagesAreUseful) {
 // Found by fuzz/fuzz_spec: a control character in the spec (a newline pasted into an argument) was
 // copied into the message, which then took two lines.
 TEST(SolidSpec, ControlCharactersAreEscapedInMessages) {
-  for (const std::string spec :
+  for (const std::string& spec :
        {std::string("sm:sihd=:ca\n\0psuler", 20), std::string("sphere:r=\x01"), std::string("box:size=1\r\n,2")}) {
     try {
       parseSolidSpec(spec);
