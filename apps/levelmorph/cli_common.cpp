@@ -141,6 +141,18 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
       ->check(positiveNumber());
   cmd.add_option("--lateral", of.domain.lateral, "openfoam: side-wall distance in body sizes (default 2.5)")
       ->check(positiveNumber());
+  // When to stop (docs/FLOW.md, "Stopping on convergence"): shared by every subcommand with mesh options.
+  cmd.add_option("--min-iterations", of.minIterations,
+                 "openfoam: the floor of iterations before a run may stop on convergence (drag: default 300 from "
+                 "uniform fields; film-cooling: its own floor)")
+      ->check(CLI::Range(0, 1000000));
+  cmd.add_option("--warm-min-iterations", of.warmMinIterations,
+                 "openfoam drag: the floor of a warm start (fields mapped from a nearby solution; default 150)")
+      ->check(CLI::Range(0, 1000000));
+  cmd.add_flag_function(
+      "--fixed-iterations", [&of](int64_t) { of.stopWhenConverged = false; },
+      "openfoam drag: run every solve to --iterations (doubled once when unsettled) instead of stopping once Cd "
+      "has converged");
 }
 
 FlagNames evaluatorFlags(const std::string& resolutionFlag) {
@@ -154,6 +166,8 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"re", "--re"},
           {"iterations", "--iterations"},
           {"average_window", "--average"},
+          {"min_iterations", "--min-iterations"},
+          {"warm_min_iterations", "--warm-min-iterations"},
           {"np", "--np"},
           {"ref_area", "--ref-area"},
           {"ref_length", "--ref-length"},
@@ -208,6 +222,7 @@ FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingAr
   if (cmd.count("--re")) fc.conditions.reynolds = of.re;
   if (cmd.count("--iterations")) fc.iterations = of.iterations;
   if (cmd.count("--average")) fc.averageWindow = of.averageWindow;
+  if (cmd.count("--min-iterations")) fc.minIterations = of.minIterations;
   if (cmd.count("--np")) fc.np = of.np;
   if (a.blowingRatio > 0) {
     if (cmd.count("--plenum-pressure")) throw Error("--blowing-ratio", "give it or --plenum-pressure, not both");

@@ -47,7 +47,8 @@ std::string lowerExtension(const std::string& path);
 Similarity parsePlacement(const std::string& text, const std::string& option);
 
 // OpenFOAM mesh and domain options on a subcommand: --mesh PRESET (default, coarse), --background-cells,
-// --surface-level, --wake-level, --layers, --upstream, --downstream, --lateral.
+// --surface-level, --wake-level, --layers, --upstream, --downstream, --lateral; and when a solve stops:
+// --min-iterations, --warm-min-iterations, --fixed-iterations.
 void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset);
 // After parsing: the preset's values for each mesh option not given on the command line.
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset);

@@ -24,7 +24,16 @@ struct Evaluation {
   std::string note;                          // a warning on a done evaluation (e.g. "Cd not converged")
   double seconds = 0;                        // wall time
   std::string workDir;                       // the folder it ran in (case files, logs)
+  std::string startedFrom;                   // warm start: the solution it started from (empty: cold)
   bool ok() const { return status == Status::Done; }
+};
+
+// Where an evaluation may start from: the work folder of an already evaluated shape near this one (the
+// previous frame on a morph path, or a parent), evaluated by the same evaluator. A hint, not an input: an
+// evaluator that cannot use it starts cold, and the result must not depend on it beyond the solver's
+// convergence tolerance. Empty caseDir: no hint.
+struct StartHint {
+  std::string caseDir;
 };
 
 class Evaluator {
@@ -37,6 +46,13 @@ class Evaluator {
   // Evaluates the shape in `stlPath`, working inside `workDir` (created by the caller, empty).
   // `seed` is derived per evaluation (for solvers with randomness), so results do not depend on order.
   virtual Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) = 0;
+  // As evaluate(), with a hint of a nearby solution to start from (warm start). The result's startedFrom
+  // names the solution it did start from. By default the hint is ignored (a cold evaluate()).
+  virtual Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
+                                  const StartHint& start) {
+    (void)start;
+    return evaluate(stlPath, workDir, seed);
+  }
 };
 
 }  // namespace lm

@@ -53,8 +53,17 @@ struct OpenFoamOptions {
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
 
   // Solver.
-  int iterations = 400;        // simpleFoam iterations (the paper: at least 300)
+  int iterations = 400;        // simpleFoam iterations: the ceiling (the paper: at least 300)
   bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
+  // Stop on convergence: while simpleFoam runs, the Cd history is checked (about once a second) and the
+  // solver is told to write and stop as soon as the window criterion below holds, once at least the floor
+  // of iterations has run. Off: every run goes to `iterations` (and the doubling round), as before.
+  bool stopWhenConverged = true;
+  int minIterations = 300;      // the floor of a cold start (uniform fields; the paper: at least 300)
+  int warmMinIterations = 150;  // the floor of a warm start (mapped fields): outlasts the mapping transient
+  // Warm start: an evaluation given a StartHint (evaluate.h) maps that case's converged fields onto its own
+  // mesh (mapFields -consistent) and starts from them. Off: hints are ignored, every run starts cold.
+  bool warmStart = true;
   int averageWindow = 100;     // Cd is averaged over the last this many iterations
   double cdTolerance = 0.02;   // converged when (max - min) / |mean| of Cd over the window is below this
   double relaxU = 0.7, relaxP = 0.3, relaxTurbulence = 0.7;
@@ -69,7 +78,7 @@ struct OpenFoamOptions {
 ///        bad setting is refused before any shape is meshed.
 /// @throw lm::Error naming the field as the evaluator spec's JSON spells it: "re", "iterations", "np",
 ///        "background_cells", "average_window", "surface_level", "wake_level", "layers", "domain.upstream",
-///        "domain.downstream", "domain.lateral", "timeout_seconds".
+///        "domain.downstream", "domain.lateral", "timeout_seconds", "min_iterations", "warm_min_iterations".
 void checkOpenFoamOptions(const OpenFoamOptions& opt);
 
 // Named mesh settings, for a quick choice of resolution (the individual options still override them):
@@ -186,8 +195,14 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
 
 // Writes the case for `stlPath` into `workDir` and runs it: the drag evaluation. objectives: {"cd"};
 // diagnostics: cd_std, cd_min, cd_max, cl, cells, layer_coverage, iterations, converged, frontal_area,
-// ref_area, ref_length, blockage, seconds_mesh, seconds_solve, wall_disturbance.
-Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt);
+// ref_area, ref_length, blockage, seconds_mesh, seconds_solve, wall_disturbance, warm_start (1 when the
+// solve started from `startFrom`'s mapped fields), min_iterations (the floor that applied), stopped_early
+// (1 when stopped on convergence before the ceiling), seconds_map.
+// `startFrom` (empty: cold): the folder of a converged drag case of a nearby shape on the same domain
+// settings; its latest fields are mapped onto this case's mesh (log.mapFields) and the evaluation's
+// startedFrom names it. A mapping that fails is not a failure: the run starts cold and the note says why.
+Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
+                       const std::string& startFrom = {});
 
 class OpenFoamDragEvaluator : public Evaluator {
  public:
@@ -195,6 +210,9 @@ class OpenFoamDragEvaluator : public Evaluator {
   std::string name() const override;
   std::vector<std::string> objectiveNames() const override { return {"cd"}; }
   Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
+  // Warm start from start.caseDir when opt.warmStart (runDragCase's startFrom).
+  Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
+                          const StartHint& start) override;
   const OpenFoamOptions& options() const { return opt_; }
 
  private:

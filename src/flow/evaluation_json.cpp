@@ -44,6 +44,10 @@ void openFoamFields(V& v, O& o) {
   v("location_in_mesh", o.locationInMesh);
   v("iterations", o.iterations);
   v("double_if_not_converged", o.doubleIfNotConverged);
+  v("stop_when_converged", o.stopWhenConverged);
+  v("min_iterations", o.minIterations);
+  v("warm_min_iterations", o.warmMinIterations);
+  v("warm_start", o.warmStart);
   v("average_window", o.averageWindow);
   v("cd_tolerance", o.cdTolerance);
   v("relax_u", o.relaxU);
@@ -319,6 +323,7 @@ json evaluationToJsonValue(const Evaluation& e, const std::string& evaluatorName
   if (!e.note.empty()) j["note"] = e.note;
   j["seconds"] = e.seconds;
   j["work_dir"] = e.workDir;
+  if (!e.startedFrom.empty()) j["started_from"] = e.startedFrom;
   return j;
 }
 
@@ -338,6 +343,7 @@ Evaluation evaluationFromJsonValue(const json& j, const std::string& source) {
   e.note = readScalar<std::string>(j, "note", "", source);
   e.seconds = readScalar<double>(j, "seconds", 0.0, source);
   e.workDir = readScalar<std::string>(j, "work_dir", "", source);
+  e.startedFrom = readScalar<std::string>(j, "started_from", "", source);
   if (!e.ok() && e.reason.empty()) e.reason = "failed (no reason given)";
   return e;
 }

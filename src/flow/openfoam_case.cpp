@@ -66,6 +66,8 @@ void checkOpenFoamOptions(const OpenFoamOptions& opt) {
   // it misses it and refines nothing.
   if (!(opt.backgroundCells >= 2)) throw Error("background_cells", "must be at least 2 cells across the body");
   if (opt.averageWindow < 1) throw Error("average_window", "must be at least 1 iteration");
+  if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
+  if (opt.warmMinIterations < 0) throw Error("warm_min_iterations", "must not be negative");
   if (opt.surfaceLevel < 0) throw Error("surface_level", "must not be negative");
   if (opt.wakeLevel < 0) throw Error("wake_level", "must not be negative");
   if (opt.layers < 0) throw Error("layers", "must not be negative");
@@ -366,6 +368,9 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
   j["wake_level"] = opt.wakeLevel;
   j["layers"] = opt.layers;
   j["iterations"] = opt.iterations;
+  j["stop_when_converged"] = opt.stopWhenConverged;
+  j["min_iterations"] = opt.minIterations;
+  j["warm_min_iterations"] = opt.warmMinIterations;
   j["np"] = opt.np;
   j["blockage"] = p.blockage;
   j["location_in_mesh"] = {p.locationInMesh.x, p.locationInMesh.y, p.locationInMesh.z};

@@ -5,9 +5,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -130,7 +132,29 @@ void requireOpenFoam(const OpenFoamOptions& opt) {
                      opt.foamDir);
 }
 
-Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt) {
+namespace {
+
+// The latest solution time of a case folder (a numeric folder above 0 holding U), or empty when none.
+std::string latestSolution(const fs::path& caseDir) {
+  std::error_code ec;
+  double best = 0;
+  std::string name;
+  for (const auto& e : fs::directory_iterator(caseDir, ec)) {
+    if (!e.is_directory()) continue;
+    const std::string n = e.path().filename().string();
+    char* end = nullptr;
+    const double t = std::strtod(n.c_str(), &end);
+    if (end == n.c_str() || *end != '\0' || !(t > best) || !fs::exists(e.path() / "U", ec)) continue;
+    best = t;
+    name = n;
+  }
+  return name;
+}
+
+}  // namespace
+
+Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
+                       const std::string& startFrom) {
   Evaluation ev;
   ev.workDir = workDir;
   const auto t0 = Clock::now();
@@ -192,13 +216,52 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
   pl.copyInitialFields();
 
+  // --- Warm start: the nearby solution's latest fields mapped onto this mesh (same patch names: every
+  // drag case has inlet, outlet, sides and body). Cells the source does not cover keep the uniform fields;
+  // the wall functions set the near-wall k, omega and nut from the first iteration on.
+  bool warm = false;
+  if (!startFrom.empty() && opt.warmStart) {
+    std::error_code ec;
+    const fs::path src = fs::absolute(startFrom, ec);
+    const std::string time = latestSolution(src);
+    const auto tw = Clock::now();
+    std::string why;
+    if (time.empty()) {
+      why = "it has no solution";
+    } else if (!pl.step("mapFields", {"mapFields", src.string(), "-consistent", "-sourceTime", time})) {
+      why = ev.reason;
+      ev.reason.clear();
+      pl.copyInitialFields();  // whatever mapFields wrote is replaced by the uniform fields
+    } else {
+      warm = true;
+      ev.startedFrom = (src / time).string();
+    }
+    ev.diagnostics["seconds_map"] = std::chrono::duration<double>(Clock::now() - tw).count();
+    if (!warm) {
+      const std::string n = "started cold: the warm start from " + src.string() + " failed (" + why + ")";
+      ev.note = ev.note.empty() ? n : ev.note + "; " + n;
+    }
+  }
+  ev.diagnostics["warm_start"] = warm ? 1 : 0;
+
   // --- Solve (and continue once to twice the iterations when Cd has not settled) ---
   const auto ts = Clock::now();
   const bool parallel = opt.np > 1;
   if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
+  // Stop on convergence: past the floor, as soon as Cd's window criterion (the one that judges the result
+  // below) holds, the solver is told to write and stop (controlDict is re-read at run time).
+  const int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
+  ev.diagnostics["min_iterations"] = floor;
+  bool stopped = false;
+  auto watch = [&] {
+    if (stopped || !opt.stopWhenConverged) return;
+    const std::vector<double> now = readForceCoeffs(workDir).column("Cd");
+    if (int(now.size()) < floor || !cdStatistics(now, opt.averageWindow, opt.cdTolerance).converged) return;
+    stopped = pl.requestWriteNow();
+  };
   auto solve = [&](const std::string& logName) {
     const std::vector<std::string> argv = foam::Pipeline::solverCommand("simpleFoam", opt.np);
-    if (!pl.step(logName, argv)) return false;
+    if (!pl.step(logName, argv, nullptr, watch)) return false;
     if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return false;
     return true;
   };
@@ -208,6 +271,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   CoefficientTable table;
   for (int round = 0; round < 2; ++round) {
     const std::string logName = round == 0 ? "simpleFoam" : "simpleFoam.continued";
+    stopped = false;
     if (!solve(logName)) return finish();
     const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
     table = readForceCoeffs(workDir);
@@ -238,6 +302,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   }
   ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
   ev.diagnostics["iterations"] = double(cd.size());
+  ev.diagnostics["stopped_early"] = stopped && int(cd.size()) < endTime ? 1 : 0;
   ev.diagnostics["converged"] = stats.converged ? 1 : 0;
   ev.diagnostics["cd_std"] = stats.stddev;
   ev.diagnostics["cd_min"] = stats.min;
@@ -299,6 +364,11 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
 
 Evaluation OpenFoamDragEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {
   return runDragCase(stlPath, workDir, opt_);
+}
+
+Evaluation OpenFoamDragEvaluator::evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t,
+                                               const StartHint& start) {
+  return runDragCase(stlPath, workDir, opt_, start.caseDir);
 }
 
 DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,

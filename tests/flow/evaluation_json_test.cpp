@@ -21,6 +21,7 @@ void expectSame(const Evaluation& a, const Evaluation& b) {
   EXPECT_EQ(a.note, b.note);
   EXPECT_EQ(a.seconds, b.seconds);
   EXPECT_EQ(a.workDir, b.workDir);
+  EXPECT_EQ(a.startedFrom, b.startedFrom);
 }
 
 TEST(EvaluationJson, DoneRoundTrip) {
@@ -36,6 +37,19 @@ TEST(EvaluationJson, DoneRoundTrip) {
   EXPECT_EQ(j["status"], "done");
   EXPECT_FALSE(j.contains("reason"));  // written only when there is one
   EXPECT_FALSE(j.contains("evaluator"));
+  EXPECT_FALSE(j.contains("started_from"));  // a cold start writes nothing
+}
+
+TEST(EvaluationJson, WarmStartSourceRoundTrips) {
+  Evaluation e;
+  e.status = Evaluation::Status::Done;
+  e.objectives = {{"cd", 0.8}};
+  e.diagnostics = {{"warm_start", 1}};
+  e.workDir = "/run/path/frame_003";
+  e.startedFrom = "/run/path/frame_002/412";
+  const json j = evaluationToJsonValue(e);
+  EXPECT_EQ(j["started_from"], "/run/path/frame_002/412");
+  expectSame(evaluationFromJson(evaluationToJson(e), "x"), e);
 }
 
 TEST(EvaluationJson, FailedRoundTrip) {

@@ -87,6 +87,10 @@ EvaluatorSpec everyFieldSet() {
   o.locationInMesh = Vec3{1.5, -2, 0.125};
   o.iterations = 900;
   o.doubleIfNotConverged = false;
+  o.stopWhenConverged = false;
+  o.minIterations = 500;
+  o.warmMinIterations = 220;
+  o.warmStart = false;
   o.averageWindow = 150;
   o.cdTolerance = 0.01;
   o.relaxU = 0.6;
@@ -146,6 +150,10 @@ TEST(EvaluatorSpecJson, RoundTripsEveryField) {
   EXPECT_EQ(r.openfoam.locationInMesh->z, 0.125);
   EXPECT_EQ(r.openfoam.np, 4);
   EXPECT_FALSE(r.openfoam.doubleIfNotConverged);
+  EXPECT_FALSE(r.openfoam.stopWhenConverged);
+  EXPECT_EQ(r.openfoam.minIterations, 500);
+  EXPECT_EQ(r.openfoam.warmMinIterations, 220);
+  EXPECT_FALSE(r.openfoam.warmStart);
   EXPECT_EQ(r.openfoam.foamDir, "/opt/openfoam");
   EXPECT_EQ(j["objectives"], json({"cd:min", "cl:max"}));
 }
@@ -274,6 +282,8 @@ TEST(MakeEvaluator, ErrorsNameTheField) {
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.averageWindow = 0; }), "average_window");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.domain.lateral = -1; }), "domain.lateral");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.timeoutSeconds = 0; }), "timeout_seconds");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.minIterations = -1; }), "min_iterations");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.warmMinIterations = -1; }), "warm_min_iterations");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.objectives = {{"volume", false}}; }), "objectives");
 }
 

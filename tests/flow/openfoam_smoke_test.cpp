@@ -49,6 +49,67 @@ TEST(OpenFoamSmoke, TinySphereEndToEnd) {
   EXPECT_GE(e.diagnostics.at("wall_disturbance"), -0.5);
 }
 
+// Issue 15 on the tiny laminar case (seconds per run): a run told to stop once Cd's window criterion holds
+// (past its floor) stops before its ceiling, and a warm start (the converged fields of a nearby shape
+// mapped onto the new mesh) reaches the same Cd as a cold start in fewer iterations. Tolerance: the
+// convergence criterion's own, cdTolerance (2%) of Cd: a converged result is only defined to within the
+// spread it allows over the window, so a start may move it that much and no more.
+TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
+  requireFoam();
+  const std::string dir = test::tempDir("of_warm");
+  const std::string s1 = test::levelmorphStl("sphere:r=0.5", 32, dir + "/s1.stl");
+  const std::string s2 = test::levelmorphStl("box:size=0.85", 32, dir + "/s2.stl");  // the next shape
+  OpenFoamOptions fixed = tiny();
+  fixed.iterations = 200;
+  fixed.stopWhenConverged = false;
+  OpenFoamOptions stop = fixed;
+  stop.stopWhenConverged = true;
+  stop.minIterations = 40;
+  stop.warmMinIterations = 20;
+  auto run = [&](const std::string& stl, const std::string& name, const OpenFoamOptions& o,
+                 const std::string& from = {}) {
+    fs::create_directories(dir + "/" + name);
+    return runDragCase(stl, dir + "/" + name, o, from);
+  };
+  auto it = [](const Evaluation& e) { return e.diagnostics.at("iterations"); };
+  const Evaluation a = run(s1, "fixed1", fixed), b = run(s1, "stop1", stop);
+  ASSERT_TRUE(a.ok()) << a.reason;
+  ASSERT_TRUE(b.ok()) << b.reason;
+  EXPECT_EQ(it(a), 200);
+  EXPECT_EQ(a.diagnostics.at("stopped_early"), 0);
+  EXPECT_EQ(b.diagnostics.at("converged"), 1);
+  EXPECT_EQ(b.diagnostics.at("stopped_early"), 1);
+  EXPECT_GE(it(b), 40);
+  EXPECT_LT(it(b), 200);
+  EXPECT_NEAR(b.objectives.at("cd"), a.objectives.at("cd"), stop.cdTolerance * a.objectives.at("cd"));
+  EXPECT_EQ(b.diagnostics.at("warm_start"), 0);
+  EXPECT_TRUE(b.startedFrom.empty());
+
+  // The next shape, cold (stopped on convergence) and warm from the first shape's stopped case.
+  const Evaluation c = run(s2, "cold2", stop), w = run(s2, "warm2", stop, dir + "/stop1");
+  ASSERT_TRUE(c.ok()) << c.reason;
+  ASSERT_TRUE(w.ok()) << w.reason;
+  EXPECT_EQ(w.diagnostics.at("warm_start"), 1);
+  EXPECT_EQ(w.diagnostics.at("min_iterations"), 20);
+  EXPECT_EQ(w.startedFrom, fs::absolute(dir + "/stop1").string() + "/" + std::to_string(int(it(b))));
+  EXPECT_TRUE(fs::exists(dir + "/warm2/log.mapFields"));
+  EXPECT_EQ(w.diagnostics.at("converged"), 1);
+  EXPECT_LT(it(w), it(c));
+  EXPECT_NEAR(w.objectives.at("cd"), c.objectives.at("cd"), stop.cdTolerance * c.objectives.at("cd"));
+  // Recorded with the evaluation.
+  EXPECT_NE(test::slurp(dir + "/warm2/evaluation.json").find("\"started_from\""), std::string::npos);
+
+  // A hint without a solution is no failure: the run starts cold and says so.
+  OpenFoamOptions shortRun = stop;
+  shortRun.iterations = 20;
+  fs::create_directories(dir + "/empty");
+  const Evaluation n = run(s2, "nohint", shortRun, dir + "/empty");
+  ASSERT_TRUE(n.ok()) << n.reason;
+  EXPECT_EQ(n.diagnostics.at("warm_start"), 0);
+  EXPECT_TRUE(n.startedFrom.empty());
+  EXPECT_NE(n.note.find("started cold"), std::string::npos) << n.note;
+}
+
 TEST(OpenFoamSmoke, WrongRegionIsAFailedEvaluation) {
   requireFoam();
   const std::string dir = test::tempDir("of_wrong");
