@@ -114,6 +114,33 @@ TEST(OpenFoamParallel, TwoRanksMatchSerial) {
   EXPECT_TRUE(fs::exists(par.workDir + "/60/U"));  // reconstructed
 }
 
+// Issue 15, RANS: a warm start (the cylinder's converged fields mapped onto the cube's coarse mesh) gives
+// the cube's cold Cd within the convergence tolerance (cdTolerance, 2 % of Cd: a converged Cd is only
+// defined to within the spread the window criterion allows), in fewer iterations. Both stop on convergence.
+TEST(OpenFoamWarmStart, RansCubeFromCylinderMatchesCold) {
+  requireFoam();
+  OpenFoamOptions o;
+  o.re = 1e4;
+  applyMeshPreset(o, "coarse");
+  const Evaluation a = run("of_warm_cyl", "cylinder:r=0.5,h=1,rot=0,90,0", o);
+  const Evaluation cold = run("of_warm_cube_cold", "box:size=1", o);
+  ASSERT_TRUE(a.ok()) << a.reason;
+  ASSERT_TRUE(cold.ok()) << cold.reason;
+  const std::string dir = test::tempDir("of_warm_cube");
+  const std::string stl = test::levelmorphStl("box:size=1", 64, dir + "/shape.stl");
+  fs::create_directories(dir + "/case");
+  const Evaluation warm = OpenFoamDragEvaluator(o).evaluateFrom(stl, dir + "/case", 0, StartHint{a.workDir});
+  ASSERT_TRUE(warm.ok()) << warm.reason;
+  std::printf("cube cold: cd=%.5f iterations=%.0f; warm from the cylinder: cd=%.5f iterations=%.0f (%s)\n",
+              cold.objectives.at("cd"), cold.diagnostics.at("iterations"), warm.objectives.at("cd"),
+              warm.diagnostics.at("iterations"), warm.startedFrom.c_str());
+  EXPECT_EQ(warm.diagnostics.at("warm_start"), 1);
+  EXPECT_FALSE(warm.startedFrom.empty());
+  EXPECT_EQ(warm.diagnostics.at("converged"), 1);
+  EXPECT_LT(warm.diagnostics.at("iterations"), cold.diagnostics.at("iterations"));
+  EXPECT_NEAR(warm.objectives.at("cd"), cold.objectives.at("cd"), o.cdTolerance * cold.objectives.at("cd"));
+}
+
 // The paper's domain sizing: walls too close to the body see the wake, and are moved out.
 TEST(OpenFoamDomain, SizingWidensUntilTheWallsAreClear) {
   requireFoam();
