@@ -12,7 +12,8 @@
 // lattice). The warm run's first frame starts cold (stopped on convergence past the cold floor) unless the
 // previous path ended on the same shape (--no-chain turns that off): B->C's first frame is B, the last of
 // A->B. --reuse-cold reads a cold frame's evaluation.json left by an earlier run of the same --out instead
-// of solving it again (its wall time is the stored one).
+// of solving it again (its wall time is the stored one). --start-from CASE chains a run to an earlier
+// one: `--paths BC --start-from OUT/AB/warm/frame_006` starts B->C's first frame from A->B's last.
 //
 // --floor-study measures which warm floor is safe: each frame also runs warm from the same solution without
 // stopping (to the ceiling), and for each candidate floor F its Cd history says where the stop would have
@@ -60,13 +61,14 @@ struct Args {
   bool chain = true;
   bool reuseCold = false;
   bool floorStudy = false;
+  std::string startFrom;  // the first path's first warm frame starts from this case (e.g. an earlier run's)
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(stderr,
                "bench_warm_paths: %s\nusage: bench_warm_paths [--mesh default|coarse] [--paths AB,BC,CA] "
                "[--frames 7] [--re 1e4] [--iterations 400] [--warm-min N] [--np N] [--out DIR] [--no-chain] "
-               "[--reuse-cold] [--floor-study]\n",
+               "[--reuse-cold] [--floor-study] [--start-from CASE]\n",
                why);
   std::exit(2);
 }
@@ -105,6 +107,8 @@ Args parse(int argc, char** argv) {
       a.reuseCold = true;
     else if (f == "--floor-study")
       a.floorStudy = true;
+    else if (f == "--start-from")
+      a.startFrom = value();
     else
       usage(("unknown option " + f).c_str());
   }
@@ -190,7 +194,7 @@ int main(int argc, char** argv) {
     report["min_iterations"] = warm.minIterations;
     report["warm_min_iterations"] = warm.warmMinIterations;
     report["paths"] = nlohmann::json::array();
-    std::string lastWarm;  // the previous path's last warm case (the same shape as this path's first)
+    std::string lastWarm = a.startFrom;  // the previous path's last warm case (the same shape as this path's first)
     long allCold = 0, allWarm = 0;
     double allColdSec = 0, allWarmSec = 0, allColdCpu = 0, allWarmCpu = 0, worstDiff = 0;
 
