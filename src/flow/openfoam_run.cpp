@@ -217,8 +217,9 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   pl.copyInitialFields();
 
   // --- Warm start: the nearby solution's latest fields mapped onto this mesh (same patch names: every
-  // drag case has inlet, outlet, sides and body). Cells the source does not cover keep the uniform fields;
-  // the wall functions set the near-wall k, omega and nut from the first iteration on.
+  // drag case has inlet, outlet, sides and body). Cells the source does not cover keep the uniform fields.
+  // At the new wall the case's own conditions apply: noSlip U, omegaWallFunction (which sets the omega of
+  // the wall's cells from the first iteration), nutUSpalding; k there starts from the mapped values.
   bool warm = false;
   if (!startFrom.empty() && opt.warmStart) {
     std::error_code ec;
