@@ -53,7 +53,7 @@ function(lm_layer name dir)
 endfunction()
 
 lm_layer(lm_grid src/grid)
-lm_layer(lm_geometry src/geometry lm_grid)
+lm_layer(lm_geometry src/geometry)
 lm_layer(lm_surface src/surface lm_grid)
 lm_layer(lm_levelset src/levelset lm_geometry lm_grid)
 lm_layer(lm_io src/io lm_grid)
@@ -72,7 +72,7 @@ install(TARGETS levelmorph_vdb LIBRARY DESTINATION lib/levelmorph)
 # evaluation store, reports). Each globs its folder tree.
 # Workflows over the kernel (morph to a folder, ...): what the CLI and the scripting layers call.
 lm_layer(lm_workflow src/workflow lm_levelset lm_surface lm_io lm_vdb nlohmann_json::nlohmann_json)
-lm_layer(lm_flow src/flow lm_workflow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json)
+lm_layer(lm_flow src/flow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json)
 lm_layer(lm_design src/design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json
          SQLite::SQLite3)
 # Scripting: Lua bindings (levelmorph run script.lua); the Python module is built from python/.

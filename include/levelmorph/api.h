@@ -44,12 +44,6 @@ struct Operation {
 std::span<const Operation> operations();
 const char* scopeName(Scope s);  // "lm", "Solid", "Grid", "Mesh", "Objective"
 
-// Operators on Solid: symbol in Lua and Python, and the operation it stands for.
-struct OperatorDoc {
-  std::string_view lua, python, meaning;
-};
-std::span<const OperatorDoc> solidOperators();
-
 // Named fields of the records the bindings build (frame records, mesh info, morph results, evaluations).
 enum class FieldType { Integer, Number, Boolean, String, Table, List };  // Table: name -> number
 struct FieldDoc {
@@ -62,11 +56,6 @@ std::span<const FieldDoc> morphFields();     // of the morph result (besides its
 std::span<const FieldDoc> meshInfoFields();  // of Mesh:info()
 std::span<const FieldDoc> evaluationFields();  // of the result of evaluate()
 std::span<const FieldDoc> optimiseFields();    // of the result of optimise()
-// Options of each operation that takes an option table (Lua) / keyword arguments (Python).
-struct OptionDoc {
-  std::string_view op, name, type, summary;
-};
-std::span<const OptionDoc> optionDocs();
 
 // The Markdown that docs/SCRIPTING.md holds between its "<!-- api:begin -->" and "<!-- api:end -->"
 // markers: operations, operators, options and fields.

@@ -55,7 +55,6 @@ class TargetField {
   // An upper bound of |f_B| over a block: the cached maximum, or |f_B| at the block's centre plus its
   // half diagonal (a distance is 1-Lipschitz, and so are the CSG bounds built from distances).
   float blockBound(int64_t linear) const;
-  size_t cachedBlocks() const;
   bool analytic() const { return analytic_; }
 
  private:

@@ -15,23 +15,13 @@
 #include "bucket_queue.h"
 #include "levelmorph/block_halo.h"
 #include "levelmorph/error.h"
+#include "morph_metrics.h"
 
 namespace lm::detail {
 
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-
-// Blocks where the signs of A and B can differ: where either has a leaf, or their tiles disagree.
-// Elsewhere both are tiles of one sign (|f_B| and |phi_A| at least the band), so every frame is that tile.
-std::vector<int64_t> changingBlocks(const SdfGrid& a, const SdfGrid& b) {
-  std::vector<int64_t> out;
-  for (int64_t l = 0; l < int64_t(a.blockCount()); ++l) {
-    const int32_t sa = a.slotLinear(l), sb = b.slotLinear(l);
-    if (sa >= 0 || sb >= 0 || sa != sb) out.push_back(l);
-  }
-  return out;
-}
 
 // Upwind update in the variable U = e^{-T}. Near S_B the speed |f_B| goes to zero and T ~ -ln(distance)
 // is singular, so a first-order update of T is badly wrong there; U is linear in the distance to a
@@ -441,7 +431,9 @@ ArrivalSolution solveArrival(const SdfGrid& a, TargetField& target, const SdfGri
                              double finish) {
   ArrivalSolution sol;
   sol.region = region;
-  sol.blocks = changingBlocks(a, target.grid());
+  // Only blocks where A and B can differ (a leaf of either, or tiles of different sign) ever change: elsewhere
+  // both are tiles of one sign (|f_B| and |phi_A| at least the band), so every frame is that tile.
+  sol.blocks = differingBlocks(a, target.grid());
   target.releaseBand();  // from here on only f_B itself is read
   // Small lattices cache f_B of the solved blocks even where it is analytic: every frame reads it again,
   // and below this size the cache costs less than recomputing it (N = 400: 80 MB). Above it, memory

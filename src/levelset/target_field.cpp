@@ -164,10 +164,4 @@ float TargetField::blockBound(int64_t linear) const {
   return std::nextafter(float(d), std::numeric_limits<float>::infinity());  // round up: a bound
 }
 
-size_t TargetField::cachedBlocks() const {
-  size_t n = 0;
-  for (const auto& c : cache_) n += c != nullptr;
-  return n;
-}
-
 }  // namespace lm

@@ -100,6 +100,10 @@ const Operation kOperations[] = {
   {"operations",   S::Module, "",                         "{string}", "names of the module's operations (this table)"},
 };
 
+// Operators on Solid: symbol in Lua and Python, and the operation it stands for.
+struct OperatorDoc {
+  std::string_view lua, python, meaning;
+};
 const OperatorDoc kOperators[] = {
   {"a + b", "a + b", "union"},
   {"a | b", "a | b", "union"},
@@ -164,6 +168,11 @@ const FieldDoc kOptimiseFields[] = {
   {"stop_reason", F::String, "why it stopped"},
 };
 
+// Options of each operation that takes an option table (Lua) / keyword arguments (Python): the
+// documentation, and what checkOptions accepts.
+struct OptionDoc {
+  std::string_view op, name, type, summary;
+};
 const OptionDoc kOptions[] = {
   {"voxelise", "res", "integer", "voxels across the bounding box (default 100)"},
   {"voxelise", "voxel", "number", "voxel size, world units (overrides res)"},
@@ -323,13 +332,11 @@ std::string frameName(int n) {
 }  // namespace
 
 std::span<const Operation> operations() { return kOperations; }
-std::span<const OperatorDoc> solidOperators() { return kOperators; }
 std::span<const FieldDoc> frameFields() { return kFrameFields; }
 std::span<const FieldDoc> morphFields() { return kMorphFields; }
 std::span<const FieldDoc> meshInfoFields() { return kMeshInfoFields; }
 std::span<const FieldDoc> evaluationFields() { return kEvaluationFields; }
 std::span<const FieldDoc> optimiseFields() { return kOptimiseFields; }
-std::span<const OptionDoc> optionDocs() { return kOptions; }
 
 const char* scopeName(Scope s) {
   switch (s) {
