@@ -67,6 +67,9 @@ lm_layer(lm_vdb src/io/vdb_loader lm_grid ${CMAKE_DL_LIBS})
 target_compile_definitions(lm_vdb PRIVATE LM_VDB_MODULE_PATH="$<TARGET_FILE:levelmorph_vdb>")
 add_dependencies(lm_vdb levelmorph_vdb)
 install(TARGETS levelmorph_vdb LIBRARY DESTINATION lib/levelmorph)
+# Files by extension (file_io.h: loadSolid, readGrid, writeGrid, writeSurface): above lm_io, since it reaches
+# the OpenVDB loader, whose module links lm_io, and the solid spec parser.
+lm_layer(lm_files src/io/files lm_io lm_vdb lm_geometry)
 
 # Flow evaluation (OpenFOAM back end, geometric and external-command objectives) and design (micro-GA,
 # evaluation store, reports). Each globs its folder tree.
@@ -75,11 +78,16 @@ lm_layer(lm_workflow src/workflow lm_levelset lm_surface lm_io lm_vdb nlohmann_j
 lm_layer(lm_flow src/flow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json)
 lm_layer(lm_design src/design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_geometry nlohmann_json::nlohmann_json
          SQLite::SQLite3)
-# Scripting: Lua bindings (levelmorph run script.lua); the Python module is built from python/.
-lm_layer(lm_lua src/lua lm_design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry PkgConfig::LUA)
+# The scripting API (include/levelmorph/api.h): the operations table, option tables and what the operations
+# run, in no interpreter's terms. The Lua bindings (levelmorph run script.lua) and the Python module
+# (python/) are thin layers over it.
+lm_layer(lm_api src/api lm_design lm_flow lm_workflow lm_levelset lm_surface lm_files lm_io lm_vdb lm_geometry
+         nlohmann_json::nlohmann_json)
+lm_layer(lm_lua src/lua lm_api PkgConfig::LUA)
 
 add_library(levelmorph_core INTERFACE)
-target_link_libraries(levelmorph_core INTERFACE lm_design lm_flow lm_workflow lm_levelset lm_surface lm_io lm_vdb lm_geometry lm_grid)
+target_link_libraries(levelmorph_core INTERFACE lm_design lm_flow lm_workflow lm_levelset lm_surface lm_files lm_io lm_vdb
+                      lm_geometry lm_grid)
 
 add_subdirectory(apps/levelmorph)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/CMakeLists.txt)

@@ -1,5 +1,6 @@
-# The Python module `levelmorph` (pybind11): the same operations and names as the Lua bindings
-# (include/levelmorph/api.h, docs/SCRIPTING.md). Built into ${CMAKE_BINARY_DIR}/python, so
+# The Python module `levelmorph` (pybind11): the same operations and names as the Lua bindings, from the
+# scripting API layer lm_api (include/levelmorph/api.h, docs/SCRIPTING.md). Built into
+# ${CMAKE_BINARY_DIR}/python, so
 #   PYTHONPATH=build/python python3 -c "import levelmorph"
 # works from the build tree; `cmake --install` puts it into LM_PYTHON_SITE.
 
@@ -23,7 +24,7 @@ endif()
 pybind11_add_module(levelmorph_py MODULE NO_EXTRAS levelmorph_py.cpp)  # no LTO: quick links
 set_target_properties(levelmorph_py PROPERTIES OUTPUT_NAME levelmorph
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_link_libraries(levelmorph_py PRIVATE lm_lua levelmorph_core)
+target_link_libraries(levelmorph_py PRIVATE lm_api levelmorph_core)
 
 set(LM_PYTHON_SITE "${Python3_SITEARCH}" CACHE PATH "where `cmake --install` puts the levelmorph Python module")
 install(TARGETS levelmorph_py LIBRARY DESTINATION ${LM_PYTHON_SITE})

@@ -296,20 +296,9 @@ Evaluation evaluatePy(const Objective& o, py::object shape, py::object opts, py:
   std::string path;
   if (py::isinstance<TriMesh>(shape)) mesh = shape.cast<MeshPtr>();
   else path = pathString(shape, "evaluate");
-  std::string workDir;
-  uint64_t seed = 0;
-  if (auto it = op.find("work_dir"); it != op.end()) {
-    auto* s = std::get_if<std::string>(&it->second);
-    if (!s) throw Error("evaluate", "option 'work_dir' must be a string");
-    workDir = *s;
-  }
-  if (auto it = op.find("seed"); it != op.end()) {
-    auto* d = std::get_if<double>(&it->second);
-    if (!d || *d < 0) throw Error("evaluate", "option 'seed' must be a non-negative integer");
-    seed = uint64_t(*d);
-  }
+  const api::EvaluateRequest req = api::evaluateRequest(op);
   py::gil_scoped_release rel;
-  return api::evaluateShape(*o.evaluator, mesh.get(), path, workDir, seed);
+  return api::evaluateShape(*o.evaluator, mesh.get(), path, req.workDir, req.seed);
 }
 
 py::object optimisePy(py::object parents, const Objective& o, py::object opts, py::kwargs kw) {

@@ -11,21 +11,11 @@
 #include <sstream>
 
 #include "levelmorph/error.h"
-#include "levelmorph/mesh_io.h"
-#include "levelmorph/vdb_io.h"
-#include "levelmorph/vtk_io.h"
 
 namespace lm::cli {
 
-std::string lowerExtension(const std::string& path) {
-  std::string e = std::filesystem::path(path).extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return e;
-}
-
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress) {
-  if (!isSolidSpec(input) && lowerExtension(input) == ".vdb") return readVdb(input);
-  if (!isSolidSpec(input) && lowerExtension(input) == ".vti") return readVti(input);
+  if (!isSolidSpec(input) && isGridFile(input)) return readGrid(input);
   const Solid s = loadSolid(input);
   try {
     return rasterise(s, lattice, progress);
@@ -84,7 +74,7 @@ ProgressFn progressPrinter(bool quiet) {
 }
 
 void checkOutput(const std::string& path, const std::vector<std::string>& extensions) {
-  const std::string e = lowerExtension(path);
+  const std::string e = fileExtension(path);
   if (std::find(extensions.begin(), extensions.end(), e) == extensions.end()) {
     std::string list;
     for (const auto& x : extensions) list += (list.empty() ? "" : ", ") + x;

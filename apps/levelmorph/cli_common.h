@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "levelmorph/api.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluator_spec.h"
+#include "levelmorph/file_io.h"
 #include "levelmorph/film_cooling.h"
 #include "levelmorph/openfoam.h"
 #include "levelmorph/progress.h"
@@ -17,11 +17,8 @@
 
 namespace lm::cli {
 
-// A mesh file (.stl, .obj) or a primitive spec ("sphere:r=0.5"); grids by extension (.vdb, .vti);
-// surfaces by extension (.stl, .obj, .vtp). The same operations the scripting layers offer.
-using api::loadSolid;
-using api::writeGrid;
-using api::writeSurface;
+// Inputs and outputs by extension are the io layer's (levelmorph/file_io.h: loadSolid, readGrid, writeGrid,
+// writeSurface), the same the scripting layers call.
 // A grid from a .vdb or .vti file, or rasterised from a mesh file / primitive spec with `lattice`.
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress);
 
@@ -39,8 +36,6 @@ ProgressFn progressPrinter(bool quiet);
 
 // Fails early, before any work, when `path` has none of `extensions` or its folder does not exist.
 void checkOutput(const std::string& path, const std::vector<std::string>& extensions);
-
-std::string lowerExtension(const std::string& path);
 
 // A placement "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation.
 // `option` names the flag in errors.

@@ -101,7 +101,7 @@ void addInfo(CLI::App& app) {
   auto input = std::make_shared<std::string>();
   cmd->add_option("FILE", *input, "mesh (.stl, .obj) or grid (.vdb, .vti)")->required();
   cmd->callback([input] {
-    if (const std::string e = lowerExtension(*input); e == ".vdb" || e == ".vti") {
+    if (isGridFile(*input)) {
       printGrid(loadGrid(*input, {}, {}));
       return;
     }

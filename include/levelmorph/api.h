@@ -3,9 +3,10 @@
 //
 // Both bindings are thin: they convert arguments, call the functions below (or the library directly) and
 // convert results. Everything with a meaning -- option names and their checks, how a morph is run, the
-// fields of a frame record or of mesh info, file formats by extension -- lives here once, so the two
-// languages cannot drift apart. docs/SCRIPTING.md embeds operationsMarkdown(); a test checks it is current
-// and that both bindings expose every name listed.
+// fields of a frame record or of mesh info -- lives here once, so the two languages cannot drift apart.
+// This is a layer of its own (lm_api, src/api/) that links no interpreter: src/lua/ and python/ sit on it.
+// docs/SCRIPTING.md embeds referenceMarkdown(); a test checks it is current and that both bindings expose
+// every name listed.
 #pragma once
 #include <map>
 #include <memory>
@@ -18,6 +19,7 @@
 
 #include "levelmorph/design.h"
 #include "levelmorph/evaluate.h"
+#include "levelmorph/file_io.h"
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/morph.h"
 #include "levelmorph/rasterise.h"
@@ -98,10 +100,11 @@ double meshInfoValue(const MeshStats& s, std::string_view field);
 void writeFrames(const std::string& path, const std::vector<FrameRecord>& frames);
 
 // --- inputs and outputs by name ---
-Solid loadSolid(const std::string& input);  // primitive spec or mesh file
-void writeGrid(const std::string& path, const SdfGrid& grid);      // .vdb, .vti
-void writeSurface(const std::string& path, const TriMesh& mesh);   // .stl, .obj, .vtp
-SdfGrid readGrid(const std::string& path);                         // .vdb
+// The io layer's files by extension (include/levelmorph/file_io.h), under the names the bindings call.
+using lm::loadSolid;     // primitive spec or mesh file
+using lm::readGrid;      // .vdb, .vti
+using lm::writeGrid;     // .vdb, .vti
+using lm::writeSurface;  // .stl, .obj, .vtp
 
 // --- objectives ---
 // An Evaluator backed by a script function, called as fn(stl_path, work_dir) -> {name = number, ...}.
@@ -140,6 +143,13 @@ struct OptimiseRun {
 };
 OptimiseRun runOptimise(const std::vector<Solid>& parents, const std::vector<std::string>& sources,
                         const std::shared_ptr<Evaluator>& evaluator, const Options& opts);
+
+// evaluate()'s options: where and with which seed (checked once here for both bindings).
+struct EvaluateRequest {
+  std::string workDir;  // empty: a fresh folder under the system temp folder
+  uint64_t seed = 0;
+};
+EvaluateRequest evaluateRequest(const Options& opts);
 
 // Evaluates a mesh (written as a binary STL into the work folder) or an existing STL file. `workDir`
 // empty: a fresh folder under the system temp folder. Never throws for a failed evaluation.

@@ -588,20 +588,8 @@ int l_evaluate(lua_State* L) {
   if (MeshPtr* m = testUd<MeshPtr>(L, 2)) mesh = *m;
   else if (lua_type(L, 2) == LUA_TSTRING) path = a.str(2);
   else a.fail(2, "Mesh or STL path");
-  const api::Options opts = a.options(3, "evaluate");
-  std::string workDir;
-  uint64_t seed = 0;
-  if (auto it = opts.find("work_dir"); it != opts.end()) {
-    auto* s = std::get_if<std::string>(&it->second);
-    if (!s) throw Error("evaluate", "option 'work_dir' must be a string");
-    workDir = *s;
-  }
-  if (auto it = opts.find("seed"); it != opts.end()) {
-    auto* d = std::get_if<double>(&it->second);
-    if (!d || *d < 0) throw Error("evaluate", "option 'seed' must be a non-negative integer");
-    seed = uint64_t(*d);
-  }
-  const Evaluation e = api::evaluateShape(*o.evaluator, mesh.get(), path, workDir, seed);
+  const api::EvaluateRequest req = api::evaluateRequest(a.options(3, "evaluate"));
+  const Evaluation e = api::evaluateShape(*o.evaluator, mesh.get(), path, req.workDir, req.seed);
   lua_createtable(L, 0, 5);
   setField(L, "ok", e.ok(), api::FieldType::Boolean);
   lua_createtable(L, 0, int(e.objectives.size()));

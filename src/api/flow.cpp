@@ -1,10 +1,10 @@
 // The scripting API's OpenFOAM objectives and the film-cooling shapes (include/levelmorph/api.h): option
 // tables in, the same EvaluatorSpec and factory the command line uses.
-#include "api_options.h"
 #include "levelmorph/api.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluator_spec.h"
 #include "levelmorph/film_cooling.h"
+#include "options.h"
 
 namespace lm::api {
 

@@ -1,0 +1,202 @@
+// Morphs from the scripting layers (include/levelmorph/api.h): the request from an option table, the run
+// in memory or into a folder, and the frame records' fields and files.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "levelmorph/api.h"
+#include "levelmorph/atomic_file.h"
+#include "levelmorph/error.h"
+#include "levelmorph/file_io.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_io.h"
+#include "levelmorph/morph_run.h"
+#include "options.h"
+
+namespace lm::api {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string frameName(int n) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%03d.stl", n);
+  return buf;
+}
+
+}  // namespace
+
+MorphRequest morphRequest(const Options& opts) {
+  const std::string_view op = "morph";
+  checkOptions(op, opts);
+  MorphRequest r;
+  MorphOptions& m = r.options;
+  m.lattice = latticeOptions(opts, op);
+  m.frames = int(integer(opts, op, "frames", m.frames, 2, 100000));
+  m.engine =
+      choice(opts, op, "engine", "arrival", {"arrival", "pde"}) == "pde" ? MorphEngine::Pde : MorphEngine::Arrival;
+  m.spacing =
+      choice(opts, op, "spacing", "time", {"time", "volume"}) == "volume" ? FrameSpacing::Volume : FrameSpacing::Time;
+  m.tolerance = number(opts, op, "tolerance", m.tolerance);
+  if (!(m.tolerance > 0)) throw Error(std::string(op), "option 'tolerance' must be positive");
+  m.maxTime = number(opts, op, "max_time", m.maxTime);
+  if (!(m.maxTime > 0)) throw Error(std::string(op), "option 'max_time' must be positive");
+  m.maxSteps = int(integer(opts, op, "max_steps", m.maxSteps, 1, 1L << 30));
+  m.pde.space = choice(opts, op, "scheme", "weno5", {"weno5", "first"}) == "first" ? SpatialScheme::FirstOrder
+                                                                                   : SpatialScheme::Weno5;
+  const long rk = integer(opts, op, "rk", 3, 1, 3);
+  m.pde.time = rk == 3 ? TimeScheme::Rk3 : (rk == 2 ? TimeScheme::Rk2 : TimeScheme::Euler);
+  m.pde.cfl = number(opts, op, "cfl", m.pde.cfl);
+  if (!(m.pde.cfl >= 1e-3 && m.pde.cfl <= 1)) throw Error(std::string(op), "option 'cfl' must be in [0.001, 1]");
+  m.pde.reinitEvery = int(integer(opts, op, "reinit_every", m.pde.reinitEvery, 1, 1000));
+  if (const OptionValue* v = find(opts, "region")) {
+    if (auto* s = std::get_if<Solid>(v))
+      m.region = *s;
+    else if (auto* t = std::get_if<std::string>(v))
+      m.region = loadSolid(*t);
+    else
+      throw Error(std::string(op), "option 'region' must be a solid or a spec");
+  }
+  if (const OptionValue* v = find(opts, "times")) {
+    auto* t = std::get_if<std::vector<double>>(v);
+    if (!t) throw Error(std::string(op), "option 'times' must be a list of numbers");
+    if (t->size() < 2 || (*t)[0] != 0)
+      throw Error(std::string(op), "option 'times' needs at least 2 times, the first 0");
+    for (size_t i = 1; i < t->size(); ++i)
+      if (!((*t)[i] > (*t)[i - 1]) || !std::isfinite((*t)[i]))
+        throw Error(std::string(op), "option 'times' must be finite and strictly ascending");
+    m.frameTimes = *t;
+  }
+  r.output = string(opts, op, "output", "");
+  r.vdb = boolean(opts, op, "vdb", false);
+  if (r.vdb && r.output.empty()) throw Error(std::string(op), "option 'vdb' needs 'output' (a folder)");
+  r.keepMeshes = boolean(opts, op, "meshes", false);
+  return r;
+}
+
+MorphRun runMorph(const Solid& a, const Solid& b, const MorphRequest& req, const ProgressFn& progress) {
+  MorphRun run;
+  if (!req.output.empty()) {
+    MorphOutput out;
+    out.dir = req.output;
+    out.vdb = req.vdb;
+    out.sourceName = a.describe();
+    out.targetName = b.describe();
+    run.result = morphToFolder(a, b, req.options, out, progress);
+    if (req.keepMeshes)
+      for (const FrameRecord& f : run.result.frames)
+        run.meshes.push_back(std::make_shared<TriMesh>(readStl((fs::path(req.output) / "frames" / frameName(f.index)).string())));
+    return run;
+  }
+  run.result = morph(
+      a, b, req.options,
+      [&](const SdfGrid& frame, FrameRecord& rec) {
+        auto m = std::make_shared<TriMesh>(extractSurface(frame));
+        const MeshStats s = analyse(*m);
+        rec.volume = s.volume;
+        rec.area = s.area;
+        rec.genus = s.genus;
+        rec.watertight = s.watertight();
+        if (req.keepMeshes) run.meshes.push_back(std::move(m));
+      },
+      progress);
+  return run;
+}
+
+double frameValue(const FrameRecord& r, std::string_view f) {
+  if (f == "index") return r.index;
+  if (f == "time") return r.time;
+  if (f == "volume") return r.volume;
+  if (f == "area") return r.area;
+  if (f == "genus") return double(r.genus);
+  if (f == "watertight") return r.watertight ? 1 : 0;
+  if (f == "similarity") return r.similarity;
+  if (f == "symmetric_difference") return r.symmetricDifference;
+  if (f == "max_distance") return r.maxDistanceVoxels;
+  throw Error("frame record", "no field '" + std::string(f) + "'");
+}
+
+void setFrameValue(FrameRecord& r, std::string_view f, double v) {
+  if (f == "index")
+    r.index = int(v);
+  else if (f == "time")
+    r.time = v;
+  else if (f == "volume")
+    r.volume = v;
+  else if (f == "area")
+    r.area = v;
+  else if (f == "genus")
+    r.genus = int64_t(v);
+  else if (f == "watertight")
+    r.watertight = v != 0;
+  else if (f == "similarity")
+    r.similarity = v;
+  else if (f == "symmetric_difference")
+    r.symmetricDifference = v;
+  else if (f == "max_distance")
+    r.maxDistanceVoxels = v;
+  else
+    throw Error("frame record", "no field '" + std::string(f) + "'");
+}
+
+double meshInfoValue(const MeshStats& s, std::string_view f) {
+  if (f == "vertices") return double(s.vertices);
+  if (f == "triangles") return double(s.triangles);
+  if (f == "volume") return s.volume;
+  if (f == "area") return s.area;
+  if (f == "genus") return double(s.genus);
+  if (f == "watertight") return s.watertight() ? 1 : 0;
+  if (f == "oriented") return s.oriented() ? 1 : 0;
+  if (f == "shells") return double(s.shells);
+  if (f == "boundary_edges") return double(s.boundaryEdges);
+  if (f == "non_manifold_edges") return double(s.nonManifoldEdges);
+  if (f == "degenerate_triangles") return double(s.degenerateTriangles);
+  if (f == "euler_characteristic") return double(s.eulerCharacteristic);
+  throw Error("mesh info", "no field '" + std::string(f) + "'");
+}
+
+void writeFrames(const std::string& path, const std::vector<FrameRecord>& frames) {
+  const std::string e = fileExtension(path);
+  std::string text;
+  if (e == ".csv") {
+    for (const auto& f : frameFields()) text += (text.empty() ? "" : ",") + std::string(f.name);
+    text += "\n";
+    char buf[64];
+    for (const FrameRecord& r : frames) {
+      bool first = true;
+      for (const auto& f : frameFields()) {
+        const double v = frameValue(r, f.name);
+        if (f.type == FieldType::Number)
+          std::snprintf(buf, sizeof buf, "%.17g", v);
+        else
+          std::snprintf(buf, sizeof buf, "%lld", (long long)v);
+        text += (first ? "" : ",") + std::string(buf);
+        first = false;
+      }
+      text += "\n";
+    }
+  } else if (e == ".json") {
+    nlohmann::json j = nlohmann::json::array();
+    for (const FrameRecord& r : frames) {
+      nlohmann::json o;
+      for (const auto& f : frameFields()) {
+        const double v = frameValue(r, f.name);
+        if (f.type == FieldType::Integer)
+          o[std::string(f.name)] = (long long)v;
+        else if (f.type == FieldType::Boolean)
+          o[std::string(f.name)] = v != 0;
+        else
+          o[std::string(f.name)] = v;
+      }
+      j.push_back(o);
+    }
+    text = j.dump(2) + "\n";
+  } else {
+    throw Error(path, "unknown frames format '" + e + "'; use .csv or .json");
+  }
+  writeStreamAtomically(path, [&](std::ostream& o) { o << text; });
+}
+
+}  // namespace lm::api
