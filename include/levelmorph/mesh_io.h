@@ -18,6 +18,10 @@ TriMesh parseStl(const char* data, size_t size, const std::string& name);
 TriMesh parseObj(const char* data, size_t size, const std::string& name);
 
 void writeStl(const std::string& path, const TriMesh& mesh);  // binary STL
+// The mesh readStl returns for the file writeStl(path, mesh) writes, without the file: coordinates rounded
+// to float32, vertices welded by exact position in triangle order. What a caller that keeps a shape it
+// has just written uses in place of reading the file back.
+TriMesh stlRoundTrip(const TriMesh& mesh);
 void writeObj(const std::string& path, const TriMesh& mesh);
 // Dispatches on the extension (.stl, .obj).
 void writeMesh(const std::string& path, const TriMesh& mesh);

@@ -6,29 +6,62 @@
 //
 //   DIR/.levelmorph-morph             marker: this folder is a morph output (isMorphOutputFolder)
 //
+// This header is the folder's contract: the frame file names (MorphOutput::frameName, the one place they
+// are spelled), the summary's reader (readMorphSummary), and, for a caller that goes on with the frames in
+// the same process, each frame's surface and canonical hash in memory (FrameShape), so nobody reads back
+// what was just written.
+//
 // The folder is built under DIR.partial and renamed to DIR only when complete, so an interrupted run
 // never leaves a folder that looks finished. An existing DIR (and DIR.partial, DIR.old) is replaced only
 // when it is empty, or carries the marker and holds none of the input files; anything else there is refused with
 // lm::Error before any work (docs/CLI.md, "What levelmorph does to your files").
 #pragma once
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "levelmorph/morph.h"
+#include "levelmorph/trimesh.h"
 
 namespace lm {
 
 struct MorphOutput {
   std::string dir;
   bool stl = true;
-  bool vtp = true;   // needed by morph.pvd
-  bool vdb = false;  // re-initialised OpenVDB level set per frame
+  bool vtp = true;                                 // needed by morph.pvd
+  bool vdb = false;                                // re-initialised OpenVDB level set per frame
   std::string sourceName = "A", targetName = "B";  // recorded in the summary
+
+  // "frame_007.stl": frame `index`'s file name with extension `ext` ("stl", "vtp", "vdb").
+  static std::string frameName(int index, std::string_view ext = "stl");
+  // DIR/frames/frame_007.stl
+  std::string framePath(int index, std::string_view ext = "stl") const;
+  // DIR/summary.json
+  std::string summaryPath() const;
+};
+
+// One frame's surface as its STL holds it (readStl of DIR/frames/frame_NNN.stl gives this mesh, whether
+// or not the STL was written), and its canonical hash (shape_hash.h).
+struct FrameShape {
+  int index = 0;
+  TriMesh mesh;
+  std::string hash;
 };
 
 // True when `path` is a folder that morphToFolder wrote (it has the marker file).
 bool isMorphOutputFolder(const std::string& path);
 
+// @brief Morphs `a` into `b` and writes the folder `out` describes.
+// @param shapes  when given, receives each frame's FrameShape in frame order (extracted, rounded and hashed
+//                on the worker that writes the frame, so it costs the morph no time of its own).
+// @throw lm::Error when the output folder cannot be replaced or written, or the morph fails.
 MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
-                          const ProgressFn& progress = {});
+                          const ProgressFn& progress = {}, std::vector<FrameShape>* shapes = nullptr);
+
+// @brief The morph a finished folder's summary.json records: converged, final time, steps, voxel size,
+// note, and each frame's record (index, time, volume, area, genus, watertight, M, |T xor B|, distance).
+// Stage timings are not part of the summary; `seconds` stays empty.
+// @throw lm::Error(DIR/summary.json, ...) when it is missing or not a morph summary.
+MorphResult readMorphSummary(const std::string& dir);
 
 }  // namespace lm

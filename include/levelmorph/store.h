@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "levelmorph/evaluate.h"
+#include "levelmorph/shape_hash.h"
 #include "levelmorph/trimesh.h"
 
 struct sqlite3;
@@ -34,12 +35,7 @@ enum class ShapeStatus { Pending, Running, Done, Failed };
 const char* shapeStatusName(ShapeStatus s);
 ShapeStatus parseShapeStatus(const std::string& s);
 
-// Canonical 64-bit hash of a surface: vertex positions quantised to 2^-20 world units, each triangle
-// rotated to start at its smallest vertex (orientation kept), triangles sorted, FNV-1a over the result.
-// Identical surfaces give identical hashes whatever the triangle or vertex order. 16 hex digits.
-std::string shapeHash(const TriMesh& mesh);
-// 64-bit FNV-1a, and a seed mixer (splitmix64) for deriving per-evaluation seeds.
-uint64_t fnv1a64(const void* data, size_t size, uint64_t h = 0xcbf29ce484222325ull);
+// Shapes are keyed by shapeHash (shape_hash.h). A seed mixer (splitmix64) for deriving per-evaluation seeds.
 uint64_t mixSeed(uint64_t a, uint64_t b);
 
 // Where a frame came from.

@@ -2,7 +2,6 @@
 // in memory or into a folder, and the frame records' fields and files.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "levelmorph/api.h"
@@ -10,23 +9,10 @@
 #include "levelmorph/error.h"
 #include "levelmorph/file_io.h"
 #include "levelmorph/marching_cubes.h"
-#include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
 #include "options.h"
 
 namespace lm::api {
-
-namespace fs = std::filesystem;
-
-namespace {
-
-std::string frameName(int n) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "frame_%03d.stl", n);
-  return buf;
-}
-
-}  // namespace
 
 MorphRequest morphRequest(const Options& opts) {
   const std::string_view op = "morph";
@@ -84,10 +70,9 @@ MorphRun runMorph(const Solid& a, const Solid& b, const MorphRequest& req, const
     out.vdb = req.vdb;
     out.sourceName = a.describe();
     out.targetName = b.describe();
-    run.result = morphToFolder(a, b, req.options, out, progress);
-    if (req.keepMeshes)
-      for (const FrameRecord& f : run.result.frames)
-        run.meshes.push_back(std::make_shared<TriMesh>(readStl((fs::path(req.output) / "frames" / frameName(f.index)).string())));
+    std::vector<FrameShape> shapes;
+    run.result = morphToFolder(a, b, req.options, out, progress, req.keepMeshes ? &shapes : nullptr);
+    for (FrameShape& f : shapes) run.meshes.push_back(std::make_shared<TriMesh>(std::move(f.mesh)));
     return run;
   }
   run.result = morph(

@@ -14,7 +14,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -112,6 +111,14 @@ struct Node {
   std::string source;    // roots: spec/file; frames: the STL
   int root = -1;         // index into opt.parents for roots
   int generation = 0;
+};
+
+// A frame of a morph path: its index and time in the path's folder, and its canonical hash where the
+// morph has just run (empty for a folder finished by an earlier run).
+struct PathFrame {
+  int index = 0;
+  double time = 0;
+  std::string hash;
 };
 
 struct FrameRef {
@@ -319,9 +326,9 @@ class Optimizer {
   }
 
   // --- evaluation ---
-  FrameRef submitFrame(const Lineage& l) {
-    const TriMesh mesh = readStl(l.stl);
-    const std::string hash = shapeHash(mesh);
+  // `knownHash`: the frame's hash when its morph has just run (from memory); empty: read from its STL.
+  FrameRef submitFrame(const Lineage& l, const std::string& knownHash) {
+    const std::string hash = knownHash.empty() ? shapeHash(readStl(l.stl)) : knownHash;
     bool inserted = false;
     ShapeRecord rec = store_->findOrInsert(hash, l, &inserted);
     const Lineage& first = rec.lineage;
@@ -399,7 +406,7 @@ class Optimizer {
     Solid bm = mutatedTarget(gen, phase, index, b, &p.mutation);
     report("morph " + p.label);
     MorphOptions mo = opt_.morph;
-    std::vector<std::pair<int, double>> frames;  // index, time
+    std::vector<PathFrame> frames;
     bool converged = false;
     try {
       frames = morphFrames(a, bm, mo, p.dir, srcLabel, dstLabel, &converged);
@@ -416,7 +423,9 @@ class Optimizer {
         }
       }
     }
-    for (const auto& [fi, t] : frames) {
+    for (const PathFrame& f : frames) {
+      const int fi = f.index;
+      const double t = f.time;
       Lineage l;
       l.generation = gen;
       l.phase = phase;
@@ -427,13 +436,13 @@ class Optimizer {
       l.parentA = srcLabel;
       l.parentB = dstLabel;
       l.mutation = p.mutation;
-      l.stl = frameStl(p.dir, fi);
+      l.stl = MorphOutput{.dir = p.dir}.framePath(fi);
       // Frame 0 is the source put back on the lattice, and the last frame of a converged morph to an
       // unmoved target is the target to within the tolerance: a shape already evaluated stands for each
       // (re-meshing the same shape only adds mesh noise, and a "new best" that is a parent's copy).
-      const bool last = fi == frames.back().first && converged && p.mutation.empty();
+      const bool last = fi == frames.back().index && converged && p.mutation.empty();
       const int64_t same = fi == 0 ? src.shapeId : (last ? dst.shapeId : 0);
-      p.frames.push_back(same && known_.count(same) ? aliasFrame(l, same) : submitFrame(l));
+      p.frames.push_back(same && known_.count(same) ? aliasFrame(l, same) : submitFrame(l, f.hash));
       p.times.push_back(t);
       report("morph " + p.label);
     }
@@ -463,31 +472,27 @@ class Optimizer {
     return r;
   }
 
-  static std::string frameStl(const std::string& dir, int index) {
-    char b[32];
-    std::snprintf(b, sizeof b, "frame_%03d.stl", index);
-    return (fs::path(dir) / "frames" / b).string();
-  }
-
-  // Morphs into `dir` unless a finished folder is there (morphs are deterministic), and lists the frames.
-  std::vector<std::pair<int, double>> morphFrames(const Solid& a, const Solid& b, const MorphOptions& mo,
-                                                  const std::string& dir, const std::string& an,
-                                                  const std::string& bn, bool* converged) {
-    const fs::path summary = fs::path(dir) / "summary.json";
-    if (!fs::exists(summary)) {
-      MorphOutput out;
-      out.dir = dir;
-      out.vtp = false;
-      out.sourceName = an;
-      out.targetName = bn;
-      morphToFolder(a, b, mo, out);
+  // Morphs into `dir` unless a finished folder is there (morphs are deterministic), and lists the frames:
+  // those just morphed with their hashes from memory, those of a finished folder from its summary (their
+  // hashes are then read from the STLs when submitted).
+  std::vector<PathFrame> morphFrames(const Solid& a, const Solid& b, const MorphOptions& mo, const std::string& dir,
+                                     const std::string& an, const std::string& bn, bool* converged) {
+    MorphOutput out;
+    out.dir = dir;
+    out.vtp = false;
+    out.sourceName = an;
+    out.targetName = bn;
+    std::vector<PathFrame> v;
+    if (fs::exists(out.summaryPath())) {
+      const MorphResult r = readMorphSummary(dir);
+      for (const FrameRecord& f : r.frames) v.push_back({f.index, f.time, ""});
+      *converged = r.converged;
+      return v;
     }
-    std::ifstream in(summary);
-    json j = json::parse(in, nullptr, false);
-    if (!j.is_object() || !j.contains("frames")) throw Error(summary.string(), "unreadable morph summary");
-    std::vector<std::pair<int, double>> v;
-    for (const auto& f : j["frames"]) v.push_back({f.at("index").get<int>(), f.at("time").get<double>()});
-    *converged = j.value("converged", false);
+    std::vector<FrameShape> shapes;
+    const MorphResult r = morphToFolder(a, b, mo, out, {}, &shapes);
+    for (size_t i = 0; i < r.frames.size(); ++i) v.push_back({r.frames[i].index, r.frames[i].time, shapes[i].hash});
+    *converged = r.converged;
     return v;
   }
 
@@ -511,7 +516,7 @@ class Optimizer {
       Solid a = solidOf(src), b = solidOf(dst);
       const std::string dir = p.dir + "_r" + std::to_string(round);
       report("refine " + p.label);
-      std::vector<std::pair<int, double>> frames;
+      std::vector<PathFrame> frames;
       try {
         std::string m;
         const Solid bm = p.mutation.empty() ? b : mutatedTarget(gen, phase, p.index, b, &m);
@@ -522,7 +527,9 @@ class Optimizer {
         break;
       }
       const std::set<double> fresh(extra.begin(), extra.end());
-      for (const auto& [fi, t] : frames) {
+      for (const PathFrame& f : frames) {
+        const int fi = f.index;
+        const double t = f.time;
         if (!fresh.count(t)) continue;
         Lineage l;
         l.generation = gen;
@@ -534,8 +541,8 @@ class Optimizer {
         l.parentA = p.source;
         l.parentB = p.target;
         l.mutation = p.mutation;
-        l.stl = frameStl(dir, fi);
-        p.frames.push_back(submitFrame(l));
+        l.stl = MorphOutput{.dir = dir}.framePath(fi);
+        p.frames.push_back(submitFrame(l, f.hash));
         p.times.push_back(t);
       }
       std::sort(p.frames.begin(), p.frames.end(), [](const FrameRef& x, const FrameRef& y) { return x.time < y.time; });

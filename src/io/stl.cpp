@@ -22,6 +22,14 @@ uint32_t le32(const char* p) {
 
 float leFloat(const char* p) { return std::bit_cast<float>(le32(p)); }
 
+// A coordinate as a float32 field stores it. Through a volatile because GCC 12.2 at -O2 vectorises the
+// round trip double -> float -> double of two neighbouring coordinates and then folds it away: x and y
+// came back unrounded, and the frames' hashes differed from those of their STL files.
+double asFloat32(double x) {
+  volatile float f = float(x);
+  return f;
+}
+
 TriMesh parseBinary(const char* data, uint32_t count, const std::string& name) {
   if (count == 0) throw Error(name, "binary STL has zero triangles");
   // Welded indices are int32 and a triangle can add 3 vertices.
@@ -166,6 +174,22 @@ TriMesh parseStl(const char* data, size_t size, const std::string& name) {
                           std::to_string(held));
   throw Error(name, "binary STL size mismatch: header says " + std::to_string(count) + " triangles (" +
                         std::to_string(expected) + " bytes) but the file has " + std::to_string(size) + " bytes");
+}
+
+TriMesh stlRoundTrip(const TriMesh& mesh) {
+  // As writeStl stores a corner (float32) and parseBinary reads it back (welded in triangle order).
+  TriMesh out;
+  out.triangles.reserve(mesh.triangles.size());
+  io::VertexWelder weld(out);
+  for (const auto& t : mesh.triangles) {
+    std::array<int32_t, 3> tri;
+    for (int c = 0; c < 3; ++c) {
+      const Vec3& v = mesh.vertices[size_t(t[size_t(c)])];
+      tri[size_t(c)] = weld.add(Vec3{asFloat32(v.x), asFloat32(v.y), asFloat32(v.z)});
+    }
+    out.triangles.push_back(tri);
+  }
+  return out;
 }
 
 TriMesh readStl(const std::string& path) {

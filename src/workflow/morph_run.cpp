@@ -16,6 +16,7 @@
 #include "levelmorph/mesh_check.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/reinitialise.h"
+#include "levelmorph/shape_hash.h"
 #include "levelmorph/vdb_io.h"
 #include "levelmorph/vtk_io.h"
 
@@ -25,11 +26,22 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string frameName(int n, const char* ext) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "frame_%03d.%s", n, ext);
-  return buf;
-}
+// The caller's OpenMP team size, changed for the length of one morphToFolder call and put back on every
+// way out. omp_set_num_threads sets the calling thread's count for the parallel regions it starts later
+// (the morph's loops), so without the restore a run would leave its caller one thread short.
+class ThreadCountScope {
+ public:
+  ThreadCountScope() : saved_(omp_get_max_threads()) {}
+  ~ThreadCountScope() { omp_set_num_threads(saved_); }
+  ThreadCountScope(const ThreadCountScope&) = delete;
+  ThreadCountScope& operator=(const ThreadCountScope&) = delete;
+  int saved() const { return saved_; }
+  void set(int n) { omp_set_num_threads(n); }
+  void restore() { omp_set_num_threads(saved_); }
+
+ private:
+  int saved_;
+};
 
 const char* engineName(MorphEngine e) { return e == MorphEngine::Arrival ? "arrival" : "pde"; }
 
@@ -56,7 +68,7 @@ nlohmann::json summary(const MorphResult& r, const MorphOptions& opt, const Morp
                            {"similarity_M", f.similarity},
                            {"symmetric_difference", f.symmetricDifference},
                            {"max_distance_to_target_voxels", f.maxDistanceVoxels},
-                           {"stl", out.stl ? "frames/" + frameName(f.index, "stl") : ""}});
+                           {"stl", out.stl ? "frames/" + MorphOutput::frameName(f.index, "stl") : ""}});
   return j;
 }
 
@@ -82,7 +94,7 @@ std::string pvd(const MorphResult& r) {
   char line[160];
   for (const FrameRecord& f : r.frames) {
     std::snprintf(line, sizeof line, "    <DataSet timestep=\"%d\" part=\"0\" file=\"frames/%s\"/>\n", f.index,
-                  frameName(f.index, "vtp").c_str());
+                  MorphOutput::frameName(f.index, "vtp").c_str());
     s += line;
   }
   return s + "  </Collection>\n</VTKFile>\n";
@@ -137,13 +149,56 @@ void publish(const fs::path& partial, const fs::path& dir, const std::vector<fs:
 
 }  // namespace
 
+std::string MorphOutput::frameName(int index, std::string_view ext) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "frame_%03d.", index);
+  return buf + std::string(ext);
+}
+
+std::string MorphOutput::framePath(int index, std::string_view ext) const {
+  return (fs::path(dir) / "frames" / frameName(index, ext)).string();
+}
+
+std::string MorphOutput::summaryPath() const { return (fs::path(dir) / "summary.json").string(); }
+
+MorphResult readMorphSummary(const std::string& dir) {
+  const std::string path = MorphOutput{.dir = dir}.summaryPath();
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_object() || !j.contains("frames") || !j["frames"].is_array()) throw Error(path, "unreadable morph summary");
+  try {
+    MorphResult r;
+    r.converged = j.value("converged", false);
+    r.finalTime = j.value("final_time", 0.0);
+    r.steps = j.value("steps", 0);
+    r.voxelSize = j.value("voxel_size", 0.0);
+    r.note = j.value("note", "");
+    for (const auto& f : j["frames"]) {
+      FrameRecord rec;
+      rec.index = f.at("index").get<int>();
+      rec.time = f.at("time").get<double>();
+      rec.volume = f.value("volume", 0.0);
+      rec.area = f.value("area", 0.0);
+      rec.genus = f.value("genus", int64_t(0));
+      rec.watertight = f.value("watertight", false);
+      rec.similarity = f.value("similarity_M", 0.0);
+      rec.symmetricDifference = f.value("symmetric_difference", 0.0);
+      rec.maxDistanceVoxels = f.value("max_distance_to_target_voxels", 0.0);
+      r.frames.push_back(rec);
+    }
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path, std::string("unreadable morph summary: ") + e.what());
+  }
+}
+
 bool isMorphOutputFolder(const std::string& path) {
   std::error_code ec;
   return fs::is_directory(path, ec) && fs::is_regular_file(fs::path(path) / kMarkerName, ec);
 }
 
 MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
-                          const ProgressFn& progress) {
+                          const ProgressFn& progress, std::vector<FrameShape>* shapes) {
   if (out.dir.empty()) throw Error("-o", "no output folder given");
   const fs::path dir(out.dir), partial = out.dir + ".partial";
   // Checked before the work, so that a folder that cannot be replaced costs nothing, and again at publish.
@@ -157,7 +212,8 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
   if (ec) throw Error(out.dir, "cannot create the output folder: " + ec.message());
   // While the worker below runs, the frames are cut with one OpenMP thread fewer, so that the two never
   // compete for a core (a descheduled thread stalls every barrier of the team).
-  const int threads = omp_get_max_threads();
+  ThreadCountScope team;
+  if (shapes) shapes->clear();
   try {
     writeText((partial / kMarkerName).string(), "{\"written_by\": \"levelmorph morph\", \"version\": 1}\n");
     // Each frame's surface is analysed and written by a worker while the next frame is cut (one frame
@@ -168,6 +224,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
       int index;
       MeshStats stats;
       TriMesh mesh;
+      FrameShape shape;  // when the caller keeps them
     };
     std::vector<std::pair<int, MeshStats>> stats;
     // Declared before the future: a running worker's future waits for it when destroyed.
@@ -179,8 +236,9 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
         Done d = pending.get();  // rethrows a failed write
         stats.emplace_back(d.index, d.stats);
         spare = std::move(d.mesh);
+        if (shapes) shapes->push_back(std::move(d.shape));
       }
-      omp_set_num_threads(threads);
+      team.restore();
     };
     MorphResult res = morph(
         a, b, opt,
@@ -198,16 +256,23 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
           if (out.vdb) {
             SdfGrid g = frame;
             reinitialise(g);
-            writeVdb((f / frameName(rec.index, "vdb")).string(), g);
+            writeVdb((f / MorphOutput::frameName(rec.index, "vdb")).string(), g);
           }
           collect();
-          pending = std::async(std::launch::async, [&out, &buffers, f, index = rec.index, m = std::move(m)]() mutable {
+          pending = std::async(std::launch::async, [&out, &buffers, f, keep = shapes != nullptr, index = rec.index,
+                                                    m = std::move(m)]() mutable {
             const MeshStats s = analyse(m, buffers);
-            if (out.stl) writeStl((f / frameName(index, "stl")).string(), m);
-            if (out.vtp) writeVtp((f / frameName(index, "vtp")).string(), m);
-            return Done{index, s, std::move(m)};
+            if (out.stl) writeStl((f / MorphOutput::frameName(index, "stl")).string(), m);
+            if (out.vtp) writeVtp((f / MorphOutput::frameName(index, "vtp")).string(), m);
+            FrameShape shape;
+            if (keep) {
+              shape.index = index;
+              shape.mesh = stlRoundTrip(m);
+              shape.hash = shapeHash(shape.mesh);
+            }
+            return Done{index, s, std::move(m), std::move(shape)};
           });
-          omp_set_num_threads(std::max(1, threads - 1));
+          team.set(std::max(1, team.saved() - 1));
         },
         progress);
     collect();
@@ -229,7 +294,6 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
     publish(partial, dir, inputs);
     return res;
   } catch (...) {
-    omp_set_num_threads(threads);
     fs::remove_all(partial, ec);
     throw;
   }
