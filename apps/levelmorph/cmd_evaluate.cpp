@@ -1,16 +1,14 @@
-// levelmorph evaluate SHAPE|MORPH_DIR: objectives of one shape or of every frame of a morph.
+// levelmorph evaluate SHAPE|MORPH_DIR: objectives of one shape or of every frame of a morph. The work is
+// the design layer's (frame_evaluation.h); this file reads the flags and prints.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "cli_common.h"
-#include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
-#include "levelmorph/evaluation_json.h"
 #include "levelmorph/evaluator_spec.h"
+#include "levelmorph/frame_evaluation.h"
 #include "levelmorph/openfoam.h"
 
 namespace lm::cli {
@@ -19,22 +17,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void writeText(const fs::path& p, const std::string& text) {
-  writeStreamAtomically(p.string(), [&](std::ostream& o) { o << text; });
-}
-
 std::string num(double v) {
   char b[64];
   std::snprintf(b, sizeof b, "%.6g", v);
   return b;
-}
-
-// A fresh, empty work folder for one evaluation.
-void freshDir(const fs::path& d) {
-  std::error_code ec;
-  fs::remove_all(d, ec);
-  fs::create_directories(d, ec);
-  if (ec) throw Error(d.string(), "cannot create the work folder: " + ec.message());
 }
 
 std::string summaryLine(const Evaluator& ev, const Evaluation& e) {
@@ -145,9 +131,7 @@ void addEvaluate(CLI::App& app) {
     if (!fs::is_directory(shape, ec)) {
       // --- One shape ---
       const fs::path work = x->output.empty() ? fs::path(x->shape + ".eval") : fs::path(x->output);
-      freshDir(work);
-      const Evaluation e = ev->evaluate(x->shape, work.string(), 0);
-      writeText(work / "result.json", evaluationToJson(e, ev->name(), x->shape));
+      const Evaluation e = evaluateInFreshFolder(*ev, x->shape, work.string(), 0);
       std::printf("%s: %s\n", x->shape.c_str(), summaryLine(*ev, e).c_str());
       std::printf("wrote %s (%.1f s)\n", (work / "result.json").string().c_str(), e.seconds);
       if (!e.ok()) throw Error(x->shape, "evaluation failed (case kept in " + work.string() + ")");
@@ -155,71 +139,30 @@ void addEvaluate(CLI::App& app) {
     }
 
     // --- A morph folder: every frame ---
-    const fs::path frames = shape / "frames";
-    if (!fs::is_directory(frames, ec))
-      throw Error(x->shape, "not a morph folder (no frames/ inside); give an STL or a levelmorph morph output");
-    std::vector<fs::path> stls;
-    for (const auto& f : fs::directory_iterator(frames, ec))
-      if (f.path().extension() == ".stl") stls.push_back(f.path());
-    std::sort(stls.begin(), stls.end());
-    if (stls.empty()) throw Error(frames.string(), "no .stl frames");
-    std::vector<size_t> pick;
-    for (size_t i = 0; i < stls.size(); i += size_t(x->every)) pick.push_back(i);
-    if (pick.back() != stls.size() - 1) pick.push_back(stls.size() - 1);
-    const fs::path work = x->output.empty() ? shape / "eval" : fs::path(x->output);
-    fs::create_directories(work, ec);
-
-    nlohmann::json out;
-    out["evaluator"] = ev->name();
-    if (x->sizeDomain && x->solver == "openfoam") {
-      std::printf("sizing the domain on %s and %s ...\n", stls.front().filename().c_str(),
-                  stls.back().filename().c_str());
+    FrameEvaluationOptions fo;
+    fo.every = x->every;
+    fo.workDir = x->output;
+    fo.sizeDomain = x->sizeDomain;
+    FrameEvaluationEvents events;
+    events.sizing = [](const std::string& first, const std::string& last) {
+      std::printf("sizing the domain on %s and %s ...\n", first.c_str(), last.c_str());
       std::fflush(stdout);
-      // The drag evaluator's own options: the spec's with its timeout applied.
-      const OpenFoamOptions& of = dynamic_cast<const OpenFoamDragEvaluator&>(*ev).options();
-      const DomainSizing ds = sizeDomain({stls.front().string(), stls.back().string()}, (work / "sizing").string(), of);
+    };
+    events.sized = [](const DomainSizing& ds) {
       std::printf("domain: lateral %.3g body sizes after %d round(s)%s%s\n", ds.domain.lateral, ds.rounds,
                   ds.ok ? "" : "; ", ds.note.c_str());
-      spec.openfoam.domain = ds.domain;
-      ev = withFlagNames(flags, [&] { return makeEvaluator(spec); });
-      out["domain"] = {{"upstream", ds.domain.upstream},
-                       {"downstream", ds.domain.downstream},
-                       {"lateral", ds.domain.lateral},
-                       {"sizing_rounds", ds.rounds},
-                       {"sizing_ok", ds.ok},
-                       {"wall_disturbances", ds.deficits}};
-    }
-    out["frames"] = nlohmann::json::array();
-    std::string csv = "index,frame,status";
-    for (const auto& n : ev->objectiveNames()) csv += "," + n;
-    csv += ",seconds,cells,iterations,reason\n";
-    int done = 0;
-    for (size_t i : pick) {
-      const std::string stem = stls[i].stem().string();
-      const fs::path dir = work / stem;
-      freshDir(dir);
-      const Evaluation e = ev->evaluate(stls[i].string(), dir.string(), uint64_t(i));
-      writeText(dir / "result.json", evaluationToJson(e, ev->name(), stls[i].string()));
-      done += e.ok();
-      std::printf("%s: %s  [%.0f s]\n", stem.c_str(), summaryLine(*ev, e).c_str(), e.seconds);
+    };
+    events.frame = [](const Evaluator& e, const FrameEvaluation& f) {
+      const std::string stem = fs::path(f.stl).stem().string();
+      std::printf("%s: %s  [%.0f s]\n", stem.c_str(), summaryLine(e, f.evaluation).c_str(), f.evaluation.seconds);
       std::fflush(stdout);
-      nlohmann::json j = evaluationToJsonValue(e, ev->name(), "frames/" + stls[i].filename().string());
-      j["index"] = i;
-      out["frames"].push_back(j);
-      csv += std::to_string(i) + ",frames/" + stls[i].filename().string() + "," + (e.ok() ? "done" : "failed");
-      for (const auto& n : ev->objectiveNames()) csv += "," + (e.objectives.count(n) ? num(e.objectives.at(n)) : "");
-      auto d = [&](const char* k) { return e.diagnostics.count(k) ? num(e.diagnostics.at(k)) : std::string(); };
-      std::string reason = e.reason;
-      for (char& c : reason)
-        if (c == ',' || c == '\n') c = ';';
-      csv += "," + num(e.seconds) + "," + d("cells") + "," + d("iterations") + "," + reason + "\n";
-      // Written after every frame, so a long run can be watched and an interrupted one keeps its results.
-      writeText(shape / "evaluation.json", out.dump(2) + "\n");
-      writeText(shape / "evaluation.csv", csv);
-    }
-    std::printf("%d of %zu frames evaluated; wrote %s and evaluation.csv\n", done, pick.size(),
-                (shape / "evaluation.json").string().c_str());
-    if (done == 0) throw Error(x->shape, "every evaluation failed (cases kept in " + work.string() + ")");
+    };
+    const MorphFolderEvaluation r = evaluateMorphFolder(
+        x->shape, std::move(ev), spec, fo, events,
+        [&](const EvaluatorSpec& s) { return withFlagNames(flags, [&] { return makeEvaluator(s); }); });
+    const int done = r.succeeded();
+    std::printf("%d of %zu frames evaluated; wrote %s and evaluation.csv\n", done, r.frames.size(), r.summary.c_str());
+    if (done == 0) throw Error(x->shape, "every evaluation failed (cases kept in " + r.workDir + ")");
   });
 }
 
