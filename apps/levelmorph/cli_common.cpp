@@ -164,6 +164,29 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"pitch", "--pitch"}};
 }
 
+FlagNames latticeFlags() { return {{"resolution", "--res"}, {"voxel", "--voxel"}, {"band", "--band"}}; }
+
+FlagNames morphFlags() {
+  FlagNames f = latticeFlags();
+  f.insert({{"frames", "--frames"},
+            {"tolerance", "--tolerance"},
+            {"max_time", "--max-time"},
+            {"max_steps", "--max-steps"},
+            {"cfl", "--cfl"},
+            {"reinit_every", "--reinit-every"},
+            {"output.dir", "-o"}});
+  return f;
+}
+
+FlagNames optimizeFlags() {
+  FlagNames f = evaluatorFlags("--eval-res");
+  f.insert({{"run_dir", "-o"},
+            {"threshold", "--threshold"},
+            {"frames", "--frames"},
+            {"max_generations", "--max-generations"}});
+  return f;
+}
+
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset) {
   if (preset.empty()) return;
   OpenFoamOptions p = of;

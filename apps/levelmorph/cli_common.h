@@ -66,6 +66,15 @@ using FlagNames = std::map<std::string, std::string>;
 // (--res in evaluate, --eval-res in optimize).
 FlagNames evaluatorFlags(const std::string& resolutionFlag);
 
+// The lattice's fields (LatticeOptions) as voxelize, extract and morph spell them: --res, --voxel, --band.
+FlagNames latticeFlags();
+// The morph's fields (MorphOptions, MorphOutput) as `morph` spells them, the lattice's among them.
+FlagNames morphFlags();
+// The optimiser's fields (OptimizeOptions) as `optimize` spells them, with its evaluator's
+// (evaluatorFlags("--eval-res")). The morph lattice's errors do not reach it: a path that cannot be
+// morphed is recorded with its reason.
+FlagNames optimizeFlags();
+
 // Runs `f`; an lm::Error whose source is a field in `flags` is thrown again naming the flag instead.
 template <class F>
 auto withFlagNames(const FlagNames& flags, F&& f) -> decltype(f()) {

@@ -59,7 +59,8 @@ void addVoxelize(CLI::App& app) {
   cmd->callback([a] {
     checkOutput(a->output, {".vdb", ".vti"});
     const auto t0 = std::chrono::steady_clock::now();
-    SdfGrid g = loadGrid(a->input, a->lattice, progressPrinter(a->quiet));
+    SdfGrid g =
+        withFlagNames(latticeFlags(), [&] { return loadGrid(a->input, a->lattice, progressPrinter(a->quiet)); });
     const double tr = seconds(t0);
     writeGrid(a->output, g);
     printGrid(g);
@@ -84,7 +85,8 @@ void addExtract(CLI::App& app) {
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     checkOutput(a->output, {".stl", ".obj", ".vtp"});
-    SdfGrid g = loadGrid(a->input, a->lattice, progressPrinter(a->quiet));
+    SdfGrid g =
+        withFlagNames(latticeFlags(), [&] { return loadGrid(a->input, a->lattice, progressPrinter(a->quiet)); });
     if (!(std::fabs(a->iso) < g.background())) throw Error("--iso", "must lie inside the narrow band (|iso| < band)");
     const auto t0 = std::chrono::steady_clock::now();
     TriMesh m = extractSurface(g, a->iso);

@@ -92,7 +92,8 @@ void addMorph(CLI::App& app) {
     out.dir = x->output;
     out.sourceName = x->a;
     out.targetName = x->b;
-    const MorphResult r = morphToFolder(a, b, opt, out, progressPrinter(x->quiet));
+    const MorphResult r =
+        withFlagNames(morphFlags(), [&] { return morphToFolder(a, b, opt, out, progressPrinter(x->quiet)); });
     const FrameRecord& last = r.frames.back();
     std::printf("morph %s -> %s: %zu frames, voxel %.6g, engine %s, final time %.4g%s\n", x->a.c_str(), x->b.c_str(),
                 r.frames.size(), r.voxelSize, x->engine.c_str(), r.finalTime,

@@ -298,7 +298,8 @@ void addOptimize(CLI::App& app) {
         if (w <= 0) w = std::max(1, int(std::thread::hardware_concurrency()) / 2);
         ex = makeLocalExecutor(ev, w);
       }
-      const OptimizeResult r = optimize(opt, *ev, *ex, progressLine(x->quiet));
+      const OptimizeResult r =
+          withFlagNames(optimizeFlags(), [&] { return optimize(opt, *ev, *ex, progressLine(x->quiet)); });
       printTable(r.generations);
       EvalStore st((fs::path(x->output) / "store.sqlite").string());
       if (auto best = st.get(r.bestId)) {

@@ -139,7 +139,7 @@ std::string tailOf(const std::string& path, size_t n) {
 class SlurmExecutor final : public Executor {
  public:
   SlurmExecutor(SlurmOptions opt, CommandRunner run) : opt_(std::move(opt)), run_(std::move(run)) {
-    if (opt_.command.empty()) throw Error("--slurm", "no evaluation command for the Slurm jobs");
+    if (opt_.command.empty()) throw Error("slurm.command", "no evaluation command for the Slurm jobs");
     poller_ = std::thread([this] { poll(); });
   }
   ~SlurmExecutor() override {

@@ -217,20 +217,20 @@ class Optimizer {
  private:
   // --- setup ---
   void validate() {
-    if (opt_.runDir.empty()) throw Error("-o", "no run folder given");
+    if (opt_.runDir.empty()) throw Error("run_dir", "no run folder given");
     if (opt_.parents.size() < 2) throw Error("parents", "need at least two parent shapes (the paper uses three)");
-    if (opt_.objectives.empty() || opt_.objectives.size() > 2) throw Error("--objective", "give one or two objectives");
+    if (opt_.objectives.empty() || opt_.objectives.size() > 2) throw Error("objectives", "give one or two objectives");
     const auto names = ev_.objectiveNames();
     for (const auto& o : opt_.objectives)
       if (std::find(names.begin(), names.end(), o.name) == names.end()) {
         std::string list;
         for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-        throw Error("--objective", "'" + o.name + "' is not an objective of " + ev_.name() + " (it gives " + list + ")");
+        throw Error("objectives", "'" + o.name + "' is not an objective of " + ev_.name() + " (it gives " + list + ")");
       }
-    if (!(opt_.cvThreshold > 0)) throw Error("--threshold", "must be positive");
+    if (!(opt_.cvThreshold > 0)) throw Error("threshold", "must be positive");
     if (opt_.morph.frames < 3 && opt_.morph.frameTimes.empty())
-      throw Error("--frames", "need at least 3 frames per path (an interior frame to select)");
-    if (opt_.maxGenerations < 1) throw Error("--max-generations", "must be at least 1");
+      throw Error("frames", "need at least 3 frames per path (an interior frame to select)");
+    if (opt_.maxGenerations < 1) throw Error("max_generations", "must be at least 1");
   }
 
   void checkConfig() {

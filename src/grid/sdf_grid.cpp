@@ -72,9 +72,10 @@ void requireMemory(double bytes, const std::string& source, const std::string& w
   const double have = double(physicalMemoryBytes());
   if (have > 0 && bytes > 0.8 * have) {
     char msg[256];
-    std::snprintf(msg, sizeof msg,
-                  "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser --res or --voxel",
-                  what.c_str(), bytes / (1 << 30), have / (1 << 30));
+    std::snprintf(
+        msg, sizeof msg,
+        "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser resolution or voxel size",
+        what.c_str(), bytes / (1 << 30), have / (1 << 30));
     throw Error(source, msg);
   }
 }
@@ -89,12 +90,12 @@ SdfGrid::SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwi
   if (topBytes > kMaxTopBytes)
     throw Error("resolution", "a grid of " + std::to_string(blocks.i * kBlockDim) + "x" +
                                   std::to_string(blocks.j * kBlockDim) + "x" + std::to_string(blocks.k * kBlockDim) +
-                                  " voxels exceeds the memory limit; use a coarser --res or --voxel");
+                                  " voxels exceeds the memory limit; use a coarser resolution or voxel size");
   top_.assign(size_t(blocks.i) * size_t(blocks.j) * size_t(blocks.k), kOutsideTile);
 }
 
 double SdfGrid::voxelSizeFor(const BBox& box, int n) {
-  if (n < 2) throw Error("--res", "resolution must be at least 2 voxels across the bounding box");
+  if (n < 2) throw Error("resolution", "resolution must be at least 2 voxels across the bounding box");
   if (box.empty() || !(box.maxExtent() > 0) || !std::isfinite(box.maxExtent()))
     throw Error("geometry", "bounding box is empty or degenerate; nothing to rasterise");
   return box.maxExtent() / n;
@@ -102,7 +103,7 @@ double SdfGrid::voxelSizeFor(const BBox& box, int n) {
 
 SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth) {
   if (box.empty()) throw Error("geometry", "bounding box is empty; nothing to rasterise");
-  if (!(h > 0) || !std::isfinite(h)) throw Error("--voxel", "voxel size must be a positive finite number");
+  if (!(h > 0) || !std::isfinite(h)) throw Error("voxel", "voxel size must be a positive finite number");
   const double pad = (bandwidth + 1.0) * h;
   BBox b = box.padded(pad);
   Coord nb;
@@ -110,7 +111,8 @@ SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth) {
     double samples = std::ceil((b.hi[a] - b.lo[a]) / h) + 1;
     double blocks = std::ceil(samples / kBlockDim);
     if (blocks > double(1 << 20))
-      throw Error("resolution", "grid would exceed 8 million voxels along one axis; use a coarser --res or --voxel");
+      throw Error("resolution",
+                  "grid would exceed 8 million voxels along one axis; use a coarser resolution or voxel size");
     nb[a] = int32_t(blocks);
   }
   // Centre the sample lattice on the box so padding is symmetric.

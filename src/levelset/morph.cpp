@@ -26,12 +26,12 @@ double secondsSince(std::chrono::steady_clock::time_point& start) {
 }
 
 void validate(const MorphOptions& opt) {
-  if (opt.frames < 2) throw Error("--frames", "need at least 2 frames (the source and the target)");
-  if (!(opt.tolerance > 0)) throw Error("--tolerance", "must be a positive number of voxels");
-  if (!(opt.maxTime > 0)) throw Error("--max-time", "must be positive");
-  if (opt.maxSteps < 1) throw Error("--max-steps", "must be at least 1");
-  if (!(opt.pde.cfl > 0 && opt.pde.cfl <= 1)) throw Error("--cfl", "must be in (0, 1]");
-  if (opt.pde.reinitEvery < 1) throw Error("--reinit-every", "must be at least 1");
+  if (opt.frames < 2) throw Error("frames", "need at least 2 frames (the source and the target)");
+  if (!(opt.tolerance > 0)) throw Error("tolerance", "must be a positive number of voxels");
+  if (!(opt.maxTime > 0)) throw Error("max_time", "must be positive");
+  if (opt.maxSteps < 1) throw Error("max_steps", "must be at least 1");
+  if (!(opt.pde.cfl > 0 && opt.pde.cfl <= 1)) throw Error("cfl", "must be in (0, 1]");
+  if (opt.pde.reinitEvery < 1) throw Error("reinit_every", "must be at least 1");
   for (size_t n = 0; n < opt.frameTimes.size(); ++n)
     if (!(opt.frameTimes[n] >= 0) || (n > 0 && !(opt.frameTimes[n] >= opt.frameTimes[n - 1])))
       throw Error("frame times", "must be non-negative and ascending");

@@ -410,8 +410,8 @@ double advanceImpl(SdfGrid& phi, TargetField& target, const SdfGrid* region, con
 
 PdeMorpher::PdeMorpher(SdfGrid phi, TargetField& target, const PdeOptions& opt, const SdfGrid* region)
     : phi_(std::move(phi)), target_(target), opt_(opt), region_(region) {
-  if (!(opt_.cfl > 0) || !std::isfinite(opt_.cfl)) throw Error("--cfl", "must be a positive number");
-  if (opt_.reinitEvery < 1) throw Error("--reinit-every", "must be at least 1");
+  if (!(opt_.cfl > 0) || !std::isfinite(opt_.cfl)) throw Error("cfl", "must be a positive number");
+  if (opt_.reinitEvery < 1) throw Error("reinit_every", "must be at least 1");
   const SdfGrid& t = target_.grid();
   if (t.blockDims() != phi_.blockDims() || t.voxelSize() != phi_.voxelSize() || !(t.origin() == phi_.origin()))
     throw Error("morph", "internal: source and target lattices differ");

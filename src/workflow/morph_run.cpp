@@ -199,7 +199,7 @@ bool isMorphOutputFolder(const std::string& path) {
 
 MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& opt, const MorphOutput& out,
                           const ProgressFn& progress, std::vector<FrameShape>* shapes) {
-  if (out.dir.empty()) throw Error("-o", "no output folder given");
+  if (out.dir.empty()) throw Error("output.dir", "no output folder given");
   const fs::path dir(out.dir), partial = out.dir + ".partial";
   // Checked before the work, so that a folder that cannot be replaced costs nothing, and again at publish.
   std::vector<fs::path> inputs;
