@@ -31,6 +31,9 @@ struct MorphOutput {
   bool vtp = true;                                 // needed by morph.pvd
   bool vdb = false;                                // re-initialised OpenVDB level set per frame
   std::string sourceName = "A", targetName = "B";  // recorded in the summary
+  // With morphToFolder's `shapes`: also keep each frame's mesh, not only its hash. A caller that needs
+  // only the hashes (the optimiser) says false, so that memory holds one frame's mesh, not all of them.
+  bool keepMeshes = true;
 
   // "frame_007.stl": frame `index`'s file name with extension `ext` ("stl", "vtp", "vdb").
   static std::string frameName(int index, std::string_view ext = "stl");
@@ -41,10 +44,10 @@ struct MorphOutput {
 };
 
 // One frame's surface as its STL holds it (readStl of DIR/frames/frame_NNN.stl gives this mesh, whether
-// or not the STL was written), and its canonical hash (shape_hash.h).
+// or not the STL was written), and its canonical hash (shape_hash.h) of that mesh.
 struct FrameShape {
   int index = 0;
-  TriMesh mesh;
+  TriMesh mesh;  // empty unless MorphOutput::keepMeshes
   std::string hash;
 };
 

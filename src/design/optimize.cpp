@@ -480,6 +480,7 @@ class Optimizer {
     MorphOutput out;
     out.dir = dir;
     out.vtp = false;
+    out.keepMeshes = false;  // the hashes are all the optimiser takes from memory
     out.sourceName = an;
     out.targetName = bn;
     std::vector<PathFrame> v;

@@ -269,6 +269,7 @@ MorphResult morphToFolder(const Solid& a, const Solid& b, const MorphOptions& op
               shape.index = index;
               shape.mesh = stlRoundTrip(m);
               shape.hash = shapeHash(shape.mesh);
+              if (!out.keepMeshes) shape.mesh = {};
             }
             return Done{index, s, std::move(m), std::move(shape)};
           });

@@ -1,5 +1,7 @@
 // Evaluating every frame of a morph folder (include/levelmorph/frame_evaluation.h), with the geometric
 // evaluator: which frames, the work folders, and evaluation.json / .csv.
+#include "levelmorph/frame_evaluation.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <sstream>
 
 #include "levelmorph/error.h"
-#include "levelmorph/frame_evaluation.h"
 #include "levelmorph/morph_run.h"
 #include "test_support.h"
 

@@ -1,5 +1,7 @@
 // The morph folder's contract (include/levelmorph/morph_run.h): frame names, the summary's reader, the
 // frames' surfaces and hashes in memory, and the caller's OpenMP thread count left as it was.
+#include "levelmorph/morph_run.h"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -7,7 +9,6 @@
 
 #include "levelmorph/error.h"
 #include "levelmorph/mesh_io.h"
-#include "levelmorph/morph_run.h"
 #include "levelmorph/shape_hash.h"
 #include "test_support.h"
 
@@ -62,6 +63,20 @@ TEST(MorphToFolder, ShapesInMemoryAreTheFramesOnDisk) {
     EXPECT_EQ(back.frames[i].genus, r.frames[i].genus);
     EXPECT_EQ(back.frames[i].watertight, r.frames[i].watertight);
     EXPECT_EQ(back.frames[i].maxDistanceVoxels, r.frames[i].maxDistanceVoxels);
+  }
+}
+
+TEST(MorphToFolder, HashesWithoutMeshes) {
+  MorphOutput out;
+  out.dir = test::tempDir("morph_run_hashes") + "/m";
+  out.vtp = false;
+  out.keepMeshes = false;
+  std::vector<FrameShape> shapes;
+  const MorphResult r = morphToFolder(Solid::sphere(0.5), Solid::box({0.8, 0.8, 0.8}), smallMorph(), out, {}, &shapes);
+  ASSERT_EQ(shapes.size(), r.frames.size());
+  for (const FrameShape& f : shapes) {
+    EXPECT_TRUE(f.mesh.vertices.empty() && f.mesh.triangles.empty());
+    EXPECT_EQ(f.hash, shapeHash(readStl(out.framePath(f.index))));
   }
 }
 
