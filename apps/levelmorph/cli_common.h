@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "levelmorph/api.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluator_spec.h"
+#include "levelmorph/file_io.h"
 #include "levelmorph/film_cooling.h"
 #include "levelmorph/openfoam.h"
 #include "levelmorph/progress.h"
@@ -17,11 +17,8 @@
 
 namespace lm::cli {
 
-// A mesh file (.stl, .obj) or a primitive spec ("sphere:r=0.5"); grids by extension (.vdb, .vti);
-// surfaces by extension (.stl, .obj, .vtp). The same operations the scripting layers offer.
-using api::loadSolid;
-using api::writeGrid;
-using api::writeSurface;
+// Inputs and outputs by extension are the io layer's (levelmorph/file_io.h: loadSolid, readGrid, writeGrid,
+// writeSurface), the same the scripting layers call.
 // A grid from a .vdb or .vti file, or rasterised from a mesh file / primitive spec with `lattice`.
 SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const ProgressFn& progress);
 
@@ -40,8 +37,6 @@ ProgressFn progressPrinter(bool quiet);
 // Fails early, before any work, when `path` has none of `extensions` or its folder does not exist.
 void checkOutput(const std::string& path, const std::vector<std::string>& extensions);
 
-std::string lowerExtension(const std::string& path);
-
 // A placement "tx,ty,tz[,rx,ry,rz[,scale]]": scale, then rotation (degrees about x, y, z), then translation.
 // `option` names the flag in errors.
 Similarity parsePlacement(const std::string& text, const std::string& option);
@@ -58,7 +53,7 @@ void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::s
 // --np, --mesh tiny|coarse|fine) are read from the drag's options by filmCoolingFromFlags.
 struct FilmCoolingArgs {
   FilmCoolingOptions fc;
-  double blowingRatio = 0;  // > 0: the plenum total pressure from it (plenumPressureForBlowingRatio)
+  double blowingRatio = 0;  // > 0: the target blowing ratio (FilmCoolingConditions::blowingRatio)
 };
 void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a);
 // After parsing: the film-cooling options with the shared flow flags that were given on the command line.
@@ -71,6 +66,15 @@ using FlagNames = std::map<std::string, std::string>;
 // The evaluator flags `evaluate` and `optimize` share, with `resolutionFlag` for the geometric lattice
 // (--res in evaluate, --eval-res in optimize).
 FlagNames evaluatorFlags(const std::string& resolutionFlag);
+
+// The lattice's fields (LatticeOptions) as voxelize, extract and morph spell them: --res, --voxel, --band.
+FlagNames latticeFlags();
+// The morph's fields (MorphOptions, MorphOutput) as `morph` spells them, the lattice's among them.
+FlagNames morphFlags();
+// The optimiser's fields (OptimizeOptions) as `optimize` spells them, with its evaluator's
+// (evaluatorFlags("--eval-res")). The morph lattice's errors do not reach it: a path that cannot be
+// morphed is recorded with its reason.
+FlagNames optimizeFlags();
 
 // Runs `f`; an lm::Error whose source is a field in `flags` is thrown again naming the flag instead.
 template <class F>

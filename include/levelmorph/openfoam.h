@@ -33,11 +33,11 @@ struct DomainOptions {
 struct OpenFoamOptions {
   // Physics. Velocity is 1 along +x; nu = U * refLength / re.
   double re = 1e4;
-  bool laminar = false;       // laminar simpleFoam (low Re); otherwise RANS k-omega SST
+  bool laminar = false;  // laminar simpleFoam (low Re); otherwise RANS k-omega SST
   double turbulenceIntensity = 0.01;
   double viscosityRatio = 10;  // nut / nu at the inlet, sets omega
-  double refArea = 0;         // 0: frontal (projected on the y-z plane) area of the body
-  double refLength = 0;       // 0: the larger of the body's y and z extents (the sphere's diameter)
+  double refArea = 0;          // 0: frontal (projected on the y-z plane) area of the body
+  double refLength = 0;        // 0: the larger of the body's y and z extents (the sphere's diameter)
 
   // Domain and mesh.
   DomainOptions domain;
@@ -48,12 +48,12 @@ struct OpenFoamOptions {
   double wakeWidth = 1.5;      // wake box width, in multiples of the body's lateral extent
   int layers = 3;              // boundary layers on the body
   double layerExpansion = 1.2;
-  double finalLayerThickness = 0.5;  // relative to the local cell size
-  int featureAngle = 150;      // surfaceFeatureExtract included angle (edges of a cube are snapped)
+  double finalLayerThickness = 0.5;    // relative to the local cell size
+  int featureAngle = 150;              // surfaceFeatureExtract included angle (edges of a cube are snapped)
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
 
   // Solver.
-  int iterations = 400;        // simpleFoam iterations: the ceiling (the paper: at least 300)
+  int iterations = 400;              // simpleFoam iterations: the ceiling (the paper: at least 300)
   bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
   // Stop on convergence: while simpleFoam runs, the Cd history is checked (about once a second) and the
   // solver is told to write and stop as soon as the window criterion below holds, once at least the floor
@@ -64,13 +64,13 @@ struct OpenFoamOptions {
   // Warm start: an evaluation given a StartHint (evaluate.h) maps that case's converged fields onto its own
   // mesh (mapFields -consistent) and starts from them. Off: hints are ignored, every run starts cold.
   bool warmStart = true;
-  int averageWindow = 100;     // Cd is averaged over the last this many iterations
-  double cdTolerance = 0.02;   // converged when (max - min) / |mean| of Cd over the window is below this
+  int averageWindow = 100;    // Cd is averaged over the last this many iterations
+  double cdTolerance = 0.02;  // converged when (max - min) / |mean| of Cd over the window is below this
   double relaxU = 0.7, relaxP = 0.3, relaxTurbulence = 0.7;
-  int np = 1;                  // MPI ranks for simpleFoam (decomposePar hierarchical; 1 = serial)
+  int np = 1;  // MPI ranks for simpleFoam (decomposePar hierarchical; 1 = serial)
 
   // Running.
-  double timeoutSeconds = 3600;  // whole evaluation (mesh + solve); the process group is killed past it
+  double timeoutSeconds = 3600;                 // whole evaluation (mesh + solve); the process group is killed past it
   std::string foamDir = "/usr/share/openfoam";  // WM_PROJECT_DIR (Debian's package)
 };
 
@@ -94,14 +94,14 @@ std::vector<std::string> meshPresetNames();
 // What the case is built from: the body's bounds and the numbers derived from them.
 struct CasePlan {
   BBox body, domain;
-  double bodySize = 0;      // L
-  double frontalArea = 0;   // projected on the y-z plane
+  double bodySize = 0;     // L
+  double frontalArea = 0;  // projected on the y-z plane
   double refArea = 0, refLength = 0, nu = 0;
   double backgroundCell = 0;
   int cells[3] = {0, 0, 0};  // blockMesh divisions
   Vec3 locationInMesh;
   BBox wakeBox;
-  double blockage = 0;      // frontal area / inlet area
+  double blockage = 0;  // frontal area / inlet area
 };
 
 // Area of the body's shadow on the y-z plane (rasterised at `pixels` across its larger extent).
@@ -128,12 +128,12 @@ CheckMeshReport parseCheckMesh(const std::string& log);
 struct LayerPatch {
   std::string patch;
   long faces = 0;
-  double layers = 0;        // average layers
+  double layers = 0;  // average layers
   double thicknessPercent = 0;
 };
 struct SnappyReport {
-  bool finished = false;    // "Finished meshing" / "End"
-  long cells = 0;           // final "Layer mesh : cells:" or "Snapped mesh : cells:"
+  bool finished = false;  // "Finished meshing" / "End"
+  long cells = 0;         // final "Layer mesh : cells:" or "Snapped mesh : cells:"
   std::vector<LayerPatch> layerPatches;
   double extrudedPercent = -1;  // last "Extruding N out of M faces (x%)"
 };
@@ -142,11 +142,11 @@ SnappyReport parseSnappyLog(const std::string& log);
 double layerCoverage(const SnappyReport& r, int requestedLayers);
 
 struct SolverReport {
-  int lastIteration = 0;    // last "Time = N"
-  bool finished = false;    // "End" reached
-  bool floatingPointException = false;  // sigFpe trace / "Floating point exception"
-  bool nan = false;         // a nan residual
-  double maxInitialResidual = 0;  // over the last iteration's fields
+  int lastIteration = 0;                                      // last "Time = N"
+  bool finished = false;                                      // "End" reached
+  bool floatingPointException = false;                        // sigFpe trace / "Floating point exception"
+  bool nan = false;                                           // a nan residual
+  double maxInitialResidual = 0;                              // over the last iteration's fields
   std::vector<std::pair<std::string, double>> lastResiduals;  // field -> initial residual, last iteration
 };
 SolverReport parseSolverLog(const std::string& log);
@@ -168,6 +168,12 @@ struct CdStatistics {
   bool finite = true;
 };
 CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tolerance);
+// The smallest n >= floor for which the window criterion holds on the first n samples of every history in
+// `histories` (0 when it never does). A run stopped on convergence is read at n, not where the solver
+// happened to stop: the watcher polls once a second, so where it stops depends on the machine's load, and
+// the result must not.
+size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histories, int window, double tolerance,
+                           int floor);
 
 // Number of faces of each patch in constant/polyMesh/boundary text.
 std::vector<std::pair<std::string, long>> parseBoundary(const std::string& text);
@@ -180,8 +186,8 @@ double wallDisturbance(const std::string& caseDir);
 // --- Running ---
 
 struct ProcessResult {
-  int exitCode = -1;     // when it exited normally
-  int signal = 0;        // when it was killed by a signal (8 = SIGFPE: OpenFOAM's divergence trap)
+  int exitCode = -1;  // when it exited normally
+  int signal = 0;     // when it was killed by a signal (8 = SIGFPE: OpenFOAM's divergence trap)
   bool timedOut = false;
   bool started = true;
   double seconds = 0;
@@ -227,7 +233,7 @@ struct DomainSizing {
   DomainOptions domain;
   std::vector<double> deficits;  // last wall disturbance per shape
   int rounds = 0;
-  bool ok = false;               // every disturbance below the limit
+  bool ok = false;  // every disturbance below the limit
   std::string note;
 };
 DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,

@@ -116,7 +116,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // While the solver runs: once both objectives have converged (and the floor is passed), it is told to
   // write and stop (controlDict is re-read at run time), rather than running out its iterations.
   bool stopped = false;
-  int floor = opt.minIterations;
+  const int floor = opt.minIterations;
+  size_t ran = 0;  // iterations the solver ran (the histories may end earlier)
   auto watch = [&] {
     if (stopped) return;
     readHistories();
@@ -149,6 +150,15 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
         return false;
       }
       for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
+      ran = eta.size();
+      // Read where both criteria first held, whenever the watcher stopped the solver (it polls once a
+      // second, so that depends on the load; the objectives must not).
+      if (const size_t n = firstConvergedCount({&eta, &mdot}, opt.averageWindow, opt.tolerance, floor)) {
+        eta.resize(n);
+        mdot.resize(n);
+        etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
+        mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
+      }
       const bool settled = etaStats.converged && mdotStats.converged;
       if (settled || !opt.doubleIfNotConverged || round == 1) return true;
       try {
@@ -194,7 +204,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       if (std::fabs(m1 - m0) > 1e-6 && std::fabs(x1 - x0) > 1e-9) slope = std::clamp((m1 - m0) / (x1 - x0), 0.5, 4.0);
     }
     const double x = std::exp(x1 + (std::log(target) - m1) / slope);
-    iterationsBefore += int(eta.size());
+    iterationsBefore += int(ran);
     ++corrections;
     try {
       p0 = plenumPressureForBlowingRatio(opt, x, 1.0);
@@ -222,11 +232,12 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     if (!solveLeg(0, "rhoSimpleFoam")) return finish();
   }
   ev.diagnostics["plenum_total_pressure"] = p0;
-  ev.diagnostics["iterations_all_tries"] = iterationsBefore + int(eta.size());
+  ev.diagnostics["iterations_all_tries"] = iterationsBefore + int(ran);
   ev.diagnostics["pressure_corrections"] = corrections;
   if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
   ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
   ev.diagnostics["iterations"] = double(eta.size());
+  ev.diagnostics["iterations_run"] = double(ran);
   const bool converged = etaStats.converged && mdotStats.converged;
   ev.diagnostics["converged"] = converged ? 1 : 0;
   ev.diagnostics["eta_spread"] = etaStats.max - etaStats.min;
@@ -235,7 +246,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // --- The side figures ---
   const double mIn = -lastOf(readFieldValues(workDir, "massFlux_crossflowInlet").column("sum(phi)"));
   const double mOut = lastOf(readFieldValues(workDir, "massFlux_outlet").column("sum(phi)"));
-  const double mCool = mdot.back();
+  // The balances are of the final fields (the last iteration run), like the inlet and outlet flows.
+  const double mCool = -lastOf(readFieldValues(workDir, "massFlux_plenumInlet").column("sum(phi)"));
   ev.diagnostics["crossflow_mass_flow"] = mIn;
   ev.diagnostics["mass_imbalance"] = std::fabs(mIn + mCool - mOut) / (mIn + mCool);
   const double eIn = -(enthalpyFlux(workDir, "crossflowInlet") + enthalpyFlux(workDir, "plenumInlet"));

@@ -242,6 +242,25 @@ CoefficientTable readForceCoeffs(const std::string& caseDir) {
   return all;
 }
 
+size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histories, int window, double tolerance,
+                           int floor) {
+  if (histories.empty()) return 0;
+  size_t shortest = histories[0]->size();
+  for (const auto* h : histories) shortest = std::min(shortest, h->size());
+  for (size_t n = std::max<size_t>({size_t(std::max(floor, 1)), size_t(std::max(window, 1))}); n <= shortest; ++n) {
+    bool all = true;
+    for (const auto* h : histories) {
+      const std::vector<double> head(h->begin(), h->begin() + std::ptrdiff_t(n));
+      if (!cdStatistics(head, window, tolerance).converged) {
+        all = false;
+        break;
+      }
+    }
+    if (all) return n;
+  }
+  return 0;
+}
+
 CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tolerance) {
   CdStatistics s;
   if (cd.empty()) return s;

@@ -269,6 +269,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   int endTime = opt.iterations;
   CdStatistics stats;
   std::vector<double> cd;
+  size_t ran = 0;  // iterations the solver ran (cd may end earlier: where the criterion first held)
   CoefficientTable table;
   for (int round = 0; round < 2; ++round) {
     const std::string logName = round == 0 ? "simpleFoam" : "simpleFoam.continued";
@@ -292,6 +293,12 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
       return finish();
     }
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
+    ran = cd.size();
+    if (opt.stopWhenConverged)
+      if (const size_t n = firstConvergedCount({&cd}, opt.averageWindow, opt.cdTolerance, floor)) {
+        cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
+        stats = cdStatistics(cd, opt.averageWindow, opt.cdTolerance);
+      }
     if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
     endTime = 2 * opt.iterations;
     try {
@@ -303,15 +310,17 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   }
   ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
   ev.diagnostics["iterations"] = double(cd.size());
-  ev.diagnostics["stopped_early"] = stopped && int(cd.size()) < endTime ? 1 : 0;
+  ev.diagnostics["iterations_run"] = double(ran);
+  ev.diagnostics["stopped_early"] = stopped && int(ran) < endTime ? 1 : 0;
   ev.diagnostics["converged"] = stats.converged ? 1 : 0;
   ev.diagnostics["cd_std"] = stats.stddev;
   ev.diagnostics["cd_min"] = stats.min;
   ev.diagnostics["cd_max"] = stats.max;
   ev.diagnostics["cd_last"] = cd.back();
   for (const char* c : {"Cl", "Cs", "Cd(f)", "Cd(r)"}) {
-    const auto v = table.column(c);
+    auto v = table.column(c);
     if (v.empty()) continue;
+    v.resize(std::min(v.size(), cd.size()));  // the window Cd is read over
     const CdStatistics s = cdStatistics(v, opt.averageWindow, 1);
     std::string key = c;
     for (char& ch : key) ch = (ch == '(' || ch == ')') ? '_' : char(std::tolower(ch));

@@ -19,11 +19,11 @@ std::string formatShort(double v) {
 SdfGrid makeLattice(const BBox& box, const LatticeOptions& opt) {
   // NaN compares false both ways, so `voxel < 0` let it through as "derive from the resolution".
   if (!(opt.voxel >= 0) || !std::isfinite(opt.voxel))
-    throw Error("--voxel", "voxel size must be a positive finite number (0 derives it from the resolution)");
+    throw Error("voxel", "voxel size must be a positive finite number (0 derives it from the resolution)");
   if (!(opt.bandwidth >= 1) || !std::isfinite(opt.bandwidth))
-    throw Error("--band", "narrow-band half-width must be a finite number of at least 1 voxel");
+    throw Error("band", "narrow-band half-width must be a finite number of at least 1 voxel");
   const double h = opt.voxel > 0 ? opt.voxel : SdfGrid::voxelSizeFor(box, opt.resolution);
-  const char* param = opt.voxel > 0 ? "--voxel" : "--res";
+  const char* param = opt.voxel > 0 ? "voxel" : "resolution";  // the field; front ends name their flag
   // Sample positions are origin + h * i in doubles, and surfaces are written as 32-bit floats (STL, VTK),
   // which keep about 7 digits: a voxel finer than 1e-6 of the coordinates is lost in them (a sphere at
   // x = 1e15 came out as OpenVDB's "Inversion of singular 4x4 matrix" when written).

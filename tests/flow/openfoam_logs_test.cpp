@@ -116,7 +116,8 @@ TEST(SnappyLog, CellsAndLayerTable) {
 }
 
 TEST(SnappyLog, WithoutLayersTheSnappedMeshCounts) {
-  const SnappyReport r = parseSnappyLog("Refined mesh : cells:100  faces:1 points:1\nSnapped mesh : cells:120  faces:1\n");
+  const SnappyReport r =
+      parseSnappyLog("Refined mesh : cells:100  faces:1 points:1\nSnapped mesh : cells:120  faces:1\n");
   EXPECT_EQ(r.cells, 120);
   EXPECT_FALSE(r.finished);
   EXPECT_EQ(layerCoverage(r, 3), -1);
@@ -177,11 +178,12 @@ Floating point exception (core dumped)
   EXPECT_TRUE(std::isnan(b.maxInitialResidual));
 }
 
-const char* kCoefficientDat = "# Force coefficients\n# dragDir       : (1 0 0)\n# Aref          : 7.85093104e-01\n#\n"
-                              "# Time          \tCd              \tCs              \tCl              \tCmRoll\tCmPitch\tCmYaw\tCd(f)\tCd(r)\n"
-                              "1\t5.7\t-0.003\t-0.0034\t0\t0\t0\t2.85\t2.85\n"
-                              "2\t1.5\t-0.001\t-0.001\t0\t0\t0\t0.75\t0.75\n"
-                              "3\t0.5\t0\t0.01\t0\t0\t0\t0.25\t0.25\n";
+const char* kCoefficientDat =
+    "# Force coefficients\n# dragDir       : (1 0 0)\n# Aref          : 7.85093104e-01\n#\n"
+    "# Time          \tCd              \tCs              \tCl              \tCmRoll\tCmPitch\tCmYaw\tCd(f)\tCd(r)\n"
+    "1\t5.7\t-0.003\t-0.0034\t0\t0\t0\t2.85\t2.85\n"
+    "2\t1.5\t-0.001\t-0.001\t0\t0\t0\t0.75\t0.75\n"
+    "3\t0.5\t0\t0.01\t0\t0\t0\t0.25\t0.25\n";
 
 TEST(ForceCoeffs, ColumnsByHeaderName) {
   const CoefficientTable t = parseCoefficientDat(kCoefficientDat);
@@ -220,6 +222,23 @@ TEST(CdStatistics, WindowMeanAndConvergence) {
   EXPECT_FALSE(cdStatistics(std::vector<double>(50, 0.4), 100, 0.02).converged);  // too few samples
   cd.back() = NAN;
   EXPECT_FALSE(cdStatistics(cd, 100, 0.02).finite);
+}
+
+TEST(CdStatistics, FirstConvergedCountIsWhereEveryHistoryFirstSettles) {
+  // A transient of 100 samples then constant: with a window of 50 the criterion first holds once the window
+  // has left the transient (n = 150 at 2%, whatever comes after); a floor above that moves it to the floor.
+  std::vector<double> a(400, 0.4), b(400, 2.0);
+  for (int i = 0; i < 100; ++i) a[size_t(i)] = 5.0 - i * 0.04;
+  for (int i = 0; i < 180; ++i) b[size_t(i)] = 2.0 + (180 - i) * 0.01;  // settles later: 1% spread at n = 230
+  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 0), 150u);
+  for (int i = 300; i < 400; ++i) a[size_t(i)] = 0.4 + 0.1 * std::sin(i);  // later noise changes nothing
+  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 0), 150u);
+  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 200), 200u);
+  const size_t both = firstConvergedCount({&a, &b}, 50, 0.02, 0);
+  EXPECT_GT(both, 150u);  // b holds it back
+  EXPECT_TRUE(cdStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both)), 50, 0.02).converged);
+  EXPECT_FALSE(cdStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both - 1)), 50, 0.02).converged);
+  EXPECT_EQ(firstConvergedCount({&a}, 500, 0.02, 0), 0u);  // never: fewer samples than the window
 }
 
 TEST(Boundary, FacesPerPatch) {

@@ -91,7 +91,10 @@ TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
   ASSERT_TRUE(w.ok()) << w.reason;
   EXPECT_EQ(w.diagnostics.at("warm_start"), 1);
   EXPECT_EQ(w.diagnostics.at("min_iterations"), 20);
-  EXPECT_EQ(w.startedFrom, fs::absolute(dir + "/stop1").string() + "/" + std::to_string(int(it(b))));
+  // The fields mapped are the last ones the solver wrote (it ran past the iteration Cd is read at).
+  EXPECT_GE(b.diagnostics.at("iterations_run"), it(b));
+  EXPECT_EQ(w.startedFrom,
+            fs::absolute(dir + "/stop1").string() + "/" + std::to_string(int(b.diagnostics.at("iterations_run"))));
   EXPECT_TRUE(fs::exists(dir + "/warm2/log.mapFields"));
   EXPECT_EQ(w.diagnostics.at("converged"), 1);
   EXPECT_LT(it(w), it(c));
