@@ -166,14 +166,15 @@ OptimizeRun runOptimize(const std::vector<Solid>& parents, const std::vector<std
 
 // evaluate()'s options: where and with which seed (checked once here for both bindings).
 struct EvaluateRequest {
-  std::string workDir;  // empty: a fresh folder under the system temp folder
+  std::string workDir;  // empty: a fresh folder under the system temp folder, removed afterwards
   uint64_t seed = 0;
   std::string startFrom;  // a nearby evaluated shape's work folder (Evaluator::evaluateFrom); empty: cold
 };
 EvaluateRequest evaluateRequest(const Options& opts);
 
 // Evaluates a mesh (written as a binary STL into the work folder) or an existing STL file. `workDir`
-// empty: a fresh folder under the system temp folder. `startFrom` non-empty: evaluateFrom() with it as the
+// empty: a fresh folder under the system temp folder, removed when the evaluation is over (the result's
+// workDir is then empty; give a folder to keep the case). `startFrom` non-empty: evaluateFrom() with it as the
 // hint. Never throws for a failed evaluation.
 Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& stlPath, std::string workDir,
                          uint64_t seed, const std::string& startFrom = {});

@@ -70,12 +70,28 @@ EvaluateRequest evaluateRequest(const Options& opts) {
   return r;
 }
 
+namespace {
+
+// A work folder evaluateShape made itself under the system temp folder: removed when the evaluation is
+// over, since nobody asked for it and nothing else will ever remove it (every scripted evaluate() without
+// a work_dir left one behind before).
+struct TempWorkDir {
+  std::string path;
+  ~TempWorkDir() {
+    std::error_code ec;
+    if (!path.empty()) fs::remove_all(path, ec);
+  }
+};
+
+}  // namespace
+
 Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& stlPath, std::string workDir,
                          uint64_t seed, const std::string& startFrom) {
+  TempWorkDir temp;
   if (workDir.empty()) {
     std::string tmpl = (fs::temp_directory_path() / "levelmorph-eval-XXXXXX").string();
     if (!mkdtemp(tmpl.data())) throw Error("evaluate", "cannot create a temporary work folder");
-    workDir = tmpl;
+    workDir = temp.path = tmpl;
   } else {
     std::error_code ec;
     fs::create_directories(workDir, ec);
@@ -92,9 +108,11 @@ Evaluation evaluateShape(Evaluator& ev, const TriMesh* mesh, const std::string& 
     std::error_code ec;
     if (fs::exists(startFrom, ec) && fs::equivalent(startFrom, workDir, ec))
       throw Error("evaluate", "option 'start_from': the work folder itself (it is only read)");
-    return ev.evaluateFrom(stl, workDir, seed, StartHint{startFrom});
   }
-  return ev.evaluate(stl, workDir, seed);
+  Evaluation e =
+      startFrom.empty() ? ev.evaluate(stl, workDir, seed) : ev.evaluateFrom(stl, workDir, seed, StartHint{startFrom});
+  if (!temp.path.empty()) e.workDir.clear();  // removed on return: nothing to point at
+  return e;
 }
 
 namespace {

@@ -110,7 +110,7 @@ const FieldDoc kEvaluationFields[] = {
   {"objectives", F::Table, "objective name -> value (Lua table, Python dict)"},
   {"reason", F::String, "why it failed (empty when ok)"},
   {"seconds", F::Number, "wall time"},
-  {"work_dir", F::String, "the folder it ran in"},
+  {"work_dir", F::String, "the folder it ran in (empty: a temporary one, removed)"},
   {"started_from", F::String, "warm start: the solution it started from (empty: cold)"},
 };
 
@@ -198,7 +198,7 @@ const OptionDoc kOptions[] = {
   {"optimize", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
   {"optimize", "region", "Solid | string", "morph only inside this solid (e.g. lm.film_cooling_region())"},
   {"optimize", "refine", "number", "insert frames between neighbours whose objective differs by more (0: off)"},
-  {"evaluate", "work_dir", "string", "folder to evaluate in (default: a fresh temporary folder)"},
+  {"evaluate", "work_dir", "string", "folder to evaluate in, kept (default: a temporary folder, removed afterwards)"},
   {"evaluate", "seed", "integer", "seed passed to the evaluator (default 0)"},
   {"evaluate", "start_from", "string", "warm start: the work_dir of an evaluated nearby shape, only read (drag: its solution is mapped)"},
 };

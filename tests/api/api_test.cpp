@@ -6,10 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <set>
 #include <string>
 
 #include "levelmorph/error.h"
+#include "test_support.h"
 
 namespace lm::api {
 namespace {
@@ -106,6 +108,31 @@ TEST(ApiFieldNames, CoreFieldsAreSpelledAsTheScriptsSetThem) {
   EXPECT_EQ(scriptMessage(Error("resolution", "too fine"), " ="), "res =: too fine");
   EXPECT_EQ(scriptMessage(Error("frames", "need at least 3"), "="), "frames=: need at least 3");
   EXPECT_EQ(scriptMessage(Error("part.stl", "cannot read"), "="), "part.stl: cannot read");
+}
+
+// An evaluation given no work folder runs in a temporary one and removes it afterwards (before, every
+// scripted evaluate() left a levelmorph-eval-* folder in /tmp); one given a folder keeps it.
+TEST(ApiEvaluateShape, TemporaryWorkFolderIsRemovedAndAGivenOneKept) {
+  namespace fs = std::filesystem;
+  const TriMesh tet = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  std::string seen;
+  FunctionEvaluator ev("probe", {"files"}, [&](const std::string& stl, const std::string& dir) {
+    seen = dir;
+    EXPECT_TRUE(fs::exists(stl)) << stl;
+    return std::map<std::string, double>{{"files", double(std::distance(fs::directory_iterator(dir), {}))}};
+  });
+  const Evaluation temp = evaluateShape(ev, &tet, "", "", 0);
+  ASSERT_TRUE(temp.ok()) << temp.reason;
+  EXPECT_EQ(temp.objectives.at("files"), 1);  // the shape's STL was there while it ran
+  EXPECT_EQ(temp.workDir, "");
+  EXPECT_FALSE(seen.empty());
+  EXPECT_FALSE(fs::exists(seen)) << seen;
+
+  const fs::path kept = fs::path(test::tempDir("api-eval")) / "kept";
+  const Evaluation given = evaluateShape(ev, &tet, "", kept.string(), 0);
+  ASSERT_TRUE(given.ok()) << given.reason;
+  EXPECT_EQ(given.workDir, kept.string());
+  EXPECT_TRUE(fs::exists(kept / "shape.stl"));
 }
 
 }  // namespace
