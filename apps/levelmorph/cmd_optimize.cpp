@@ -85,14 +85,19 @@ OptimizeProgressFn progressLine(bool quiet) {
     if (tty && !milestone && now - st->last < std::chrono::milliseconds(200)) return;
     st->last = now;
     st->lastStage = p.stage;
-    char best[160] = "-";
-    if (p.best) std::snprintf(best, sizeof best, "%.6g %s", *p.best, p.bestLabel.c_str());
-    char line[512];
+    std::string best;
+    for (const auto& b : p.best) {
+      char one[200];
+      std::snprintf(one, sizeof one, "%s%s %.6g %s", best.empty() ? "" : ", ", b.objective.c_str(), b.value,
+                    b.label.c_str());
+      best += one;
+    }
+    char line[640];
     std::snprintf(line, sizeof line, "gen %d (%s): %lld done, %lld pending, %lld failed, %lld cache hits; best %s; %s",
                   p.generation, p.phase.c_str(), (long long)p.done, (long long)p.pending, (long long)p.failed,
-                  (long long)p.cacheHits, best, p.stage.c_str());
+                  (long long)p.cacheHits, best.empty() ? "-" : best.c_str(), p.stage.c_str());
     if (tty) {
-      std::fprintf(stderr, "\r%-150.150s", line);
+      std::fprintf(stderr, "\r%-200.200s", line);
       if (p.stage == "done") std::fputc('\n', stderr);
     } else {
       std::fprintf(stderr, "%s\n", line);

@@ -163,9 +163,15 @@ struct OptimizeProgress {
   int generation = 0;
   std::string phase;
   int64_t done = 0, pending = 0, failed = 0, cacheHits = 0;  // over the whole run
-  std::optional<double> best;
-  std::string bestLabel;  // "#17 (g2 D->E frame 3)"
-  std::string stage;      // "morph D->E", "evaluate", ...
+  // The best shape so far for each objective, in the run's objective order (empty until one is done):
+  // a two-objective run reports both ends of its front, not only objective 1's.
+  struct Best {
+    std::string objective;  // "eta"
+    double value = 0;
+    std::string label;  // "#17 (g2 D->E frame 3)"
+  };
+  std::vector<Best> best;
+  std::string stage;  // "morph D->E", "evaluate", ...
 };
 using OptimizeProgressFn = std::function<void(const OptimizeProgress&)>;
 

@@ -211,11 +211,13 @@ OptimizeProgress RunBook::progress() const {
   for (const auto& [id, f] : inflight_)
     if (f.wait_for(std::chrono::seconds(0)) == std::future_status::ready) --p.pending;
   p.cacheHits = cacheHits_;
-  if (int64_t b = bestShape(0)) {
-    p.best = value(b, 0);
+  for (size_t k = 0; k < opt_.objectives.size(); ++k) {
+    const int64_t b = bestShape(k);
+    if (!b) break;  // nothing done yet (every objective has its best once one shape is done)
     const Lineage& l = known_.at(b).lineage;
-    p.bestLabel = "#" + std::to_string(b) + " (g" + std::to_string(l.generation) + " " + l.path + " frame " +
-                  std::to_string(l.frame) + ")";
+    p.best.push_back({opt_.objectives[k].name, value(b, k),
+                      "#" + std::to_string(b) + " (g" + std::to_string(l.generation) + " " + l.path + " frame " +
+                          std::to_string(l.frame) + ")"});
   }
   for (const auto& [id, r] : known_)
     if (r.status == ShapeStatus::Failed) ++p.failed;

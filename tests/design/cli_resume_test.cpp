@@ -116,5 +116,25 @@ TEST(CliResume, KilledRunResumesToTheSameResult) {
   EXPECT_TRUE(fs::exists(fs::path(cut) / "report.html"));
 }
 
+// The progress line of a two-objective run names the best shape of each objective, not only objective 1's
+// (a film-cooling run showed eta's best and never mdot's).
+TEST(CliProgress, TwoObjectiveRunShowsTheBestOfEach) {
+  if (!fs::exists(LM_CLI)) GTEST_SKIP() << "build the levelmorph target first (" << LM_CLI << ")";
+  const std::string dir = test::tempDir("cli_progress");
+  std::string out;
+  ASSERT_EQ(test::runCli("optimize cylinder:r=0.5,h=1 cone:r=0.5,h=1 box:size=1 -o " + dir +
+                             "/run --objective volume:max --objective area --eval-res 24 --res 20 --frames 3"
+                             " --max-generations 1 --explore 0 --seed 1 -j 1 --no-report",
+                         &out),
+            0)
+      << out;
+  std::string last;  // the final progress line (stage "done")
+  std::stringstream ss(out);
+  for (std::string line; std::getline(ss, line);)
+    if (line.find(" cache hits; best ") != std::string::npos) last = line;
+  EXPECT_NE(last.find("; best volume "), std::string::npos) << last;
+  EXPECT_NE(last.find(", area "), std::string::npos) << last;
+}
+
 }  // namespace
 }  // namespace lm
