@@ -149,8 +149,9 @@ class LocalExecutor final : public QueuedExecutor {
           }
           if (queue_.empty())
             cv_.wait(lock, [&] { return stop_ || !queue_.empty(); });
-          else  // every queued task waits for a candidate still running
-            cv_.wait_for(lock, std::chrono::milliseconds(50));
+          else  // every queued task waits for a candidate still running: woken when a task here ends;
+                // the timeout only guards a candidate that some other executor runs
+            cv_.wait_for(lock, std::chrono::seconds(1));
         }
       }
       try {
@@ -174,7 +175,10 @@ class LocalExecutor final : public QueuedExecutor {
       } catch (...) {
         t->promise.set_exception(std::current_exception());
       }
-      cv_.notify_all();  // a queued task may have been waiting for this one
+      // A queued task may have been waiting for this one. Taking the lock first orders this after any
+      // taker's readiness check, so a taker that found it unfinished is already waiting and is woken.
+      { std::lock_guard lock(mu_); }
+      cv_.notify_all();
     }
   }
 

@@ -247,10 +247,13 @@ size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histor
   if (histories.empty()) return 0;
   size_t shortest = histories[0]->size();
   for (const auto* h : histories) shortest = std::min(shortest, h->size());
-  for (size_t n = std::max<size_t>({size_t(std::max(floor, 1)), size_t(std::max(window, 1))}); n <= shortest; ++n) {
+  const size_t w = size_t(std::max(window, 1));
+  for (size_t n = std::max(size_t(std::max(floor, 1)), w); n <= shortest; ++n) {
     bool all = true;
     for (const auto* h : histories) {
-      const std::vector<double> head(h->begin(), h->begin() + std::ptrdiff_t(n));
+      // The window criterion reads only the last w of the first n values (n >= w), so only they are copied:
+      // O(N w) over a history, not O(N^2).
+      const std::vector<double> head(h->begin() + std::ptrdiff_t(n - w), h->begin() + std::ptrdiff_t(n));
       if (!cdStatistics(head, window, tolerance).converged) {
         all = false;
         break;

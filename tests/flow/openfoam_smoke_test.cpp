@@ -67,6 +67,10 @@ TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
   fixed.stopWhenConverged = false;
   OpenFoamOptions stop = fixed;
   stop.stopWhenConverged = true;
+  // Where Cd is read (the first count at which its criterion holds) does not depend on timing, but
+  // whether the watcher, which polls the running solver, stops it before the ceiling does: a ceiling far
+  // above where Cd settles (60-100 here) gives it time however loaded the machine.
+  stop.iterations = 1000;
   stop.minIterations = 40;
   stop.warmMinIterations = 20;
   auto run = [&](const std::string& stl, const std::string& name, const OpenFoamOptions& o,
@@ -84,6 +88,7 @@ TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
   EXPECT_EQ(b.diagnostics.at("stopped_early"), 1);
   EXPECT_GE(it(b), 40);
   EXPECT_LT(it(b), 200);
+  EXPECT_LT(b.diagnostics.at("iterations_run"), 1000);
   EXPECT_NEAR(b.objectives.at("cd"), a.objectives.at("cd"), stop.cdTolerance * a.objectives.at("cd"));
   EXPECT_EQ(b.diagnostics.at("warm_start"), 0);
   EXPECT_TRUE(b.startedFrom.empty());
