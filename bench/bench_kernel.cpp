@@ -15,12 +15,11 @@
 // Times are medians (3 repetitions at N <= 400, 1 above, unless --reps); ratio = OpenVDB / ours, so
 // > 1 means levelmorph is faster.
 #include <omp.h>
-#include <sys/resource.h>
-#include <tbb/global_control.h>
-
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/VolumeToMesh.h>
+#include <sys/resource.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -329,21 +328,26 @@ int main(int argc, char** argv) {
 
   std::printf("levelmorph vs OpenVDB %s, %d thread(s) (OpenMP and TBB), band 3 voxels each side\n",
               openvdb::getLibraryAbiVersionString(), threads);
-  for (const auto& c : all) std::printf("  %s: %zu triangles, exact volume %.9f\n", c.name.c_str(), c.mesh.triangleCount(), c.exactVolume);
-  std::printf("  times: median seconds; ratio = OpenVDB / ours (> 1: levelmorph faster); errors: volume rel., max |phi - d| in voxels\n\n");
+  for (const auto& c : all)
+    std::printf("  %s: %zu triangles, exact volume %.9f\n", c.name.c_str(), c.mesh.triangleCount(), c.exactVolume);
+  std::printf(
+      "  times: median seconds; ratio = OpenVDB / ours (> 1: levelmorph faster); errors: volume rel., max |phi - d| in "
+      "voxels\n\n");
   std::printf("%-6s %5s | %8s %8s %6s | %8s %8s %6s | %9s %9s | %7s %7s %5s | %8s %8s | %9s %9s\n", "case", "N",
-              "rast us", "rast vdb", "ratio", "extr us", "extr vdb", "ratio", "vol us", "vol vdb", "dist us", "dist vdb",
-              "sgn", "MB us", "MB vdb", "tris us", "tris vdb");
+              "rast us", "rast vdb", "ratio", "extr us", "extr vdb", "ratio", "vol us", "vol vdb", "dist us",
+              "dist vdb", "sgn", "MB us", "MB vdb", "tris us", "tris vdb");
   std::fflush(stdout);
   std::vector<Row> rows;
   for (int n : ns)
     for (const auto& c : all) {
       const int rp = reps > 0 ? reps : (n <= 400 ? 3 : 1);
       Row w = runCase(c, n, rp, nsamples);
-      std::printf("%-6s %5d | %8.3f %8.3f %6.2f | %8.3f %8.3f %6.2f | %+9.2e %+9.2e | %7.4f %7.4f %2zu/%-2zu | %8.1f %8.1f | %9zu %9zu\n",
-                  w.name.c_str(), w.n, w.oursRaster, w.vdbRaster, w.vdbRaster / w.oursRaster, w.oursExtract, w.vdbExtract,
-                  w.vdbExtract / w.oursExtract, w.oursVolErr, w.vdbVolErr, w.oursMaxErr, w.vdbMaxErr, w.oursSign,
-                  w.vdbSign, double(w.oursMem) / (1 << 20), double(w.vdbMem) / (1 << 20), w.oursTris, w.vdbPolys);
+      std::printf(
+          "%-6s %5d | %8.3f %8.3f %6.2f | %8.3f %8.3f %6.2f | %+9.2e %+9.2e | %7.4f %7.4f %2zu/%-2zu | %8.1f %8.1f | "
+          "%9zu %9zu\n",
+          w.name.c_str(), w.n, w.oursRaster, w.vdbRaster, w.vdbRaster / w.oursRaster, w.oursExtract, w.vdbExtract,
+          w.vdbExtract / w.oursExtract, w.oursVolErr, w.vdbVolErr, w.oursMaxErr, w.vdbMaxErr, w.oursSign, w.vdbSign,
+          double(w.oursMem) / (1 << 20), double(w.vdbMem) / (1 << 20), w.oursTris, w.vdbPolys);
       std::fflush(stdout);
       rows.push_back(w);
     }

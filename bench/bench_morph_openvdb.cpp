@@ -21,11 +21,11 @@
 //
 // usage: bench_morph_openvdb [--n400 | --n N] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]
 //   default N = 100 and 200 (and 400 with --n400), --n runs one size; reps default 5 / 3 / 1 by size.
+#include <omp.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetMorph.h>
 #include <openvdb/tools/LevelSetPlatonic.h>
 #include <openvdb/tools/LevelSetSphere.h>
-#include <omp.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <tbb/global_control.h>
@@ -94,11 +94,11 @@ double cubeDistance(double x, double y, double z) {
 
 struct Result {
   int steps = 0;
-  double seconds = 0;     // median wall time
-  double cpu = 0;         // CPU time (all threads) of that repetition
-  double front = 0;       // final front distance, voxels
-  double gridMB = 0;      // the morphing grid at the end
-  double peakMB = 0;      // peak RSS of the child process
+  double seconds = 0;  // median wall time
+  double cpu = 0;      // CPU time (all threads) of that repetition
+  double front = 0;    // final front distance, voxels
+  double gridMB = 0;   // the morphing grid at the end
+  double peakMB = 0;   // peak RSS of the child process
   int converged = 0;
   char note[96] = {};
 };
@@ -234,10 +234,14 @@ bool runLmMorph(int n, int reps, bool pde, Result& r) {
 enum class Engine { Openvdb, LmPde, LmMorphPde, LmMorphArrival };
 const char* name(Engine e) {
   switch (e) {
-    case Engine::Openvdb: return "openvdb";
-    case Engine::LmPde: return "lm-pde";
-    case Engine::LmMorphPde: return "lm-morph-pde";
-    case Engine::LmMorphArrival: return "lm-morph-arrival";
+    case Engine::Openvdb:
+      return "openvdb";
+    case Engine::LmPde:
+      return "lm-pde";
+    case Engine::LmMorphPde:
+      return "lm-morph-pde";
+    case Engine::LmMorphArrival:
+      return "lm-morph-arrival";
   }
   return "?";
 }
@@ -259,10 +263,18 @@ bool runCase(Engine e, int n, int reps, int threads, Result& out) {
     Result r;
     bool ok = true;
     switch (e) {
-      case Engine::Openvdb: r = runOpenvdb(n, reps); break;
-      case Engine::LmPde: r = runLmPde(n, reps); break;
-      case Engine::LmMorphPde: ok = runLmMorph(n, reps, true, r); break;
-      case Engine::LmMorphArrival: ok = runLmMorph(n, reps, false, r); break;
+      case Engine::Openvdb:
+        r = runOpenvdb(n, reps);
+        break;
+      case Engine::LmPde:
+        r = runLmPde(n, reps);
+        break;
+      case Engine::LmMorphPde:
+        ok = runLmMorph(n, reps, true, r);
+        break;
+      case Engine::LmMorphArrival:
+        ok = runLmMorph(n, reps, false, r);
+        break;
     }
     struct rusage ru {};
     getrusage(RUSAGE_SELF, &ru);
@@ -290,13 +302,19 @@ int main(int argc, char** argv) {
   std::string only;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--n400") n400 = true;
-    else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
-    else if (a == "--only" && i + 1 < argc) only = argv[++i];
-    else if (a == "--n" && i + 1 < argc) onlyN = std::atoi(argv[++i]);
+    if (a == "--n400")
+      n400 = true;
+    else if (a == "--reps" && i + 1 < argc)
+      reps = std::atoi(argv[++i]);
+    else if (a == "--threads" && i + 1 < argc)
+      threads = std::atoi(argv[++i]);
+    else if (a == "--only" && i + 1 < argc)
+      only = argv[++i];
+    else if (a == "--n" && i + 1 < argc)
+      onlyN = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: %s [--n400 | --n N] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--n400 | --n N] [--reps R] [--threads T] [--only openvdb|lm-pde|lm-morph]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -318,7 +336,8 @@ int main(int argc, char** argv) {
     for (Engine e : engines) {
       Result res;
       if (!runCase(e, n, r, threads, res)) {
-        std::printf("%5d  %-17s %s\n", n, name(e), e >= Engine::LmMorphPde && !LM_HAVE_MORPH ? "(not built)" : "FAILED");
+        std::printf("%5d  %-17s %s\n", n, name(e),
+                    e >= Engine::LmMorphPde && !LM_HAVE_MORPH ? "(not built)" : "FAILED");
         continue;
       }
       if (e == Engine::Openvdb) vdb = res.seconds, vdbCpu = res.cpu;

@@ -51,9 +51,12 @@ py::tuple bounds(const BBox& b) { return py::make_tuple(vec(b.lo), vec(b.hi)); }
 
 py::object fieldObject(double v, api::FieldType t) {
   switch (t) {
-    case api::FieldType::Integer: return py::int_(int64_t(v));
-    case api::FieldType::Boolean: return py::bool_(v != 0);
-    default: return py::float_(v);
+    case api::FieldType::Integer:
+      return py::int_(int64_t(v));
+    case api::FieldType::Boolean:
+      return py::bool_(v != 0);
+    default:
+      return py::float_(v);
   }
 }
 
@@ -84,9 +87,12 @@ api::Options toOptions(std::string_view op, const py::object& opts, const py::kw
   auto add = [&](const py::dict& d) {
     for (auto [k, v] : d) {
       const std::string key = py::str(k);
-      if (py::isinstance<py::bool_>(v)) o[key] = v.cast<bool>();
-      else if (py::isinstance<py::str>(v) || isPathLike(v)) o[key] = pathString(v, "option");
-      else if (py::isinstance<Solid>(v)) o[key] = v.cast<Solid>();
+      if (py::isinstance<py::bool_>(v))
+        o[key] = v.cast<bool>();
+      else if (py::isinstance<py::str>(v) || isPathLike(v))
+        o[key] = pathString(v, "option");
+      else if (py::isinstance<Solid>(v))
+        o[key] = v.cast<Solid>();
       else if (PyNumber_Check(v.ptr()) && !py::isinstance<py::sequence>(v) && !py::isinstance<py::array>(v))
         o[key] = v.cast<double>();
       else if (py::isinstance<py::sequence>(v) || py::isinstance<py::array>(v)) {
@@ -96,8 +102,8 @@ api::Options toOptions(std::string_view op, const py::object& opts, const py::kw
           throw Error(std::string(op), "option '" + key + "' must be a list of numbers");
         }
       } else
-        throw Error(std::string(op), "option '" + key + "' cannot be a " +
-                                         std::string(py::str(py::type::of(v).attr("__name__"))));
+        throw Error(std::string(op),
+                    "option '" + key + "' cannot be a " + std::string(py::str(py::type::of(v).attr("__name__"))));
     }
   };
   if (!opts.is_none()) {
@@ -109,7 +115,8 @@ api::Options toOptions(std::string_view op, const py::object& opts, const py::kw
   return o;
 }
 
-template <class T> py::array readonly(py::array_t<T> a) {
+template <class T>
+py::array readonly(py::array_t<T> a) {
   a.attr("setflags")(py::arg("write") = false);
   return a;
 }
@@ -167,8 +174,7 @@ py::array dense(const SdfGrid& g, const py::object& lo, const py::object& hi) {
     py::gil_scoped_release rel;
     for (py::ssize_t k = 0; k < nz; ++k)
       for (py::ssize_t j = 0; j < ny; ++j)
-        for (py::ssize_t i = 0; i < nx; ++i)
-          *p++ = g.value({a.i + int32_t(i), a.j + int32_t(j), a.k + int32_t(k)});
+        for (py::ssize_t i = 0; i < nx; ++i) *p++ = g.value({a.i + int32_t(i), a.j + int32_t(j), a.k + int32_t(k)});
   }
   return out;
 }
@@ -218,7 +224,8 @@ MeshPtr makeMesh(py::array_t<double, py::array::c_style | py::array::forcecast> 
 py::dict meshInfo(const TriMesh& m) {
   const MeshStats s = analyse(m);
   py::dict d;
-  for (const auto& f : api::meshInfoFields()) d[py::str(f.name.data(), f.name.size())] = fieldObject(api::meshInfoValue(s, f.name), f.type);
+  for (const auto& f : api::meshInfoFields())
+    d[py::str(f.name.data(), f.name.size())] = fieldObject(api::meshInfoValue(s, f.name), f.type);
   return d;
 }
 
@@ -294,8 +301,10 @@ Evaluation evaluatePy(const Objective& o, py::object shape, py::object opts, py:
   const api::Options op = toOptions("evaluate", opts, kw);
   MeshPtr mesh;
   std::string path;
-  if (py::isinstance<TriMesh>(shape)) mesh = shape.cast<MeshPtr>();
-  else path = pathString(shape, "evaluate");
+  if (py::isinstance<TriMesh>(shape))
+    mesh = shape.cast<MeshPtr>();
+  else
+    path = pathString(shape, "evaluate");
   const api::EvaluateRequest req = api::evaluateRequest(op);
   py::gil_scoped_release rel;
   return api::evaluateShape(*o.evaluator, mesh.get(), path, req.workDir, req.seed, req.startFrom);
@@ -309,7 +318,8 @@ py::object optimizePy(const char* name, py::object parents, const Objective& o, 
     solids.push_back(toSolid(p, name));
     if (py::isinstance<py::str>(p) || isPathLike(p))
       sources.push_back(pathString(p, name));
-    else sources.push_back(py::isinstance<Solid>(p) ? p.cast<const Solid&>().describe() : "mesh");
+    else
+      sources.push_back(py::isinstance<Solid>(p) ? p.cast<const Solid&>().describe() : "mesh");
   }
   const api::Options op = toOptions(name, opts, kw);
   api::OptimizeRun run;
@@ -328,8 +338,9 @@ py::object optimizePy(const char* name, py::object parents, const Objective& o, 
 }  // namespace
 
 PYBIND11_MODULE(levelmorph, m) {
-  m.doc() = "levelmorph: digital geometry and level-set morphing (GT2018-76862). Same operations and names "
-            "as the Lua scripting (levelmorph run); see docs/SCRIPTING.md.";
+  m.doc() =
+      "levelmorph: digital geometry and level-set morphing (GT2018-76862). Same operations and names "
+      "as the Lua scripting (levelmorph run); see docs/SCRIPTING.md.";
   m.attr("version") = "0.1.0";
   static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
   py::register_exception_translator([](std::exception_ptr p) {
@@ -342,67 +353,114 @@ PYBIND11_MODULE(levelmorph, m) {
 
   // ---- Solid ----
   py::class_<Solid> solid(m, "Solid", "an analytic solid (primitives, transforms, CSG) or a mesh solid");
-  solid.def("translate", [](const Solid& s, double x, double y, double z) { return s.translated({x, y, z}); }, py::arg("x"), py::arg("y"), py::arg("z"))
-      .def("rotate", [](const Solid& s, double x, double y, double z) { return s.rotatedDeg({x, y, z}); }, py::arg("rx"), py::arg("ry"), py::arg("rz"))
-      .def("scale", [](const Solid& s, double f) { return s.scaled(f); }, py::arg("s"))
-      .def("distance", [](const Solid& s, double x, double y, double z) { return s.distance({x, y, z}); }, py::arg("x"), py::arg("y"), py::arg("z"))
-      .def("distance", [](const Solid& s, py::array_t<double, py::array::c_style | py::array::forcecast> p) {
-             if (p.ndim() != 2 || p.shape(1) != 3) throw Error("distance", "points must have shape (N, 3)");
-             py::array_t<double> out(p.shape(0));
-             auto in = p.unchecked<2>();
-             auto o = out.mutable_unchecked<1>();
-             for (py::ssize_t i = 0; i < p.shape(0); ++i) o(i) = s.distance({in(i, 0), in(i, 1), in(i, 2)});
-             return out;
-           }, py::arg("points"))
+  solid
+      .def(
+          "translate",
+          [](const Solid& s, double x, double y, double z) {
+            return s.translated({x, y, z});
+          },
+          py::arg("x"), py::arg("y"), py::arg("z"))
+      .def(
+          "rotate",
+          [](const Solid& s, double x, double y, double z) {
+            return s.rotatedDeg({x, y, z});
+          },
+          py::arg("rx"), py::arg("ry"), py::arg("rz"))
+      .def(
+          "scale", [](const Solid& s, double f) { return s.scaled(f); }, py::arg("s"))
+      .def(
+          "distance",
+          [](const Solid& s, double x, double y, double z) {
+            return s.distance({x, y, z});
+          },
+          py::arg("x"), py::arg("y"), py::arg("z"))
+      .def(
+          "distance",
+          [](const Solid& s, py::array_t<double, py::array::c_style | py::array::forcecast> p) {
+            if (p.ndim() != 2 || p.shape(1) != 3) throw Error("distance", "points must have shape (N, 3)");
+            py::array_t<double> out(p.shape(0));
+            auto in = p.unchecked<2>();
+            auto o = out.mutable_unchecked<1>();
+            for (py::ssize_t i = 0; i < p.shape(0); ++i) o(i) = s.distance({in(i, 0), in(i, 1), in(i, 2)});
+            return out;
+          },
+          py::arg("points"))
       .def("bounds", [](const Solid& s) { return bounds(s.bounds()); })
       .def("describe", &Solid::describe)
       .def("analytic", &Solid::analytic)
-      .def("__add__", [](const Solid& a, const Solid& b) { return a | b; }, py::is_operator())
-      .def("__or__", [](const Solid& a, const Solid& b) { return a | b; }, py::is_operator())
-      .def("__mul__", [](const Solid& a, const Solid& b) { return a & b; }, py::is_operator())
-      .def("__and__", [](const Solid& a, const Solid& b) { return a & b; }, py::is_operator())
-      .def("__sub__", [](const Solid& a, const Solid& b) { return a - b; }, py::is_operator())
+      .def(
+          "__add__", [](const Solid& a, const Solid& b) { return a | b; }, py::is_operator())
+      .def(
+          "__or__", [](const Solid& a, const Solid& b) { return a | b; }, py::is_operator())
+      .def(
+          "__mul__", [](const Solid& a, const Solid& b) { return a & b; }, py::is_operator())
+      .def(
+          "__and__", [](const Solid& a, const Solid& b) { return a & b; }, py::is_operator())
+      .def(
+          "__sub__", [](const Solid& a, const Solid& b) { return a - b; }, py::is_operator())
       .def("__str__", &Solid::describe)
       .def("__repr__", [](const Solid& s) { return "Solid(" + s.describe() + ")"; });
 
   m.def("sphere", &Solid::sphere, py::arg("r"));
-  m.def("box", [](double x, py::object y, py::object z) {
-          if (y.is_none() != z.is_none()) throw py::type_error("box: give x, y, z or one size");
-          return y.is_none() ? Solid::box({x, x, x}) : Solid::box({x, y.cast<double>(), z.cast<double>()});
-        }, py::arg("x"), py::arg("y") = py::none(), py::arg("z") = py::none());
+  m.def(
+      "box",
+      [](double x, py::object y, py::object z) {
+        if (y.is_none() != z.is_none()) throw py::type_error("box: give x, y, z or one size");
+        return y.is_none() ? Solid::box({x, x, x}) : Solid::box({x, y.cast<double>(), z.cast<double>()});
+      },
+      py::arg("x"), py::arg("y") = py::none(), py::arg("z") = py::none());
   m.def("cube", &Solid::cube, py::arg("side"));
   m.def("cylinder", &Solid::cylinder, py::arg("r"), py::arg("h"));
   m.def("cone", &Solid::cone, py::arg("r"), py::arg("h"));
   m.def("torus", &Solid::torus, py::arg("R"), py::arg("r"));
   m.def("prism", &Solid::prism, py::arg("side"), py::arg("h"));
   m.def("capsule", &Solid::capsule, py::arg("r"), py::arg("h"));
-  m.def("mesh", [](py::object src, py::object name) {
-          if (py::isinstance<TriMesh>(src))
-            return Solid::mesh(src.cast<const TriMesh&>(), name.is_none() ? "mesh" : name.cast<std::string>());
-          const std::string path = pathString(src, "mesh");
-          return Solid::mesh(readMesh(path), name.is_none() ? path : name.cast<std::string>());
-        }, py::arg("source"), py::arg("name") = py::none());
+  m.def(
+      "mesh",
+      [](py::object src, py::object name) {
+        if (py::isinstance<TriMesh>(src))
+          return Solid::mesh(src.cast<const TriMesh&>(), name.is_none() ? "mesh" : name.cast<std::string>());
+        const std::string path = pathString(src, "mesh");
+        return Solid::mesh(readMesh(path), name.is_none() ? path : name.cast<std::string>());
+      },
+      py::arg("source"), py::arg("name") = py::none());
   m.def("spec", &parseSolidSpec, py::arg("text"));
-  m.def("solid", [](py::object input) { return api::loadSolid(pathString(input, "solid")); }, py::arg("input"));
-  m.def("union", [](const Solid& a, const Solid& b) { return a | b; }, py::arg("a"), py::arg("b"));
-  m.def("intersection", [](const Solid& a, const Solid& b) { return a & b; }, py::arg("a"), py::arg("b"));
-  m.def("difference", [](const Solid& a, const Solid& b) { return a - b; }, py::arg("a"), py::arg("b"));
+  m.def(
+      "solid", [](py::object input) { return api::loadSolid(pathString(input, "solid")); }, py::arg("input"));
+  m.def(
+      "union", [](const Solid& a, const Solid& b) { return a | b; }, py::arg("a"), py::arg("b"));
+  m.def(
+      "intersection", [](const Solid& a, const Solid& b) { return a & b; }, py::arg("a"), py::arg("b"));
+  m.def(
+      "difference", [](const Solid& a, const Solid& b) { return a - b; }, py::arg("a"), py::arg("b"));
 
   // ---- Grid ----
   py::class_<SdfGrid, GridPtr>(m, "Grid", "narrow-band signed distance grid (negative inside)")
       .def("voxel_size", &SdfGrid::voxelSize)
-      .def("dims", [](const SdfGrid& g) { const Coord d = g.voxelDims(); return py::make_tuple(d.i, d.j, d.k); })
+      .def("dims",
+           [](const SdfGrid& g) {
+             const Coord d = g.voxelDims();
+             return py::make_tuple(d.i, d.j, d.k);
+           })
       .def("origin", [](const SdfGrid& g) { return vec(g.origin()); })
       .def("bounds", [](const SdfGrid& g) { return bounds(g.worldBounds()); })
       .def("leaf_count", &SdfGrid::leafCount)
       .def("band", &SdfGrid::bandwidth)
       .def("memory_bytes", &SdfGrid::memoryBytes)
-      .def("value", [](const SdfGrid& g, double x, double y, double z) { return g.sample({x, y, z}); }, py::arg("x"), py::arg("y"), py::arg("z"))
-      .def("write", [](const SdfGrid& g, py::object path) {
-             const std::string p = pathString(path, "write");
-             py::gil_scoped_release rel;
-             api::writeGrid(p, g);
-           }, py::arg("path"))
+      .def(
+          "value",
+          [](const SdfGrid& g, double x, double y, double z) {
+            return g.sample({x, y, z});
+          },
+          py::arg("x"), py::arg("y"), py::arg("z"))
+      .def(
+          "write",
+          [](const SdfGrid& g, py::object path) {
+            const std::string p = pathString(path, "write");
+            py::gil_scoped_release rel;
+            api::writeGrid(p, g);
+          },
+          py::arg("path"))
       .def("leaf_values", &leafValues)
       .def("leaf_blocks", &leafBlocks)
       .def("dense", &dense, py::arg("lo") = py::none(), py::arg("hi") = py::none())
@@ -423,13 +481,19 @@ PYBIND11_MODULE(levelmorph, m) {
           return std::make_shared<SdfGrid>(rasterise(solid, l));
         },
         py::arg("solid"), py::arg("opts") = py::none());
-  m.def("read_grid", [](py::object path) { return std::make_shared<SdfGrid>(api::readGrid(pathString(path, "read_grid"))); }, py::arg("path"));
-  m.def("reinitialise", [](const SdfGrid& g) {
-          auto out = std::make_shared<SdfGrid>(g);
-          py::gil_scoped_release rel;
-          reinitialise(*out);
-          return out;
-        }, py::arg("grid"));
+  m.def(
+      "read_grid",
+      [](py::object path) { return std::make_shared<SdfGrid>(api::readGrid(pathString(path, "read_grid"))); },
+      py::arg("path"));
+  m.def(
+      "reinitialise",
+      [](const SdfGrid& g) {
+        auto out = std::make_shared<SdfGrid>(g);
+        py::gil_scoped_release rel;
+        reinitialise(*out);
+        return out;
+      },
+      py::arg("grid"));
 
   // ---- Mesh ----
   py::class_<TriMesh, MeshPtr>(m, "Mesh", "indexed triangle mesh (outward, counter-clockwise)")
@@ -437,30 +501,40 @@ PYBIND11_MODULE(levelmorph, m) {
       .def("vertex_count", &TriMesh::vertexCount)
       .def("bounds", [](const TriMesh& t) { return bounds(t.bounds()); })
       .def("info", &meshInfo)
-      .def("write", [](const TriMesh& t, py::object path) {
-             const std::string p = pathString(path, "write");
-             py::gil_scoped_release rel;
-             api::writeSurface(p, t);
-           }, py::arg("path"))
+      .def(
+          "write",
+          [](const TriMesh& t, py::object path) {
+            const std::string p = pathString(path, "write");
+            py::gil_scoped_release rel;
+            api::writeSurface(p, t);
+          },
+          py::arg("path"))
       .def("vertices", &vertices)
       .def("triangles", &triangles)
       .def("__repr__", [](const TriMesh& t) {
-        return "Mesh(" + std::to_string(t.vertexCount()) + " vertices, " + std::to_string(t.triangleCount()) + " triangles)";
+        return "Mesh(" + std::to_string(t.vertexCount()) + " vertices, " + std::to_string(t.triangleCount()) +
+               " triangles)";
       });
-  m.def("extract", [](const SdfGrid& g, py::object opts, py::kwargs kw) {
-          const api::Options o = toOptions("extract", opts, kw);
-          float iso = 0;
-          if (auto it = o.find("iso"); it != o.end()) {
-            const double* v = std::get_if<double>(&it->second);
-            if (!v) throw Error("extract", "option 'iso' must be a number");
-            if (!(std::fabs(*v) < g.background()))
-              throw Error("extract", "option 'iso' must lie inside the narrow band (|iso| < " + std::to_string(g.background()) + ")");
-            iso = float(*v);
-          }
-          py::gil_scoped_release rel;
-          return std::make_shared<TriMesh>(extractSurface(g, iso));
-        }, py::arg("grid"), py::arg("opts") = py::none());
-  m.def("read_mesh", [](py::object path) { return std::make_shared<TriMesh>(readMesh(pathString(path, "read_mesh"))); }, py::arg("path"));
+  m.def(
+      "extract",
+      [](const SdfGrid& g, py::object opts, py::kwargs kw) {
+        const api::Options o = toOptions("extract", opts, kw);
+        float iso = 0;
+        if (auto it = o.find("iso"); it != o.end()) {
+          const double* v = std::get_if<double>(&it->second);
+          if (!v) throw Error("extract", "option 'iso' must be a number");
+          if (!(std::fabs(*v) < g.background()))
+            throw Error("extract", "option 'iso' must lie inside the narrow band (|iso| < " +
+                                       std::to_string(g.background()) + ")");
+          iso = float(*v);
+        }
+        py::gil_scoped_release rel;
+        return std::make_shared<TriMesh>(extractSurface(g, iso));
+      },
+      py::arg("grid"), py::arg("opts") = py::none());
+  m.def(
+      "read_mesh", [](py::object path) { return std::make_shared<TriMesh>(readMesh(pathString(path, "read_mesh"))); },
+      py::arg("path"));
   m.def("make_mesh", &makeMesh, py::arg("vertices"), py::arg("triangles"));
 
   // ---- morphing ----
@@ -468,59 +542,85 @@ PYBIND11_MODULE(levelmorph, m) {
   for (const auto& f : api::frameFields()) {
     const std::string name(f.name);
     const api::FieldType t = f.type;
-    frame.def_property_readonly(name.c_str(), [name, t](const Frame& fr) { return fieldObject(api::frameValue(fr.rec, name), t); });
+    frame.def_property_readonly(name.c_str(),
+                                [name, t](const Frame& fr) { return fieldObject(api::frameValue(fr.rec, name), t); });
   }
-  frame.def_property_readonly("mesh", [](const Frame& f) -> py::object { return f.mesh ? py::cast(f.mesh) : py::none(); })
-      .def("as_dict", [](const Frame& fr) {
-        py::dict d;
-        for (const auto& f : api::frameFields()) d[py::str(f.name.data(), f.name.size())] = fieldObject(api::frameValue(fr.rec, f.name), f.type);
-        return d;
-      })
+  frame
+      .def_property_readonly("mesh",
+                             [](const Frame& f) -> py::object { return f.mesh ? py::cast(f.mesh) : py::none(); })
+      .def("as_dict",
+           [](const Frame& fr) {
+             py::dict d;
+             for (const auto& f : api::frameFields())
+               d[py::str(f.name.data(), f.name.size())] = fieldObject(api::frameValue(fr.rec, f.name), f.type);
+             return d;
+           })
       .def("__repr__", [](const Frame& f) {
         return "FrameRecord(index=" + std::to_string(f.rec.index) + ", time=" + std::to_string(f.rec.time) +
                ", volume=" + std::to_string(f.rec.volume) + ", genus=" + std::to_string(f.rec.genus) + ")";
       });
   py::class_<MorphFrames>(m, "MorphResult", "the frames of a morph (a sequence of FrameRecord) and how it ended")
       .def("__len__", [](const MorphFrames& r) { return r.frames.size(); })
-      .def("__getitem__", [](const MorphFrames& r, py::ssize_t i) {
+      .def("__getitem__",
+           [](const MorphFrames& r, py::ssize_t i) {
              const py::ssize_t n = py::ssize_t(r.frames.size());
              if (i < 0) i += n;
              if (i < 0 || i >= n) throw py::index_error("frame index out of range");
              return r.frames[size_t(i)];
            })
-      .def("__iter__", [](const MorphFrames& r) { return py::make_iterator(r.frames.begin(), r.frames.end()); }, py::keep_alive<0, 1>())
+      .def(
+          "__iter__", [](const MorphFrames& r) { return py::make_iterator(r.frames.begin(), r.frames.end()); },
+          py::keep_alive<0, 1>())
       .def_property_readonly("converged", [](const MorphFrames& r) { return r.result.converged; })
       .def_property_readonly("final_time", [](const MorphFrames& r) { return r.result.finalTime; })
       .def_property_readonly("steps", [](const MorphFrames& r) { return r.result.steps; })
       .def_property_readonly("voxel_size", [](const MorphFrames& r) { return r.result.voxelSize; })
       .def_property_readonly("note", [](const MorphFrames& r) { return r.result.note; })
       .def("__repr__", [](const MorphFrames& r) {
-        return "MorphResult(" + std::to_string(r.frames.size()) + " frames, " + (r.result.converged ? "converged" : "not converged") + ")";
+        return "MorphResult(" + std::to_string(r.frames.size()) + " frames, " +
+               (r.result.converged ? "converged" : "not converged") + ")";
       });
   m.def("morph", &morphPy, py::arg("a"), py::arg("b"), py::arg("opts") = py::none());
-  m.def("write_frames", [](py::object frames, py::object path) { api::writeFrames(pathString(path, "write_frames"), recordsOf(frames)); },
-        py::arg("frames"), py::arg("path"));
+  m.def(
+      "write_frames",
+      [](py::object frames, py::object path) { api::writeFrames(pathString(path, "write_frames"), recordsOf(frames)); },
+      py::arg("frames"), py::arg("path"));
 
   // ---- objectives ----
   py::class_<Objective>(m, "Objective", "a Python function fn(stl_path, work_dir) -> {name: value} as an evaluator")
       .def("name", [](const Objective& o) { return o.evaluator->name(); })
       .def("objective_names", [](const Objective& o) { return o.evaluator->objectiveNames(); });
   m.def("objective", &makeObjective, py::arg("fn"), py::arg("names"), py::arg("name") = "python");
-  m.def("geometric", [](py::object names, py::object opts, py::kwargs kw) {
-          return Objective{api::geometricObjective(nameList(names), toOptions("geometric", opts, kw))};
-        }, py::arg("names") = py::none(), py::arg("opts") = py::none());
-  m.def("command", [](const std::string& cmd, py::object names, py::object opts, py::kwargs kw) {
-          return Objective{api::commandObjective(cmd, nameList(names), toOptions("command", opts, kw))};
-        }, py::arg("command"), py::arg("names") = py::none(), py::arg("opts") = py::none());
-  m.def("openfoam", [](const std::string& flowCase, py::object opts, py::kwargs kw) {
-          return Objective{api::openfoamObjective(flowCase, toOptions("openfoam", opts, kw))};
-        }, py::arg("case"), py::arg("opts") = py::none());
-  m.def("film_cooling_hole", [](const std::string& shape, py::object opts, py::kwargs kw) {
-          return api::filmCoolingHoleSolid(shape, toOptions("film_cooling_hole", opts, kw));
-        }, py::arg("shape"), py::arg("opts") = py::none());
-  m.def("film_cooling_region", [](py::object opts, py::kwargs kw) {
-          return api::filmCoolingRegionSolid(toOptions("film_cooling_region", opts, kw));
-        }, py::arg("opts") = py::none());
+  m.def(
+      "geometric",
+      [](py::object names, py::object opts, py::kwargs kw) {
+        return Objective{api::geometricObjective(nameList(names), toOptions("geometric", opts, kw))};
+      },
+      py::arg("names") = py::none(), py::arg("opts") = py::none());
+  m.def(
+      "command",
+      [](const std::string& cmd, py::object names, py::object opts, py::kwargs kw) {
+        return Objective{api::commandObjective(cmd, nameList(names), toOptions("command", opts, kw))};
+      },
+      py::arg("command"), py::arg("names") = py::none(), py::arg("opts") = py::none());
+  m.def(
+      "openfoam",
+      [](const std::string& flowCase, py::object opts, py::kwargs kw) {
+        return Objective{api::openfoamObjective(flowCase, toOptions("openfoam", opts, kw))};
+      },
+      py::arg("case"), py::arg("opts") = py::none());
+  m.def(
+      "film_cooling_hole",
+      [](const std::string& shape, py::object opts, py::kwargs kw) {
+        return api::filmCoolingHoleSolid(shape, toOptions("film_cooling_hole", opts, kw));
+      },
+      py::arg("shape"), py::arg("opts") = py::none());
+  m.def(
+      "film_cooling_region",
+      [](py::object opts, py::kwargs kw) {
+        return api::filmCoolingRegionSolid(toOptions("film_cooling_region", opts, kw));
+      },
+      py::arg("opts") = py::none());
   for (const char* name : {"optimize", "optimise"})
     m.def(
         name,
@@ -547,12 +647,15 @@ PYBIND11_MODULE(levelmorph, m) {
       if (op.scope == api::Scope::Module) names.emplace_back(op.name);
     return names;
   });
-  m.def("_reference", [] {
-    py::list l;
-    for (const auto& op : api::operations())
-      l.append(py::make_tuple(std::string(op.name), api::scopeName(op.scope), op.pythonOnly));
-    return l;
-  }, "(name, scope, python_only) for every operation in the table");
+  m.def(
+      "_reference",
+      [] {
+        py::list l;
+        for (const auto& op : api::operations())
+          l.append(py::make_tuple(std::string(op.name), api::scopeName(op.scope), op.pythonOnly));
+        return l;
+      },
+      "(name, scope, python_only) for every operation in the table");
   m.def("_fields", [](const std::string& which) {
     std::span<const api::FieldDoc> f = which == "frame"                               ? api::frameFields()
                                        : which == "morph"                             ? api::morphFields()

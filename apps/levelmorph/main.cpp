@@ -6,11 +6,12 @@
 #include "levelmorph/error.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"levelmorph: digital geometry and level-set morphing (GT2018-76862)\n"
-               "INPUT may be a mesh file (.stl, .obj) or a primitive spec such as sphere:r=0.5,\n"
-               "box:size=0.8, cylinder:r=0.3,h=1, cone:r=0.5,h=1, torus:R=0.4,r=0.1, prism:side=0.5,h=1,\n"
-               "capsule:r=0.2,h=0.6, with optional at=x,y,z rot=rx,ry,rz (degrees) scale=s.",
-               "levelmorph"};
+  CLI::App app{
+      "levelmorph: digital geometry and level-set morphing (GT2018-76862)\n"
+      "INPUT may be a mesh file (.stl, .obj) or a primitive spec such as sphere:r=0.5,\n"
+      "box:size=0.8, cylinder:r=0.3,h=1, cone:r=0.5,h=1, torus:R=0.4,r=0.1, prism:side=0.5,h=1,\n"
+      "capsule:r=0.2,h=0.6, with optional at=x,y,z rot=rx,ry,rz (degrees) scale=s.",
+      "levelmorph"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "levelmorph 0.1.0");
   lm::cli::addVoxelize(app);

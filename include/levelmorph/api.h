@@ -35,7 +35,7 @@ namespace lm::api {
 enum class Scope { Module, Solid, Grid, Mesh, Objective };
 
 struct Operation {
-  std::string_view name;     // the same in Lua and Python
+  std::string_view name;  // the same in Lua and Python
   Scope scope;
   std::string_view args;     // as documented, e.g. "r" or "a, b, {frames=, res=, ...}"
   std::string_view returns;  // e.g. "Solid"
@@ -54,9 +54,9 @@ struct FieldDoc {
   FieldType type;
   std::string_view summary;
 };
-std::span<const FieldDoc> frameFields();     // of each morph frame record
-std::span<const FieldDoc> morphFields();     // of the morph result (besides its frames)
-std::span<const FieldDoc> meshInfoFields();  // of Mesh:info()
+std::span<const FieldDoc> frameFields();       // of each morph frame record
+std::span<const FieldDoc> morphFields();       // of the morph result (besides its frames)
+std::span<const FieldDoc> meshInfoFields();    // of Mesh:info()
 std::span<const FieldDoc> evaluationFields();  // of the result of evaluate()
 std::span<const FieldDoc> optimizeFields();    // of the result of optimize()
 // The British spelling, as earlier programs call it.
@@ -88,8 +88,8 @@ LatticeOptions latticeOptions(const Options& opts, std::string_view op);  // res
 
 struct MorphRequest {
   MorphOptions options;
-  std::string output;   // folder for morphToFolder; empty = in memory
-  bool vdb = false;     // with output: also .vdb per frame
+  std::string output;       // folder for morphToFolder; empty = in memory
+  bool vdb = false;         // with output: also .vdb per frame
   bool keepMeshes = false;  // return each frame's mesh
 };
 MorphRequest morphRequest(const Options& opts);

@@ -99,8 +99,8 @@ void gatherHalo(const SdfGrid& g, const Coord& b, LeafValues&& leafValues, float
 /// @param out   kPadded<H>^3 floats
 template <int H>
 void gatherHalo(const SdfGrid& g, int32_t slot, float* out) {
-  gatherHalo<H>(g, g.leafBlock(slot), [&](int32_t s) { return g.leaf(s).v; }, g.background(), -g.background(), out,
-                Edge::Clamp);
+  gatherHalo<H>(
+      g, g.leafBlock(slot), [&](int32_t s) { return g.leaf(s).v; }, g.background(), -g.background(), out, Edge::Clamp);
 }
 
 }  // namespace lm

@@ -18,8 +18,8 @@ namespace lm {
 ///   mean_distance              mean |distance| between the surfaces, both ways, area weighted (needs a reference)
 struct GeometricOptions {
   std::vector<std::string> objectives = {"volume"};
-  std::string reference;   // reference STL/OBJ for the distance objectives
-  int resolution = 128;    // lattice for symmetric_difference: voxels across the union of both boxes
+  std::string reference;  // reference STL/OBJ for the distance objectives
+  int resolution = 128;   // lattice for symmetric_difference: voxels across the union of both boxes
 };
 
 /// @brief Evaluates the geometric objectives of GeometricOptions. A shape that cannot be read or measured
@@ -49,8 +49,8 @@ class GeometricEvaluator : public Evaluator {
 /// stdout lines "name=value". A non-zero exit, a timeout (the process group is killed) or a missing objective is a
 /// failed evaluation; the reason carries the tail of stderr.
 struct CommandOptions {
-  std::string command;                   // e.g. "./my_solver.sh" or "python3 eval.py"
-  std::vector<std::string> objectives;   // names expected; empty: whatever the command reports
+  std::string command;                  // e.g. "./my_solver.sh" or "python3 eval.py"
+  std::vector<std::string> objectives;  // names expected; empty: whatever the command reports
   double timeoutSeconds = 3600;
 };
 

@@ -10,9 +10,9 @@ namespace lm {
 /// @brief How to choose the lattice: an explicit voxel size wins; otherwise `resolution` voxels across the
 /// largest extent of the box to cover (the seed's default, 100).
 struct LatticeOptions {
-  double voxel = 0;                    // world units; 0 = derive from resolution
-  int resolution = kDefaultResolution; // voxels across the bounding box
-  float bandwidth = kDefaultBandwidth; // narrow-band half-width, voxels
+  double voxel = 0;                     // world units; 0 = derive from resolution
+  int resolution = kDefaultResolution;  // voxels across the bounding box
+  float bandwidth = kDefaultBandwidth;  // narrow-band half-width, voxels
 };
 
 /// @brief An empty grid (all Outside tiles) whose lattice covers `box` as the options say.

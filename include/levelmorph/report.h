@@ -12,15 +12,15 @@ namespace lm {
 
 /// @brief Settings of writeReport().
 struct ReportOptions {
-  std::string output;   // default RUN/report.html
-  int pictures = 6;     // best shapes pictured
+  std::string output;  // default RUN/report.html
+  int pictures = 6;    // best shapes pictured
   int pictureSize = 260;
 };
 
 /// @brief What writeReport() wrote.
 struct ReportSummary {
-  std::string path;     // the page written
-  int plots = 0;        // <svg class="plot"> elements on the page
+  std::string path;  // the page written
+  int plots = 0;     // <svg class="plot"> elements on the page
   int shapes = 0, generations = 0;
 };
 

@@ -49,14 +49,14 @@ uint64_t mixSeed(uint64_t a, uint64_t b);
 // Where a frame came from.
 struct Lineage {
   int generation = 0;
-  std::string phase;      // "ga", "explore-1", ...
-  std::string path;       // "A->B"
-  int pathIndex = 0;      // position of the path in its generation
-  int frame = 0;          // index on the (possibly refined) path
-  double time = 0;        // pseudo-time of the frame
+  std::string phase;             // "ga", "explore-1", ...
+  std::string path;              // "A->B"
+  int pathIndex = 0;             // position of the path in its generation
+  int frame = 0;                 // index on the (possibly refined) path
+  double time = 0;               // pseudo-time of the frame
   std::string parentA, parentB;  // the path's source and target node labels ("A", "D"; see NodeRecord)
-  std::string mutation;   // placement applied before the morph, empty when none
-  std::string stl;        // the frame's STL
+  std::string mutation;          // placement applied before the morph, empty when none
+  std::string stl;               // the frame's STL
 };
 
 struct ShapeRecord {
@@ -67,13 +67,13 @@ struct ShapeRecord {
   std::map<std::string, double> objectives;
   std::map<std::string, double> diagnostics;
   std::string note;
-  double seconds = 0;            // evaluation wall time
+  double seconds = 0;  // evaluation wall time
   std::string workDir;
-  std::string jobId;             // executor job (Slurm job id)
+  std::string jobId;  // executor job (Slurm job id)
   int attempts = 0;
   double created = 0, started = 0, finished = 0;  // unix seconds
-  Lineage lineage;               // of the first occurrence
-  std::string startedFrom;       // warm start: the solution the evaluation started from (empty: cold)
+  Lineage lineage;                                // of the first occurrence
+  std::string startedFrom;                        // warm start: the solution the evaluation started from (empty: cold)
   bool ok() const { return status == ShapeStatus::Done; }
 };
 
@@ -104,11 +104,11 @@ struct NodeRecord {
 struct GenerationRecord {
   int generation = 0;
   std::string phase;
-  std::vector<std::string> ring;      // member node labels
-  int frames = 0;                     // frame occurrences in the generation
-  int evaluated = 0;                  // with a value
-  int newShapes = 0;                  // shapes first met in this generation
-  int cacheHits = 0;                  // occurrences served from the store
+  std::vector<std::string> ring;  // member node labels
+  int frames = 0;                 // frame occurrences in the generation
+  int evaluated = 0;              // with a value
+  int newShapes = 0;              // shapes first met in this generation
+  int cacheHits = 0;              // occurrences served from the store
   int failed = 0;
   double best = 0, mean = 0, variance = 0, cv = 0;  // of objective 1 over the evaluated frames
   int64_t bestId = 0;

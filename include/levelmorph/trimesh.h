@@ -11,7 +11,7 @@ namespace lm {
 
 /// @brief An indexed triangle mesh (see the top of this file).
 struct TriMesh {
-  std::vector<Vec3> vertices;                    // [V] world positions
+  std::vector<Vec3> vertices;                     // [V] world positions
   std::vector<std::array<int32_t, 3>> triangles;  // [T] vertex indices, CCW from outside
 
   size_t vertexCount() const { return vertices.size(); }

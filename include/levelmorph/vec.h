@@ -20,9 +20,24 @@ struct Vec3 {
   constexpr Vec3 operator-() const { return {-x, -y, -z}; }
   constexpr Vec3 operator*(double s) const { return {x * s, y * s, z * s}; }
   constexpr Vec3 operator/(double s) const { return {x / s, y / s, z / s}; }
-  Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-  Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
+  Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
+  Vec3& operator*=(double s) {
+    x *= s;
+    y *= s;
+    z *= s;
+    return *this;
+  }
   constexpr bool operator==(const Vec3& o) const { return x == o.x && y == o.y && z == o.z; }
 };
 inline constexpr Vec3 operator*(double s, const Vec3& v) { return v * s; }
@@ -68,13 +83,24 @@ struct BBox {
   BBox(const Vec3& l, const Vec3& h) : lo(l), hi(h) {}
   bool empty() const { return lo.x > hi.x || lo.y > hi.y || lo.z > hi.z; }
   /// @brief Grows the box to hold a point, or another box (an empty one adds nothing).
-  void add(const Vec3& p) { lo = vmin(lo, p); hi = vmax(hi, p); }
-  void add(const BBox& b) { if (!b.empty()) { add(b.lo); add(b.hi); } }
+  void add(const Vec3& p) {
+    lo = vmin(lo, p);
+    hi = vmax(hi, p);
+  }
+  void add(const BBox& b) {
+    if (!b.empty()) {
+      add(b.lo);
+      add(b.hi);
+    }
+  }
   /// @brief hi - lo; zero for an empty box.
   Vec3 size() const { return empty() ? Vec3{} : hi - lo; }
   Vec3 center() const { return (lo + hi) * 0.5; }
   /// @brief The largest side of size().
-  double maxExtent() const { Vec3 s = size(); return std::max({s.x, s.y, s.z}); }
+  double maxExtent() const {
+    Vec3 s = size();
+    return std::max({s.x, s.y, s.z});
+  }
   /// @brief The box grown by d on every side; an empty box stays empty.
   BBox padded(double d) const { return empty() ? *this : BBox{lo - Vec3{d, d, d}, hi + Vec3{d, d, d}}; }
   /// @brief True when p lies in the closed box.

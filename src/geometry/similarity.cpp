@@ -29,10 +29,26 @@ void mul33(const double* a, const double* b, double* out) {
 void sinCosDeg(double deg, double& s, double& c) {
   double r = std::fmod(deg, 360.0);
   if (r < 0) r += 360.0;
-  if (r == 0) { s = 0; c = 1; return; }
-  if (r == 90) { s = 1; c = 0; return; }
-  if (r == 180) { s = 0; c = -1; return; }
-  if (r == 270) { s = -1; c = 0; return; }
+  if (r == 0) {
+    s = 0;
+    c = 1;
+    return;
+  }
+  if (r == 90) {
+    s = 1;
+    c = 0;
+    return;
+  }
+  if (r == 180) {
+    s = 0;
+    c = -1;
+    return;
+  }
+  if (r == 270) {
+    s = -1;
+    c = 0;
+    return;
+  }
   const double rad = deg * (std::numbers::pi / 180.0);
   s = std::sin(rad);
   c = std::cos(rad);

@@ -100,8 +100,8 @@ class ObjParser {
       for (int32_t i : mesh_.triangles[t])
         if (i >= nv) {
           line_ = triangleLine_[t];
-          fail("face index " + std::to_string(int64_t(i) + 1) + " is out of range (the file has " +
-               std::to_string(nv) + " vertices)");
+          fail("face index " + std::to_string(int64_t(i) + 1) + " is out of range (the file has " + std::to_string(nv) +
+               " vertices)");
         }
   }
 

@@ -66,7 +66,8 @@ bool hasBinaryBytes(const char* data, size_t size) {
 bool startsWithSolid(const char* data, size_t size) {
   size_t n = 0;
   while (n < size && isSpace(data[n])) ++n;
-  return size - n >= 5 && io::iequals(std::string_view(data + n, 5), "solid") && (size - n == 5 || isSpace(data[n + 5]));
+  return size - n >= 5 && io::iequals(std::string_view(data + n, 5), "solid") &&
+         (size - n == 5 || isSpace(data[n + 5]));
 }
 
 // Whitespace-separated tokens with line numbers for error messages.

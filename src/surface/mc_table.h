@@ -35,7 +35,9 @@
 
 namespace lm::mc {
 
-constexpr std::array<int, 2> perpAxes(int a) { return a == 0 ? std::array<int, 2>{1, 2} : (a == 1 ? std::array<int, 2>{0, 2} : std::array<int, 2>{0, 1}); }
+constexpr std::array<int, 2> perpAxes(int a) {
+  return a == 0 ? std::array<int, 2>{1, 2} : (a == 1 ? std::array<int, 2>{0, 2} : std::array<int, 2>{0, 1});
+}
 constexpr int edgeAxis(int e) { return e >> 2; }
 constexpr int edgeCorner0(int e) {
   auto p = perpAxes(e >> 2);

@@ -131,9 +131,12 @@ TEST_F(Cli, SizesAndCoordinatesOutOfRangeNameTheParameter) {
     expectOneLineError("morph sphere:r=0.5 " + c.spec + " -o " + p("m"), c.name, c.say);
   }
   // In range, but the voxel is below what the coordinates' digits resolve.
-  expectOneLineError("voxelize sphere:r=1,at=1e8,0,0 --voxel 1e-4 -o " + p("s.vdb"), "--voxel", "too fine for coordinates");
-  writeBytes(p("far.obj"), "v 1e12 0 0\nv 1e12 1 0\nv 1e12 0 1\nv 1.000000000001e12 0 0\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
-  expectOneLineError("voxelize " + p("far.obj") + " -o " + p("s.vdb"), "--res", "too fine for coordinates as large as 1e+12");
+  expectOneLineError("voxelize sphere:r=1,at=1e8,0,0 --voxel 1e-4 -o " + p("s.vdb"), "--voxel",
+                     "too fine for coordinates");
+  writeBytes(p("far.obj"),
+             "v 1e12 0 0\nv 1e12 1 0\nv 1e12 0 1\nv 1.000000000001e12 0 0\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  expectOneLineError("voxelize " + p("far.obj") + " -o " + p("s.vdb"), "--res",
+                     "too fine for coordinates as large as 1e+12");
   EXPECT_FALSE(fs::exists(p("s.vdb")));
   EXPECT_FALSE(fs::exists(p("m")));
   // The edges of the range still work.

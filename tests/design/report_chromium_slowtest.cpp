@@ -40,11 +40,14 @@ TEST(ReportChromium, EveryPlotRenders) {
   const std::string profile = test::tempDir("chromium_profile");
   const std::string flags =
       " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
-      " --disable-component-update --disable-sync --user-data-dir=" + profile;
+      " --disable-component-update --disable-sync --user-data-dir=" +
+      profile;
   const std::string url = "file://" + fs::absolute(s.path).string();
   const std::string dom = run("timeout 120 " + browser + flags + " --dump-dom '" + url + "' 2>/dev/null");
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(dom, m, std::regex("<body[^>]*data-plots=\"(\\d+)\"[^>]*data-plots-rendered=\"(\\d+)\"[^>]*data-plots-bad=\"([^\"]*)\"")))
+  ASSERT_TRUE(std::regex_search(
+      dom, m,
+      std::regex("<body[^>]*data-plots=\"(\\d+)\"[^>]*data-plots-rendered=\"(\\d+)\"[^>]*data-plots-bad=\"([^\"]*)\"")))
       << dom.substr(0, 500);
   EXPECT_EQ(std::stoi(m[1]), s.plots);
   EXPECT_EQ(std::stoi(m[2]), s.plots) << "plots not rendered: " << m[3];

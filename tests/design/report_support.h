@@ -11,7 +11,8 @@ inline std::string reportRun(const std::string& tag) {
   const std::string dir = tempDir(tag);
   OptimizeOptions o;
   o.runDir = dir;
-  for (const char* s : {"cylinder:r=0.5,h=1", "cone:r=0.5,h=1", "box:size=1"}) o.parents.push_back({s, parseSolidSpec(s)});
+  for (const char* s : {"cylinder:r=0.5,h=1", "cone:r=0.5,h=1", "box:size=1"})
+    o.parents.push_back({s, parseSolidSpec(s)});
   o.objectives = {{"symdiff", false}, {"volume", true}};
   o.morph.frames = 5;
   o.morph.lattice.resolution = 24;

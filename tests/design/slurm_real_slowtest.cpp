@@ -99,8 +99,9 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
 
   const std::string ref = c.dir + "/ref.stl";
   ASSERT_EQ(test::runCli("extract sphere:r=0.5 --res 32 -o " + ref), 0);
-  const std::string args = " cylinder:r=0.5,h=1 cone:r=0.5,h=1 box:size=1 --objective symmetric_difference --reference " +
-                           ref + " --eval-res 24 --res 20 --frames 4 --max-generations 1 --explore 0 -q --no-report";
+  const std::string args =
+      " cylinder:r=0.5,h=1 cone:r=0.5,h=1 box:size=1 --objective symmetric_difference --reference " + ref +
+      " --eval-res 24 --res 20 --frames 4 --max-generations 1 --explore 0 -q --no-report";
   std::string out;
   ASSERT_EQ(test::runCli("optimize -o " + c.dir + "/local" + args, &out), 0) << out;
   setenv("SLURM_CONF", c.conf.c_str(), 1);
@@ -121,8 +122,8 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
   // with (re-attached, not submitted again).
   const std::string resumeArgs = "optimize -o " + c.dir + "/resume --executor slurm --slurm-poll 0.3" + args +
                                  " --slurm-extra '#SBATCH --begin=now+4'";
-  const pid_t pid = pid_t(std::stol(sh("cd " + c.dir + " && (" + env + LM_CLI + " " + resumeArgs +
-                                       " > first.log 2>&1 & echo $!)")));
+  const pid_t pid =
+      pid_t(std::stol(sh("cd " + c.dir + " && (" + env + LM_CLI + " " + resumeArgs + " > first.log 2>&1 & echo $!)")));
   // Kill once the queue has stopped growing (every submission of the generation stored), well inside
   // the 4 s hold, so that no sbatch is cut between submitting and recording its job id.
   std::string queued;
@@ -149,7 +150,8 @@ TEST(SlurmReal, OptimizeRunsEachEvaluationAsABatchJob) {
   }
   std::istringstream ids(queued);
   int reattached = 0;
-  for (std::string id; ids >> id; ++reattached) EXPECT_TRUE(finalJobs.count(id)) << "job " << id << " was submitted again";
+  for (std::string id; ids >> id; ++reattached)
+    EXPECT_TRUE(finalJobs.count(id)) << "job " << id << " was submitted again";
   EXPECT_GT(reattached, 0) << "no job was queued at the kill: the test did not exercise re-attaching";
 }
 

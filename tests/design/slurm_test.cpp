@@ -26,12 +26,12 @@ TEST(Slurm, JobScript) {
   EvalJob j{42, "/run/paths/g01/frames/frame_003.stl", "/run/evals/42", 1234};
   const std::string s = slurm::jobScript(o, j);
   EXPECT_EQ(s.rfind("#!/bin/bash\n", 0), 0u);
-  for (const char* want : {"#SBATCH --job-name=lm-42\n", "#SBATCH --output=/run/evals/42/slurm.log\n",
-                           "#SBATCH --chdir=/run/evals/42\n", "#SBATCH --cpus-per-task=4\n", "#SBATCH --mem=2G\n",
-                           "#SBATCH --partition=short\n", "#SBATCH --time=01:00:00\n", "#SBATCH --qos=low\n",
-                           "export OMP_NUM_THREADS=4\n",
-                           "/opt/lm/levelmorph optimize --solver geometric --eval-one "
-                           "'/run/paths/g01/frames/frame_003.stl' '/run/evals/42' 1234\n"})
+  for (const char* want :
+       {"#SBATCH --job-name=lm-42\n", "#SBATCH --output=/run/evals/42/slurm.log\n", "#SBATCH --chdir=/run/evals/42\n",
+        "#SBATCH --cpus-per-task=4\n", "#SBATCH --mem=2G\n", "#SBATCH --partition=short\n", "#SBATCH --time=01:00:00\n",
+        "#SBATCH --qos=low\n", "export OMP_NUM_THREADS=4\n",
+        "/opt/lm/levelmorph optimize --solver geometric --eval-one "
+        "'/run/paths/g01/frames/frame_003.stl' '/run/evals/42' 1234\n"})
     EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
   EXPECT_EQ(s.find("--account"), std::string::npos);
 }
@@ -87,8 +87,8 @@ TEST(Slurm, EvaluationJsonRoundTrip) {
 struct FakeSlurm {
   std::mutex mu;
   int next = 500;
-  std::map<std::string, int> polls;        // squeue calls seen per job
-  std::map<std::string, std::string> final; // sacct state once gone
+  std::map<std::string, int> polls;          // squeue calls seen per job
+  std::map<std::string, std::string> final;  // sacct state once gone
   std::vector<std::string> commands;
   int run(const std::string& cmd, std::string* out) {
     std::lock_guard lock(mu);
@@ -110,8 +110,10 @@ struct FakeSlurm {
       std::string id;
       while (std::getline(ss, id, ',')) {
         const int n = polls[id]++;
-        if (n == 0) s += id + " PENDING\n";
-        else if (n == 1) s += id + " RUNNING\n";
+        if (n == 0)
+          s += id + " PENDING\n";
+        else if (n == 1)
+          s += id + " RUNNING\n";
       }
       *out = s;
       return 0;
@@ -164,8 +166,15 @@ TEST(Slurm, ExecutorSubmitsPollsAndReadsResults) {
     EvalJob j{id, (fs::path(dir) / f).string(), (fs::path(dir) / ("evals/" + std::to_string(id))).string(),
               uint64_t(100 + id)};
     fs_.push_back(ex->submit(
-        j, [&](const EvalJob& jj, const std::string& jobId) { std::lock_guard l(mu); started[jj.shapeId] = jobId; },
-        [&](const EvalJob& jj, const Evaluation& e) { std::lock_guard l(mu); finished[jj.shapeId] = e; }));
+        j,
+        [&](const EvalJob& jj, const std::string& jobId) {
+          std::lock_guard l(mu);
+          started[jj.shapeId] = jobId;
+        },
+        [&](const EvalJob& jj, const Evaluation& e) {
+          std::lock_guard l(mu);
+          finished[jj.shapeId] = e;
+        }));
     ++id;
   }
   const Evaluation a = fs_[0].get(), b = fs_[1].get(), bad = fs_[2].get();
@@ -244,10 +253,10 @@ TEST(Slurm, ResumeReattachesToJobsInsteadOfResubmitting) {
   };
   auto fake = std::make_shared<FakeSlurm>();
   fake->final["77"] = "COMPLETED|0:0";  // 77: still queued (PENDING, RUNNING, then gone), writes v = 1
-  writeResult(1, 1);                   // (its result is there when it leaves squeue)
+  writeResult(1, 1);                    // (its result is there when it leaves squeue)
   fake->polls["78"] = 5;                // 78: already gone from squeue, its result is there (v = 2)
   writeResult(2, 2);
-  fake->polls["79"] = 5;                // 79: gone, nothing written (killed): submitted again, v = 3
+  fake->polls["79"] = 5;  // 79: gone, nothing written (killed): submitted again, v = 3
   auto ex = fakeExecutor(fake, evalScript);
   std::mutex mu;
   std::map<int64_t, std::string> started;
@@ -256,9 +265,12 @@ TEST(Slurm, ResumeReattachesToJobsInsteadOfResubmitting) {
   for (int64_t id = 1; id <= 3; ++id) {
     EvalJob j{id, (fs::path(dir) / "s.stl").string(), (fs::path(dir) / "evals" / std::to_string(id)).string(), 0};
     j.previousJobId = previous[id - 1];
-    f.push_back(ex->submit(
-        j, [&](const EvalJob& jj, const std::string& jobId) { std::lock_guard l(mu); started[jj.shapeId] = jobId; },
-        {}));
+    f.push_back(ex->submit(j,
+                           [&](const EvalJob& jj, const std::string& jobId) {
+                             std::lock_guard l(mu);
+                             started[jj.shapeId] = jobId;
+                           },
+                           {}));
   }
   for (int k = 0; k < 3; ++k) {
     const Evaluation e = f[size_t(k)].get();

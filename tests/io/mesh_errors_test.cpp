@@ -287,8 +287,14 @@ TEST_F(FailingWrites, SmallFilesystemFillsUp) {
 
 TEST_F(FailingWrites, FailureKeepsThePreviousFile) {
   const std::string p = file("keep.txt", "previous");
-  expectError([&] { writeStreamAtomically(p, [](std::ostream& o) { o << "half"; throw std::runtime_error("boom\nx"); }); },
-              p, "write failed: boom x");
+  expectError(
+      [&] {
+        writeStreamAtomically(p, [](std::ostream& o) {
+          o << "half";
+          throw std::runtime_error("boom\nx");
+        });
+      },
+      p, "write failed: boom x");
   std::ifstream in(p);
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "previous");
   EXPECT_FALSE(fs::exists(atomicTmpPath(p)));

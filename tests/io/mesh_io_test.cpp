@@ -1,4 +1,6 @@
 // Mesh readers and writers on valid input: round trips, ASCII/binary detection, multi-solid STL, OBJ forms.
+#include "levelmorph/mesh_io.h"
+
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -9,15 +11,12 @@
 #include <sstream>
 
 #include "levelmorph/error.h"
-#include "levelmorph/mesh_io.h"
 #include "test_support.h"
 
 namespace lm {
 namespace {
 
-void writeText(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+void writeText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 std::string readBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -31,7 +30,8 @@ std::string asciiStl(const TriMesh& m, const std::string& name) {
   s << "solid " << name << "\n";
   for (const auto& t : m.triangles) {
     s << "  facet normal 0 0 0\n    outer loop\n";
-    for (int32_t i : t) s << "      vertex " << m.vertices[i].x << " " << m.vertices[i].y << " " << m.vertices[i].z << "\n";
+    for (int32_t i : t)
+      s << "      vertex " << m.vertices[i].x << " " << m.vertices[i].y << " " << m.vertices[i].z << "\n";
     s << "    endloop\n  endfacet\n";
   }
   s << "endsolid " << name << "\n";

@@ -73,7 +73,8 @@ inline RadiusStats radius(const SdfGrid& g) {
 // Runs a concentric-sphere morph (F = -f_B = R - r: dr/dt = R - r, r(t) = R - (R - r0) e^{-t}) and
 // returns the worst |mean crossing radius - r(t)| in voxels over the checkpoints, printing each.
 // The crossings of an exact sphere's distance are exact to ~h^2 / (8 r) (0.004 voxel here).
-inline double sphereError(double r0, double R, int n, const PdeOptions& opt, const char* label, double* worstSpread = nullptr) {
+inline double sphereError(double r0, double R, int n, const PdeOptions& opt, const char* label,
+                          double* worstSpread = nullptr) {
   Case c(Solid::sphere(r0), Solid::sphere(R), n);
   detail::PdeMorpher m(c.phi, *c.target, opt);
   const double h = c.lattice.voxelSize();

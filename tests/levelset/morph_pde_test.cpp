@@ -19,7 +19,9 @@ TEST(MorphPde, Weno5IsFifthOrderOnSmoothData) {
   // (the nonlinear weights approach the optimal ones); float arithmetic limits it to ~1e-6.
   for (double h : {0.1, 0.05}) {
     const double x = 0.3;
-    auto v = [&](int k) { return float((std::sin(x + (k + 1) * h) - std::sin(x + k * h)) / h); };  // (f_{k+1} - f_k) / h
+    auto v = [&](int k) {
+      return float((std::sin(x + (k + 1) * h) - std::sin(x + k * h)) / h);
+    };  // (f_{k+1} - f_k) / h
     const float dm = detail::weno5(v(-3), v(-2), v(-1), v(0), v(1));
     const float dp = detail::weno5(v(2), v(1), v(0), v(-1), v(-2));
     EXPECT_NEAR(dm, std::cos(x), 4 * std::pow(h, 5) + 2e-6) << "h=" << h;

@@ -6,10 +6,10 @@
 #include <cstring>
 #include <random>
 
-#include "levelmorph/rasterise.h"
-#include "test_support.h"
 #include "../../src/levelset/triangle_distance.h"
 #include "../../src/levelset/winding.h"
+#include "levelmorph/rasterise.h"
+#include "test_support.h"
 
 namespace lm {
 namespace {
@@ -23,9 +23,7 @@ double bruteDistance(const TriMesh& m, const Vec3& p) {
 }
 
 // Largest gap between an inscribed tessellated sphere and the true sphere (its Hausdorff distance).
-double tessellationError(const TriMesh& m, const Vec3& c, double r) {
-  return r - bruteDistance(m, c);
-}
+double tessellationError(const TriMesh& m, const Vec3& c, double r) { return r - bruteDistance(m, c); }
 
 double boxDistance(const Vec3& p, const Vec3& half) {
   Vec3 q = vabs(p) - half;
@@ -89,8 +87,8 @@ TEST(RasteriseMesh, TwelveTriangleCubeIsExact) {
   SdfGrid g = rasterise(m, LatticeOptions{});
   const double h = g.voxelSize();
   forEachSample(g, [&](const Coord& c) {
-    const double exact = std::clamp(boxDistance(g.worldOf(c), {0.4, 0.4, 0.4}), -double(g.background()),
-                                    double(g.background()));
+    const double exact =
+        std::clamp(boxDistance(g.worldOf(c), {0.4, 0.4, 0.4}), -double(g.background()), double(g.background()));
     // Tolerance: 1e-4 h, the bound for exact distances (float storage is far below it).
     ASSERT_NEAR(g.value(c), exact, 1e-4 * h);
   });
@@ -121,8 +119,8 @@ TEST(RasteriseMesh, FlippedDuplicatedAndDegenerateTrianglesAreMended) {
   std::mt19937 rng(3);
   for (auto& t : m.triangles)
     if (rng() % 10 == 0) std::swap(t[1], t[2]);
-  m.triangles.push_back(m.triangles[17]);        // duplicate
-  m.triangles.push_back({5, 5, 9});               // degenerate
+  m.triangles.push_back(m.triangles[17]);  // duplicate
+  m.triangles.push_back({5, 5, 9});        // degenerate
   SdfGrid g = rasterise(m, LatticeOptions{.voxel = 0, .resolution = 60});
   expectSphereSigns(g, 0.5, tess + 1e-9);
 }
@@ -147,7 +145,9 @@ TEST(RasteriseMesh, TwoOverlappingShellsGiveTheUnion) {
   });
   EXPECT_EQ(wrong, 0u);
   // The shared region is inside, not cancelled as it would be under an even-odd rule.
-  EXPECT_LT(g.value(g.voxelDims().i / 2 == 0 ? Coord{} : Coord{g.voxelDims().i / 2, g.voxelDims().j / 2, g.voxelDims().k / 2}), 0);
+  EXPECT_LT(g.value(g.voxelDims().i / 2 == 0 ? Coord{}
+                                             : Coord{g.voxelDims().i / 2, g.voxelDims().j / 2, g.voxelDims().k / 2}),
+            0);
 }
 
 TEST(RasteriseMesh, SameResultWithOneOrTwoThreads) {

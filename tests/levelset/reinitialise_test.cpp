@@ -5,8 +5,8 @@
 #include <omp.h>
 
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <map>
 
 #include "test_support.h"
@@ -91,7 +91,8 @@ TEST(Reinitialise, PlaneIsExact) {
       const Coord d = g.voxelDims();
       bool nearEdge = false;
       for (int a = 0; a < 3; ++a) nearEdge |= c[a] < 4 || c[a] >= d[a] - 4;
-      if (!nearEdge && std::fabs(exact) < g.background() - h) worst = std::max(worst, std::fabs(g.value(c) - exact) / h);
+      if (!nearEdge && std::fabs(exact) < g.background() - h)
+        worst = std::max(worst, std::fabs(g.value(c) - exact) / h);
     }
   }
   // Interface values are exact for a plane (central differences of a linear function) and the

@@ -34,8 +34,8 @@ void forEachSample(const SdfGrid& g, F f) {
 struct BlockCheck {
   double worstLeafError = 0;  // max |value - clamp(exact)| over leaf samples
   size_t leaves = 0, insideTiles = 0, outsideTiles = 0;
-  size_t badTileSamples = 0;   // tile samples whose clamped exact value differs from the tile's
-  size_t uselessLeaves = 0;    // leaves with no sample strictly inside the band (compact() missed them)
+  size_t badTileSamples = 0;  // tile samples whose clamped exact value differs from the tile's
+  size_t uselessLeaves = 0;   // leaves with no sample strictly inside the band (compact() missed them)
 };
 
 // Checks every sample of every block against the analytic distance.
@@ -153,7 +153,8 @@ TEST(RasteriseSolid, GridCsgEqualsAnalyticCsg) {
     Solid solid;
     void (*f)(SdfGrid&, const SdfGrid&);
   };
-  const std::vector<Op> ops = {{"union", a | b, csgUnion}, {"intersect", a & b, csgIntersect}, {"subtract", a - b, csgSubtract}};
+  const std::vector<Op> ops = {
+      {"union", a | b, csgUnion}, {"intersect", a & b, csgIntersect}, {"subtract", a - b, csgSubtract}};
   for (const auto& op : ops) {
     SCOPED_TRACE(op.name);
     SdfGrid combined = ga;
@@ -216,7 +217,8 @@ TEST(RasteriseSolid, ProgressFromCallingThreadMonotone) {
     fractions.push_back(f);
   };
   rasterise(Solid::sphere(0.5) | Solid::torus(0.6, 0.1), LatticeOptions{0, 80}, p);
-  rasterise(Solid::mesh(test::boxMesh({-0.4, -0.4, -0.4}, {0.4, 0.4, 0.4})) - Solid::sphere(0.45), LatticeOptions{0, 40}, p);
+  rasterise(Solid::mesh(test::boxMesh({-0.4, -0.4, -0.4}, {0.4, 0.4, 0.4})) - Solid::sphere(0.45),
+            LatticeOptions{0, 40}, p);
   EXPECT_FALSE(otherThread);
   EXPECT_FALSE(otherStage);
   ASSERT_GE(fractions.size(), 4u);
@@ -240,7 +242,9 @@ TEST(RasteriseSolid, MeshLeavesCombineLikeAnalyticOperands) {
   const Solid meshBox = Solid::mesh(test::boxMesh(lo, hi), "box.stl");
   const Solid anaBox = Solid::box(hi - lo).translated((lo + hi) * 0.5);
   const Solid sph = Solid::sphere(0.35).translated({0.2, 0.1, 0});
-  const Similarity place = Similarity::scaling(1.5).then(Similarity::rotationDeg({15, -25, 35})).then(Similarity::translation({0.1, -0.2, 0.05}));
+  const Similarity place = Similarity::scaling(1.5)
+                               .then(Similarity::rotationDeg({15, -25, 35}))
+                               .then(Similarity::translation({0.1, -0.2, 0.05}));
   struct Pair {
     std::string name;
     Solid withMesh, analytic;

@@ -187,7 +187,8 @@ TEST(LuaSandbox, OnlyTheSafeLibrariesAndLm) {
     local s = lm.cube(1) - lm.sphere(0.6)
     assert(s:describe() == "difference(box:size=1, sphere:r=0.6)")
     assert(getmetatable(s) == "lm.Solid")
-  )lua", "--sandbox");
+  )lua",
+                 "--sandbox");
 }
 
 TEST(LuaSandbox, TheDefaultOpensTheStandardLibraries) {

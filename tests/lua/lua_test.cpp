@@ -1,5 +1,7 @@
 // Lua scripting: the operations table against the bindings and the docs, error positions, each operation,
 // and the example scripts (which assert on their own results; these tests assert on what they return).
+#include "levelmorph/lua.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -10,7 +12,6 @@
 
 #include "levelmorph/api.h"
 #include "levelmorph/error.h"
-#include "levelmorph/lua.h"
 #include "test_support.h"
 
 namespace fs = std::filesystem;
@@ -46,8 +47,9 @@ TEST(LuaApi, EveryOperationIsBoundAndNothingElse) {
   std::set<std::string> listed;
   for (const auto& op : lm::api::operations()) {
     if (op.pythonOnly) continue;
-    const std::string n = op.scope == lm::api::Scope::Module ? std::string(op.name)
-                                                              : std::string(lm::api::scopeName(op.scope)) + "." + std::string(op.name);
+    const std::string n = op.scope == lm::api::Scope::Module
+                              ? std::string(op.name)
+                              : std::string(lm::api::scopeName(op.scope)) + "." + std::string(op.name);
     listed.insert(n);
     EXPECT_TRUE(have.count(n)) << n << " is in the operations table but not bound in Lua";
   }
@@ -122,7 +124,8 @@ TEST(LuaErrors, LibraryErrorsNameScriptLine) {
   EXPECT_NE(e.problem().find("morph: unknown option 'frame'"), std::string::npos) << e.problem();
   EXPECT_NE(e.problem().find("frames"), std::string::npos) << "should list the options it takes: " << e.problem();
 
-  e = scriptFails("local m = lm.mesh(lm.extract(lm.voxelise(lm.sphere(0.5), {res = 12})))\nprint(m:distance(0, 0, 0))", "m.lua");
+  e = scriptFails("local m = lm.mesh(lm.extract(lm.voxelise(lm.sphere(0.5), {res = 12})))\nprint(m:distance(0, 0, 0))",
+                  "m.lua");
   EXPECT_EQ(e.source(), "m.lua:2");
   EXPECT_NE(e.problem().find("no closed-form distance"), std::string::npos) << e.problem();
 
@@ -149,8 +152,9 @@ TEST(LuaErrors, LibraryErrorsNameScriptLine) {
 TEST(LuaErrors, BrokenScriptFileReportsItsLine) {
   const std::string dir = lm::test::tempDir("lua_broken");
   const std::string path = dir + "/broken.lua";
-  std::ofstream(path) << "-- a script with a mistake on line 4\nlocal lm = require('levelmorph')\nlocal a = lm.sphere(0.5)\n"
-                         "local g = lm.voxelise(a, {res = 'fine'})\n";
+  std::ofstream(path)
+      << "-- a script with a mistake on line 4\nlocal lm = require('levelmorph')\nlocal a = lm.sphere(0.5)\n"
+         "local g = lm.voxelise(a, {res = 'fine'})\n";
   try {
     lm::lua::runFile(path);
     FAIL() << "no error";
@@ -190,8 +194,9 @@ TEST(LuaErrors, ScriptsCannotReachTheFinalisers) {
 }
 
 TEST(LuaRun, ArgumentsAndReturnValue) {
-  const json r = lm::lua::runString("local a, b = ...\nreturn {n = #arg, first = arg[1], second = b, script = arg[0], list = {1, 2.5, 'x'}}",
-                                    "args.lua", {"out/dir", "--res"});
+  const json r = lm::lua::runString(
+      "local a, b = ...\nreturn {n = #arg, first = arg[1], second = b, script = arg[0], list = {1, 2.5, 'x'}}",
+      "args.lua", {"out/dir", "--res"});
   EXPECT_EQ(r["n"], 2);
   EXPECT_EQ(r["first"], "out/dir");
   EXPECT_EQ(r["second"], "--res");
@@ -263,7 +268,8 @@ TEST(LuaGrids, VoxeliseExtractWriteRead) {
             ri_leaves = ri:leaf_count(), tris = m:triangle_count(), verts = m:vertex_count(),
             again = again:triangle_count(), info = info, ok_fmt = ok_fmt, mesh_leaves = ev:leaf_count(),
             origin = g:origin()}
-  )", "grid.lua", {dir});
+  )",
+                                    "grid.lua", {dir});
   EXPECT_GT(r["h"].get<double>(), 0);
   EXPECT_EQ(r["dims"].size(), 3u);
   EXPECT_GT(r["leaves"].get<int>(), 0);
@@ -294,7 +300,8 @@ TEST(LuaMorph, InMemoryRecordsMeshesAndFrameFiles) {
     return {n = #f, converged = f.converged, voxel = f.voxel_size, steps = f.steps, note = f.note,
             final_time = f.final_time, first = f[1], last = f[#f], tris = f[#f].mesh:triangle_count(),
             times = #t, whole = f}
-  )", "morph.lua", {dir});
+  )",
+                                    "morph.lua", {dir});
   EXPECT_EQ(r["n"], 4);
   EXPECT_EQ(r["converged"], true);
   EXPECT_GT(r["voxel"].get<double>(), 0);
@@ -308,7 +315,8 @@ TEST(LuaMorph, InMemoryRecordsMeshesAndFrameFiles) {
   EXPECT_EQ(r["last"]["genus"], 0);
   EXPECT_GT(r["tris"].get<int>(), 0);
   const std::string csv = readText(dir + "/f.csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "index,time,volume,area,genus,watertight,similarity,symmetric_difference,max_distance");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "index,time,volume,area,genus,watertight,similarity,symmetric_difference,max_distance");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
   const json j = json::parse(readText(dir + "/f.json"));
   ASSERT_EQ(j.size(), 4u);
@@ -325,7 +333,8 @@ TEST(LuaObjective, FunctionsAsEvaluators) {
     local missing = lm.evaluate(lm.objective(function() return {lift = 1} end, {"cd"}), m)
     return {good = good, broken = broken, missing = missing, name = vol:name(), names = vol:objective_names(),
             volume = m:info().volume}
-  )", "obj.lua");
+  )",
+                                    "obj.lua");
   EXPECT_EQ(r["good"]["ok"], true) << r.dump();
   EXPECT_NEAR(r["good"]["objectives"]["volume"].get<double>(), r["volume"].get<double>(), 1e-6);
   EXPECT_FALSE(r["good"]["objectives"].contains("dir_len"));
@@ -404,7 +413,8 @@ TEST(LuaOptimise, LuaObjectiveFromWorkerThreadsAndBuiltIns) {
     local ok, err = pcall(lm.optimise, parents, vol, {output = dir .. "/b", objectives = "volume:up"})
     return {a = a, g = g, calls = calls, again = again, err = err,
             geo = lm.geometric():objective_names(), cmd = lm.command("echo volume=1", "volume"):name()}
-  )", "opt.lua", {dir});
+  )",
+                                    "opt.lua", {dir});
   const json& a = r["a"];
   for (const auto& f : lm::api::optimiseFields()) EXPECT_TRUE(a.contains(std::string(f.name))) << f.name;
   EXPECT_GT(a["evaluations"].get<int>(), 0);

@@ -30,7 +30,8 @@ TriMesh uvSphere(double r, const Vec3& c, int triangles) {
     double th = std::numbers::pi * v / nv;
     for (int u = 0; u < nu; ++u) {
       double ph = 2 * std::numbers::pi * u / nu;
-      m.vertices.push_back(c + Vec3{r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)});
+      m.vertices.push_back(c +
+                           Vec3{r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)});
     }
   }
   m.vertices.push_back(c + Vec3{0, 0, -r});
@@ -106,7 +107,8 @@ SdfGrid analyticGrid(const std::function<double(const Vec3&)>& f, const BBox& bo
       for (int y = 0; y < 8; ++y)
         for (int x = 0; x < 8; ++x) {
           const double d = f(g.worldOf(Coord{b.i * 8 + x, b.j * 8 + y, b.k * 8 + z}));
-          g.leaf(int32_t(s)).v[localIndex(x, y, z)] = float(std::clamp(d, -double(g.background()), double(g.background())));
+          g.leaf(int32_t(s)).v[localIndex(x, y, z)] =
+              float(std::clamp(d, -double(g.background()), double(g.background())));
         }
   }
   return g;

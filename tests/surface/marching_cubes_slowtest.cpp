@@ -44,7 +44,8 @@ double seconds(const std::chrono::steady_clock::time_point& t0) {
 void sphereAt(int n) {
   const double r = 0.5, h = 1.0 / n;
   const Vec3 c{0.0013, -0.0007, 0.0021};
-  SdfGrid g = test::analyticGrid(BBox{c - Vec3{r, r, r}, c + Vec3{r, r, r}}, h, [&](const Vec3& p) { return test::sphereDist(p, c, r); });
+  SdfGrid g = test::analyticGrid(BBox{c - Vec3{r, r, r}, c + Vec3{r, r, r}}, h,
+                                 [&](const Vec3& p) { return test::sphereDist(p, c, r); });
   const size_t cut = cutCells(g);
   const int saved = omp_get_max_threads();
   omp_set_num_threads(1);

@@ -266,8 +266,8 @@ std::string shortNumber(double v) {
 Error transformFailure(const std::string& path, const SdfGrid& g, const std::string& why) {
   const Vec3& o = g.origin();
   return Error(path, "cannot write: OpenVDB cannot represent voxel size " + shortNumber(g.voxelSize()) +
-                         " at origin (" + shortNumber(o.x) + ", " + shortNumber(o.y) + ", " + shortNumber(o.z) +
-                         ") (" + oneLine(why) + "); move the model nearer the origin or change its scale");
+                         " at origin (" + shortNumber(o.x) + ", " + shortNumber(o.y) + ", " + shortNumber(o.z) + ") (" +
+                         oneLine(why) + "); move the model nearer the origin or change its scale");
 }
 
 void writeVdb(const std::string& path, const SdfGrid& grid, const std::string& gridName) {
