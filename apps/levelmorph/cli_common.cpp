@@ -56,6 +56,19 @@ void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt) {
   cmd.add_option("--band", opt.bandwidth, "narrow-band half-width in voxels (default 3)")->check(numberIn(1.0, 64.0));
 }
 
+void addLatticeAnchor(CLI::App& cmd, LatticeOptions& opt) {
+  // A lambda option: CLI11 fills a vector of three, and the lattice keeps a Vec3.
+  cmd.add_option_function<std::vector<double>>(
+         "--anchor",
+         [&opt](const std::vector<double>& v) {
+           opt.anchor = Vec3{v[0], v[1], v[2]};
+         },
+         "X,Y,Z: the lattice holds this world point as a sample (default: centred on the shape, so a moved shape "
+         "is sampled exactly as before); for sub-voxel repeatability studies")
+      ->delimiter(',')
+      ->expected(3);
+}
+
 ProgressFn progressPrinter(bool quiet) {
   if (quiet) return {};
   const bool tty = isatty(STDERR_FILENO);
@@ -182,7 +195,9 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"pitch", "--pitch"}};
 }
 
-FlagNames latticeFlags() { return {{"resolution", "--res"}, {"voxel", "--voxel"}, {"band", "--band"}}; }
+FlagNames latticeFlags() {
+  return {{"resolution", "--res"}, {"voxel", "--voxel"}, {"band", "--band"}, {"anchor", "--anchor"}};
+}
 
 FlagNames morphFlags() {
   FlagNames f = latticeFlags();

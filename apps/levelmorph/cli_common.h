@@ -30,6 +30,8 @@ CLI::Validator positiveNumber();
 
 // --res / --voxel / --band on a subcommand.
 void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt);
+// --anchor X,Y,Z (voxelize, extract): LatticeOptions::anchor.
+void addLatticeAnchor(CLI::App& cmd, LatticeOptions& opt);
 
 // Progress on stderr: a rewritten line on a terminal, a few plain lines otherwise.
 ProgressFn progressPrinter(bool quiet);

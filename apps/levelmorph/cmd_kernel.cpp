@@ -23,8 +23,8 @@ void printGrid(const SdfGrid& g) {
   std::printf("grid: %d x %d x %d voxels, voxel size %.6g, band %.3g voxels\n", d.i, d.j, d.k, g.voxelSize(),
               double(g.bandwidth()));
   std::printf("domain: [%.6g, %.6g, %.6g] - [%.6g, %.6g, %.6g]\n", b.lo.x, b.lo.y, b.lo.z, b.hi.x, b.hi.y, b.hi.z);
-  std::printf("blocks: %zu leaves, %zu inside tiles, %zu total; memory %.1f MiB\n", g.leafCount(),
-              g.insideTileCount(), g.blockCount(), double(g.memoryBytes()) / (1 << 20));
+  std::printf("blocks: %zu leaves, %zu inside tiles, %zu total; memory %.1f MiB\n", g.leafCount(), g.insideTileCount(),
+              g.blockCount(), double(g.memoryBytes()) / (1 << 20));
 }
 
 void printMesh(const MeshStats& s) {
@@ -55,6 +55,7 @@ void addVoxelize(CLI::App& app) {
   cmd->add_option("INPUT", a->input, "mesh file (.stl, .obj) or primitive spec, e.g. sphere:r=0.5")->required();
   cmd->add_option("-o,--output", a->output, "output grid (.vdb for OpenVDB, .vti for ParaView)")->required();
   addLatticeOptions(*cmd, a->lattice);
+  addLatticeAnchor(*cmd, a->lattice);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     checkOutput(a->output, {".vdb", ".vti"});
@@ -82,6 +83,7 @@ void addExtract(CLI::App& app) {
   cmd->add_option("-o,--output", a->output, "output surface (.stl binary, .obj or .vtp)")->required();
   cmd->add_option("--iso", a->iso, "iso-value in world units (default 0)");
   addLatticeOptions(*cmd, a->lattice);
+  addLatticeAnchor(*cmd, a->lattice);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     checkOutput(a->output, {".stl", ".obj", ".vtp"});
@@ -93,8 +95,8 @@ void addExtract(CLI::App& app) {
     const double te = seconds(t0);
     writeSurface(a->output, m);
     const MeshStats s = analyse(m);
-    std::printf("extracted %zu triangles in %.3f s; volume %.9g, area %.9g, watertight %s; wrote %s\n", s.triangles,
-                te, s.volume, s.area, s.watertight() ? "yes" : "no", a->output.c_str());
+    std::printf("extracted %zu triangles in %.3f s; volume %.9g, area %.9g, watertight %s; wrote %s\n", s.triangles, te,
+                s.volume, s.area, s.watertight() ? "yes" : "no", a->output.c_str());
   });
 }
 

@@ -1,5 +1,7 @@
 // Rasterisation: solids (triangle meshes, analytic primitives, CSG) to a narrow-band SdfGrid.
 #pragma once
+#include <optional>
+
 #include "levelmorph/progress.h"
 #include "levelmorph/sdf_grid.h"
 #include "levelmorph/solid.h"
@@ -10,9 +12,14 @@ namespace lm {
 /// @brief How to choose the lattice: an explicit voxel size wins; otherwise `resolution` voxels across the
 /// largest extent of the box to cover (the seed's default, 100).
 struct LatticeOptions {
-  double voxel = 0;                    // world units; 0 = derive from resolution
-  int resolution = kDefaultResolution; // voxels across the bounding box
-  float bandwidth = kDefaultBandwidth; // narrow-band half-width, voxels
+  double voxel = 0;                     // world units; 0 = derive from resolution
+  int resolution = kDefaultResolution;  // voxels across the bounding box
+  float bandwidth = kDefaultBandwidth;  // narrow-band half-width, voxels
+  // Unset: the lattice is centred on the box, so a shape moved by any amount is sampled exactly as before,
+  // only moved (rasterisation is translation invariant). Set: the lattice holds this world point as a
+  // sample (origin = anchor + h k), so a shape moved by a fraction of a voxel is sampled anew; the
+  // repeatability study of the drag case (docs/FLOW.md, "Repeatability") needs that.
+  std::optional<Vec3> anchor;
 };
 
 /// @brief An empty grid (all Outside tiles) whose lattice covers `box` as the options say.

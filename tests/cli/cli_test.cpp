@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -131,9 +132,12 @@ TEST_F(Cli, SizesAndCoordinatesOutOfRangeNameTheParameter) {
     expectOneLineError("morph sphere:r=0.5 " + c.spec + " -o " + p("m"), c.name, c.say);
   }
   // In range, but the voxel is below what the coordinates' digits resolve.
-  expectOneLineError("voxelize sphere:r=1,at=1e8,0,0 --voxel 1e-4 -o " + p("s.vdb"), "--voxel", "too fine for coordinates");
-  writeBytes(p("far.obj"), "v 1e12 0 0\nv 1e12 1 0\nv 1e12 0 1\nv 1.000000000001e12 0 0\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
-  expectOneLineError("voxelize " + p("far.obj") + " -o " + p("s.vdb"), "--res", "too fine for coordinates as large as 1e+12");
+  expectOneLineError("voxelize sphere:r=1,at=1e8,0,0 --voxel 1e-4 -o " + p("s.vdb"), "--voxel",
+                     "too fine for coordinates");
+  writeBytes(p("far.obj"),
+             "v 1e12 0 0\nv 1e12 1 0\nv 1e12 0 1\nv 1.000000000001e12 0 0\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  expectOneLineError("voxelize " + p("far.obj") + " -o " + p("s.vdb"), "--res",
+                     "too fine for coordinates as large as 1e+12");
   EXPECT_FALSE(fs::exists(p("s.vdb")));
   EXPECT_FALSE(fs::exists(p("m")));
   // The edges of the range still work.
@@ -173,6 +177,26 @@ TEST_F(Cli, VoxelizeExtractInfoRoundTrip) {
   EXPECT_NEAR(analyse(readStl(p("b.stl"))).volume, 0.512, 0.01) << out;
   ASSERT_EQ(test::runCli("info " + p("b.vti"), &out), 0) << out;
   EXPECT_NE(out.find("grid: "), std::string::npos) << out;
+}
+
+TEST_F(Cli, AnchoredLatticeHoldsTheAnchorAsASample) {
+  // --anchor: the grid's first sample (printed as the domain's low corner) lies on the anchor's lattice,
+  // whole voxels of h = 0.05 from the anchor (0.01, 0.02, 0.03); without it the corner follows the shape's
+  // box and the block rounding instead.
+  std::string out;
+  ASSERT_EQ(test::runCli("voxelize sphere:r=0.5 --voxel 0.05 --anchor 0.01,0.02,0.03 -q -o " + p("a.vti"), &out), 0)
+      << out;
+  const size_t at = out.find("domain: [");
+  ASSERT_NE(at, std::string::npos) << out;
+  double lo[3] = {0, 0, 0};
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "domain: [%lf, %lf, %lf]", &lo[0], &lo[1], &lo[2]), 3) << out;
+  const double anchor[3] = {0.01, 0.02, 0.03};
+  for (int a = 0; a < 3; ++a) {
+    const double k = (lo[a] - anchor[a]) / 0.05;
+    EXPECT_NEAR(k, std::round(k), 1e-4) << out;  // the corner is printed with 6 digits
+  }
+  // Three coordinates, no fewer.
+  EXPECT_NE(test::runCli("voxelize sphere:r=0.5 --voxel 0.05 --anchor 0.01,0.02 -q -o " + p("b.vti"), &out), 0);
 }
 
 TEST_F(Cli, MorphWritesACompleteFolder) {
