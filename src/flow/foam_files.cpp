@@ -36,13 +36,14 @@ std::string fmt(double v, const char* f) {
   return b;
 }
 
-std::string snappyQualityControls(double minVol) {
+std::string snappyQualityControls(double minVol, const std::string& relaxedExtra) {
   return "meshQualityControls\n{\n    maxNonOrtho 65;\n    maxBoundarySkewness 20;\n    maxInternalSkewness 4;\n"
          "    maxConcave 80;\n    minVol " +
          fmt(minVol, "%g") +
          ";\n    minTetQuality 1e-15;\n    minArea -1;\n    minTwist 0.02;\n"
          "    minDeterminant 0.001;\n    minFaceWeight 0.05;\n    minVolRatio 0.01;\n    minTriangleTwist -1;\n"
-         "    nSmoothScale 4;\n    errorReduction 0.75;\n    relaxed\n    {\n        maxNonOrtho 75;\n    }\n}\n\n";
+         "    nSmoothScale 4;\n    errorReduction 0.75;\n    relaxed\n    {\n        maxNonOrtho 75;\n" +
+         relaxedExtra + "    }\n}\n\n";
 }
 
 std::string header(const std::string& cls, const std::string& object, const std::string& location) {

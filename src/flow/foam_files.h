@@ -20,8 +20,9 @@ std::string vec(const Vec3& v);
 // A short figure for messages ("%.4g" by default).
 std::string fmt(double v, const char* f = "%.4g");
 // snappyHexMeshDict's meshQualityControls, shared by every case; `minVol` is the smallest cell volume
-// accepted, m^3 (scale it with the case: a film-cooling hole's cells are ~1e-12 m^3).
-std::string snappyQualityControls(double minVol);
+// accepted, m^3 (scale it with the case: a film-cooling hole's cells are ~1e-12 m^3). `relaxedExtra` adds
+// entries to the `relaxed` sub-dictionary (used by layer addition from addLayersControls' nRelaxedIter on).
+std::string snappyQualityControls(double minVol, const std::string& relaxedExtra = "");
 // The FoamFile header of a dictionary or field file.
 std::string header(const std::string& cls, const std::string& object, const std::string& location = "");
 // Case files are written to a temporary name and renamed (lm::Error naming the file on failure).

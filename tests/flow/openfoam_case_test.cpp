@@ -149,6 +149,12 @@ TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
   EXPECT_EQ(test::at(sh, "castellatedMeshControls/refinementRegions/wake/levels"), "((1e15 2))");
   EXPECT_EQ(test::at(sh, "addLayersControls/layers/\"body.*\"/nSurfaceLayers"), "3");
   EXPECT_EQ(test::at(sh, "meshQualityControls/maxNonOrtho"), "65");  // inline, not #includeEtc
+  // Layers use the relaxed quality from their first iteration, and only the layers relax the tet test:
+  // snapping keeps 1e-15 (docs/FLOW.md, "Repeatability": coverage 78 % -> 100 % on the demo's best shape).
+  EXPECT_EQ(test::at(sh, "addLayersControls/nRelaxedIter"), "0");
+  EXPECT_EQ(test::at(sh, "meshQualityControls/relaxed/minTetQuality"), "-1e30");
+  EXPECT_EQ(test::at(sh, "meshQualityControls/relaxed/maxNonOrtho"), "75");
+  EXPECT_EQ(test::at(sh, "meshQualityControls/minTetQuality"), "1e-15");
   EXPECT_EQ(sh.count("#includeEtc"), 0u);
   std::istringstream loc(test::at(sh, "castellatedMeshControls/locationInMesh").substr(1));
   Vec3 l;
