@@ -7,7 +7,10 @@
 #include <filesystem>
 
 #include "flow_test_util.h"
+#include "levelmorph/mesh_io.h"
 #include "levelmorph/openfoam.h"
+#include "levelmorph/rasterise.h"
+#include "levelmorph/solid.h"
 
 namespace lm {
 namespace {
@@ -98,6 +101,44 @@ TEST(OpenFoamFailures, MeshOfTheWrongRegion) {
   const Evaluation e = run("of_wrongregion", "sphere:r=0.5", o);
   EXPECT_FALSE(e.ok());
   EXPECT_NE(e.reason.find("wrong region"), std::string::npos) << e.reason;
+}
+
+// Issue 15, deliverable 3: the axial cylinder moved by half a default surface cell (L/32) along the flow,
+// re-rasterised on a world-anchored lattice (the triad's voxel, 0.01, the shape half a voxel off it) and
+// meshed on the same background cells (the inlet kept where it was), against the unmoved one. The issue's
+// goals: Cd within 2 % and layer coverage above 90 % on both. bench/drag_repeatability.py runs all shapes
+// and offsets; docs/FLOW.md, "Repeatability", has the table (before the relaxed layer quality: 6.5 %).
+TEST(OpenFoamRepeatability, AxialCylinderMovedHalfASurfaceCell) {
+  requireFoam();
+  const std::string dir = test::tempDir("of_repeat");
+  const double h = 0.01, dx = 1.0 / 32;
+  auto stl = [&](double move, double f, const std::string& name) {
+    LatticeOptions lo;
+    lo.voxel = h;
+    lo.anchor = Vec3{move - f * h, -f * h, -f * h};
+    const Solid s = parseSolidSpec("cylinder:r=0.5,h=1,rot=0,90,0").translated({move, 0, 0});
+    const std::string path = dir + "/" + name + ".stl";
+    writeStl(path, extractSurface(rasterise(s, lo)));
+    return path;
+  };
+  const std::string a = stl(0, 0, "at0"), b = stl(dx, 0.5, "moved");
+  const BBox ba = readMesh(a).bounds(), bb = readMesh(b).bounds();
+  OpenFoamOptions o;
+  o.re = 1e4;
+  const double inlet = ba.lo.x - o.domain.upstream * ba.maxExtent();
+  fs::create_directories(dir + "/case_at0");
+  fs::create_directories(dir + "/case_moved");
+  const Evaluation e0 = runDragCase(a, dir + "/case_at0", o);
+  o.domain.upstream = (bb.lo.x - inlet) / bb.maxExtent();
+  const Evaluation e1 = runDragCase(b, dir + "/case_moved", o);
+  ASSERT_TRUE(e0.ok()) << e0.reason;
+  ASSERT_TRUE(e1.ok()) << e1.reason;
+  const double c0 = e0.objectives.at("cd"), c1 = e1.objectives.at("cd");
+  std::printf("[of_repeat] cd %.4f / %.4f (%.2f %%), coverage %.3f / %.3f\n", c0, c1, 100 * std::fabs(c1 - c0) / c0,
+              e0.diagnostics.at("layer_coverage"), e1.diagnostics.at("layer_coverage"));
+  EXPECT_GT(e0.diagnostics.at("layer_coverage"), 0.9);
+  EXPECT_GT(e1.diagnostics.at("layer_coverage"), 0.9);
+  EXPECT_NEAR(c1, c0, 0.02 * 0.5 * (c0 + c1));
 }
 
 // decomposePar (hierarchical) + mpirun -np 2 + reconstructPar gives the serial answer.
