@@ -186,7 +186,7 @@ void addOptimize(CLI::App& app) {
   cmd->add_flag("--retry-failed", x->opt.retryFailed, "evaluate failed shapes again when resuming");
   cmd->add_option("--tie-tolerance", x->opt.tieTolerance,
                   "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, "
-                  "and the run says so (default: the evaluator's repeatability, 0.014 for OpenFOAM drag, 0 for "
+                  "and the run says so (default: the evaluator's repeatability, 0.062 for OpenFOAM drag, 0 for "
                   "geometric)")
       ->check(CLI::Range(0.0, 0.999));
 

@@ -226,12 +226,16 @@ class OpenFoamDragEvaluator : public Evaluator {
   Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
                           const StartHint& start) override;
   bool takesStartHints() const override { return opt_.warmStart; }
-  // Measured on the default mesh (docs/FLOW.md, the triad's paths): the same shape reached at the end of a
-  // morph path and evaluated as a parent gave Cd 1.4 % (cube) and 0.8 % (cylinder) apart.
+  // Measured on the default mesh (docs/FLOW.md, "Repeatability", bench/drag_repeatability.py): the same shape
+  // moved by 0, 1/3 and 1/2 of a surface cell against the morph lattice and the flow mesh, re-rasterised,
+  // spread (max - min) / mean of Cd per shape; this is the largest, the axial cylinder's 6.2 % (its sharp
+  // front edge snapped on or between cells; the sphere, the cube and the demo's best shape spread less).
+  // Two shapes closer than that are not told apart by this mesh. (Before: 1.4 %, the triad's cube reached by
+  // a path against its parent, a comparison that moves the shape against neither lattice.)
   double repeatability(const std::string& objective) const override {
     return objective == "cd" ? kDragRepeatability : 0;
   }
-  static constexpr double kDragRepeatability = 0.014;
+  static constexpr double kDragRepeatability = 0.062;
   const OpenFoamOptions& options() const { return opt_; }
 
  private:
