@@ -55,6 +55,7 @@ void addVoxelize(CLI::App& app) {
   cmd->add_option("INPUT", a->input, "mesh file (.stl, .obj) or primitive spec, e.g. sphere:r=0.5")->required();
   cmd->add_option("-o,--output", a->output, "output grid (.vdb for OpenVDB, .vti for ParaView)")->required();
   addLatticeOptions(*cmd, a->lattice);
+  addLatticeAnchor(*cmd, a->lattice);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     checkOutput(a->output, {".vdb", ".vti"});
@@ -82,6 +83,7 @@ void addExtract(CLI::App& app) {
   cmd->add_option("-o,--output", a->output, "output surface (.stl binary, .obj or .vtp)")->required();
   cmd->add_option("--iso", a->iso, "iso-value in world units (default 0)");
   addLatticeOptions(*cmd, a->lattice);
+  addLatticeAnchor(*cmd, a->lattice);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     checkOutput(a->output, {".stl", ".obj", ".vtp"});
