@@ -19,7 +19,7 @@ struct LatticeOptions {
   // only moved (rasterisation is translation invariant). Set: the lattice holds this world point as a
   // sample (origin = anchor + h k), so a shape moved by a fraction of a voxel is sampled anew; the
   // repeatability study of the drag case (docs/FLOW.md, "Repeatability") needs that.
-  std::optional<Vec3> anchor;
+  std::optional<Vec3> anchor{};
 };
 
 /// @brief An empty grid (all Outside tiles) whose lattice covers `box` as the options say.
