@@ -60,11 +60,15 @@ struct FilmCoolingMesh {
   int channelCellsY = 14;  // background cells across the channel height, graded towards the plate
   double wallGrading = 8;  // last / first cell height of the channel's y grading
   int surfaceLevel = 2;    // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
-  int jetLevel = 1;        // level of the box along the jet (exit to x/D = jetLength)
-  double jetLength = 16;   // jet box from the column's start to this far past the trailing edge (the test
-                           // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
-  double jetHeight = 1;    // jet box height above the plate, in D
-  int holeLayers = 0;      // boundary layers on the hole's walls (0: wall functions only)
+  // Level at the plate piece's feature edges (the exit and inlet rims, where the hole's wall meets the plate's
+  // faces), which snappyHexMesh snaps to explicitly. Only when featureLevel > surfaceLevel; otherwise the
+  // edges get surfaceLevel.
+  int featureLevel = 0;
+  int jetLevel = 1;       // level of the box along the jet (exit to x/D = jetLength)
+  double jetLength = 16;  // jet box from the column's start to this far past the trailing edge (the test
+                          // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
+  double jetHeight = 1;   // jet box height above the plate, in D
+  int holeLayers = 0;     // boundary layers on the hole's walls (0: wall functions only)
   // A finer box over the exit's near field, where the coarse meshes differ most (eta at x/D < 5): from the
   // column's start to nearLength D past the trailing edge, nearHeight D high. Only when nearLevel > jetLevel.
   int nearLevel = 0;

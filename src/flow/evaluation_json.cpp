@@ -106,6 +106,7 @@ void filmCoolingMeshFields(V& v, O& m) {
   v("channel_cells_y", m.channelCellsY);
   v("wall_grading", m.wallGrading);
   v("surface_level", m.surfaceLevel);
+  v("feature_level", m.featureLevel);
   v("jet_level", m.jetLevel);
   v("jet_length", m.jetLength);
   v("jet_height", m.jetHeight);

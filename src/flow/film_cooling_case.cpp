@@ -112,6 +112,7 @@ std::string blockMeshDict(const FilmCoolingPlan& p) {
 std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPlan& p) {
   const FilmCoolingMesh& m = opt.mesh;
   const std::string lvl = std::to_string(m.surfaceLevel);
+  const std::string featureLvl = std::to_string(std::max(m.surfaceLevel, m.featureLevel));
   // A point in the channel, off every cell face of any refinement level.
   const Vec3 inside{p.x0 + 0.4321 * (p.colA - p.x0) + 0.0123 * p.h, 0.6173 * p.height, 0.4567 * p.halfPitch};
   const Vec3 jetLo{p.colA, -p.t - 0.5 * p.D, -p.D},
@@ -132,8 +133,9 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
   o << "castellatedMeshControls\n{\n    maxLocalCells 4000000;\n    maxGlobalCells 20000000;\n"
        "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels 2;\n\n"
        "    features\n    (\n        {\n            file \"plate.eMesh\";\n            level "
-    << lvl << ";\n        }\n    );\n\n    refinementSurfaces\n    {\n        plate\n        {\n            level ("
-    << lvl << " " << lvl << ");\n            patchInfo\n            {\n                type wall;\n            }\n"
+    << featureLvl
+    << ";\n        }\n    );\n\n    refinementSurfaces\n    {\n        plate\n        {\n            level (" << lvl
+    << " " << lvl << ");\n            patchInfo\n            {\n                type wall;\n            }\n"
     << "        }\n    }\n\n    resolveFeatureAngle 30;\n\n    refinementRegions\n    {\n        jet\n        {\n"
     << "            mode inside;\n            levels ((1e15 " << m.jetLevel << "));\n        }\n"
     << (near ? "        near\n        {\n            mode inside;\n            levels ((1e15 " +
@@ -422,12 +424,16 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
       {"density", p.rhoInf}, {"viscosity", p.muInf}};
   j["ideal_jet"] = {{"velocity", p.uJetIdeal}, {"density", p.rhoJetIdeal}, {"half_hole_mass_flow", p.massFlowIdeal}};
   const FilmCoolingMesh& m = opt.mesh;
-  j["mesh"] = {
-      {"cells_per_d", m.cellsPerD},    {"channel_cells_y", m.channelCellsY},
-      {"wall_grading", m.wallGrading}, {"surface_level", m.surfaceLevel},
-      {"jet_level", m.jetLevel},       {"near_level", m.nearLevel},
-      {"hole_layers", m.holeLayers},   {"background_cells_x", {p.cellsX[0], p.cellsX[1], p.cellsX[2], p.cellsX[3]}},
-      {"background_cells_z", p.cellsZ}};
+  j["mesh"] = {{"cells_per_d", m.cellsPerD},
+               {"channel_cells_y", m.channelCellsY},
+               {"wall_grading", m.wallGrading},
+               {"surface_level", m.surfaceLevel},
+               {"feature_level", std::max(m.surfaceLevel, m.featureLevel)},
+               {"jet_level", m.jetLevel},
+               {"near_level", m.nearLevel},
+               {"hole_layers", m.holeLayers},
+               {"background_cells_x", {p.cellsX[0], p.cellsX[1], p.cellsX[2], p.cellsX[3]}},
+               {"background_cells_z", p.cellsZ}};
   j["solver"] = {{"iterations", opt.iterations},
                  {"average_window", opt.averageWindow},
                  {"tolerance", opt.tolerance},

@@ -124,6 +124,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (m.channelCellsY < 2) throw Error("channel_cells_y", "must be at least 2");
   requirePositive("wall_grading", m.wallGrading);
   if (m.surfaceLevel < 0 || m.surfaceLevel > 6) throw Error("surface_level", "must be between 0 and 6");
+  if (m.featureLevel < 0 || m.featureLevel > 6) throw Error("feature_level", "must be between 0 and 6");
   if (m.jetLevel < 0 || m.jetLevel > 6) throw Error("jet_level", "must be between 0 and 6");
   if (m.nearLevel < 0 || m.nearLevel > 6) throw Error("near_level", "must be between 0 and 6");
   requirePositive("near_length", m.nearLength);

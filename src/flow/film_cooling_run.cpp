@@ -314,11 +314,12 @@ std::string FilmCoolingEvaluator::name() const {
                 c.plenumTotalTemperature, c.crossflowTotalPressure, c.plenumTotalPressure, c.reynolds, m.cellsPerD,
                 m.channelCellsY, m.wallGrading, m.surfaceLevel, m.jetLevel, m.holeLayers, opt_.iterations);
   std::string n = s;
-  // The jet box's extent, the near-field box and a target blowing ratio are named only when they differ from
-  // the defaults, so older stores match.
+  // The jet box's extent, the feature edges' level, the near-field box and a target blowing ratio are named only when
+  // they differ from the defaults, so older stores match.
   const FilmCoolingMesh d;
   if (m.jetLength != d.jetLength || m.jetHeight != d.jetHeight)
     n += ":jet=" + fmt(m.jetLength, "%g") + "/" + fmt(m.jetHeight, "%g");
+  if (m.featureLevel > m.surfaceLevel) n += ":feature=" + std::to_string(m.featureLevel);
   if (m.nearLevel > m.jetLevel)
     n += ":near=" + std::to_string(m.nearLevel) + "/" + fmt(m.nearLength, "%g") + "/" + fmt(m.nearHeight, "%g");
   // A target blowing ratio replaces the given plenum pressure.

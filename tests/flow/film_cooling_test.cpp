@@ -6,7 +6,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numbers>
+#include <regex>
 #include <sstream>
 
 #include "flow_test_util.h"
@@ -81,6 +83,7 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.conditions.reynolds = NAN; }, "reynolds");
   fails([](FilmCoolingOptions& o) { o.mesh.surfaceLevel = 9; }, "surface_level");
   fails([](FilmCoolingOptions& o) { o.mesh.nearLevel = 7; }, "near_level");
+  fails([](FilmCoolingOptions& o) { o.mesh.featureLevel = -1; }, "feature_level");
   fails([](FilmCoolingOptions& o) { o.mesh.nearHeight = 0; }, "near_height");
   fails([](FilmCoolingOptions& o) { o.iterations = 0; }, "iterations");
   fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = NAN; }, "blowing_ratio");
@@ -204,6 +207,48 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   EXPECT_NE(nearName.find(":near=1/4/0.5"), std::string::npos) << nearName;
   // At the jet box's level it refines nothing more: neither written nor named.
   o.mesh.nearLevel = o.mesh.jetLevel;
+  EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
+}
+
+// The plate piece's feature edges (the exit rim) get featureLevel when it is finer than the surface level,
+// the surface keeps its own level, and the setting is part of the evaluator's name; at or below the surface
+// level the edges get the surface level, as before the setting existed, and the name is unchanged.
+TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  o.mesh.featureLevel = 0;
+  const FilmCoolingPlan p = planFilmCooling(o);
+  LatticeOptions lat;
+  lat.voxel = p.D / 16;
+  const TriMesh piece =
+      filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+  auto written = [&](const std::string& name) {
+    const std::string dir = test::tempDir(name);
+    writeFilmCoolingCase(dir, piece, o, p);
+    return test::readFoamFile(dir + "/system/snappyHexMeshDict");
+  };
+  auto level = [](const std::map<std::string, std::string>& d) {
+    const std::string f = test::at(d, "castellatedMeshControls/features");
+    EXPECT_NE(f.find("\"plate.eMesh\""), std::string::npos) << f;
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(f, m, std::regex("level\\s+([0-9]+)\\s*;"))) << f;
+    return m.size() > 1 ? std::stoi(m[1]) : -1;
+  };
+  const auto plain = written("fc_feature_plain");
+  EXPECT_EQ(level(plain), o.mesh.surfaceLevel);
+  const std::string plainName = FilmCoolingEvaluator(o).name();
+
+  o.mesh.featureLevel = o.mesh.surfaceLevel + 2;
+  const auto fine = written("fc_feature_fine");
+  EXPECT_EQ(level(fine), o.mesh.surfaceLevel + 2);
+  const std::string surface = std::to_string(o.mesh.surfaceLevel);
+  EXPECT_EQ(test::at(fine, "castellatedMeshControls/refinementSurfaces/plate/level"),
+            "(" + surface + " " + surface + ")");
+  const std::string fineName = FilmCoolingEvaluator(o).name();
+  EXPECT_NE(fineName.find(":feature=" + std::to_string(o.mesh.surfaceLevel + 2)), std::string::npos) << fineName;
+
+  o.mesh.featureLevel = o.mesh.surfaceLevel;
+  EXPECT_EQ(level(written("fc_feature_same")), o.mesh.surfaceLevel);
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
 }
 
