@@ -62,8 +62,10 @@ struct FilmCoolingMesh {
   int surfaceLevel = 2;    // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
   // Level at the plate piece's feature edges (the exit and inlet rims, where the hole's wall meets the plate's
   // faces), which snappyHexMesh snaps to explicitly. Only when featureLevel > surfaceLevel; otherwise the
-  // edges get surfaceLevel.
-  int featureLevel = 0;
+  // edges get surfaceLevel. 3 (D/32 at the rim, the plate piece's own lattice): with the edges at the
+  // surface's level 2 the round hole moved by a third of a surface cell scored eta -13 % and +11 %, at level 3
+  // -3.1 % and -1.3 %, for 6 % more cells (docs/FLOW.md, "Mesh levels and repeatability").
+  int featureLevel = 3;
   int jetLevel = 1;       // level of the box along the jet (exit to x/D = jetLength)
   double jetLength = 16;  // jet box from the column's start to this far past the trailing edge (the test
                           // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
@@ -254,12 +256,13 @@ class FilmCoolingEvaluator : public Evaluator {
   std::vector<std::string> objectiveNames() const override { return {"eta", "mdot"}; }
   Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
   /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Mesh levels and
-  /// repeatability"): the round hole moved by a third of a surface cell scored eta -13 % and +11 % and mdot
-  /// within 0.5 %, at table 2's conditions (the jet near lift-off).
+  /// repeatability"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored
+  /// eta -3.1 % and -1.3 % and mdot -0.25 % and -0.28 %, at table 2's conditions (the jet near lift-off),
+  /// with the exit rim at feature level 3. (With the rim at the surface's level 2 it was -13 % and +11 %.)
   double repeatability(const std::string& objective) const override {
     return objective == "eta" ? kEtaRepeatability : objective == "mdot" ? kMassFlowRepeatability : 0;
   }
-  static constexpr double kEtaRepeatability = 0.12, kMassFlowRepeatability = 0.005;
+  static constexpr double kEtaRepeatability = 0.03, kMassFlowRepeatability = 0.005;
   const FilmCoolingOptions& options() const { return opt_; }
 
  private:

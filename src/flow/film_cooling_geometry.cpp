@@ -76,12 +76,16 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     m.channelCellsY = 6;
     m.wallGrading = 4;
     m.surfaceLevel = 1;
+    m.featureLevel = 0;  // the rim at the surface's level: the quick tests' cells and times as measured
     m.jetLevel = 0;
   } else if (name == "fine") {
     m.cellsPerD = 8;
     m.channelCellsY = 40;
     m.wallGrading = 40;
     m.surfaceLevel = 2;
+    // The rim at the surface's level: at 8/D that is already D/32, the coarse preset's rim cell (feature
+    // level 3 at 4/D); the 605,382 cells were measured so.
+    m.featureLevel = 0;
     m.jetLevel = 1;
     m.holeLayers = 4;
   } else {
