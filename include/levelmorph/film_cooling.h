@@ -73,7 +73,10 @@ struct FilmCoolingMesh {
   int holeLayers = 0;     // boundary layers on the hole's walls (0: wall functions only)
   // A finer box over the exit's near field, where the coarse meshes differ most (eta at x/D < 5): from the
   // column's start to nearLength D past the trailing edge, nearHeight D high. Only when nearLevel > jetLevel.
-  int nearLevel = 0;
+  // 2 (D/16 at 4/D): with the rim at level 3 it brought the coarse preset's eta from 0.1213 to 0.0888, 2.0 %
+  // from the 6/D mesh's 0.0906 (34 % without it), and the hole moved by a third of a surface cell scored
+  // +1.4 % and -4.0 % (docs/FLOW.md, "Mesh levels and repeatability").
+  int nearLevel = 2;
   double nearLength = 5;
   double nearHeight = 0.5;
 };
@@ -257,12 +260,13 @@ class FilmCoolingEvaluator : public Evaluator {
   Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
   /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Mesh levels and
   /// repeatability"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored
-  /// eta -3.1 % and -1.3 % and mdot -0.25 % and -0.28 %, at table 2's conditions (the jet near lift-off),
-  /// with the exit rim at feature level 3. (With the rim at the surface's level 2 it was -13 % and +11 %.)
+  /// eta +1.4 % and -4.0 % and mdot -0.4 % and -0.3 % with the preset's near-field box and the exit rim at
+  /// feature level 3; with the rim at the surface's level 2 and no box, eta -13 % and +11 %. At table 2's
+  /// conditions (the jet near lift-off).
   double repeatability(const std::string& objective) const override {
     return objective == "eta" ? kEtaRepeatability : objective == "mdot" ? kMassFlowRepeatability : 0;
   }
-  static constexpr double kEtaRepeatability = 0.03, kMassFlowRepeatability = 0.005;
+  static constexpr double kEtaRepeatability = 0.04, kMassFlowRepeatability = 0.005;
   const FilmCoolingOptions& options() const { return opt_; }
 
  private:

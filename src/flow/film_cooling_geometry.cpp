@@ -76,8 +76,9 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     m.channelCellsY = 6;
     m.wallGrading = 4;
     m.surfaceLevel = 1;
-    m.featureLevel = 0;  // the rim at the surface's level: the quick tests' cells and times as measured
-    m.jetLevel = 0;
+    m.featureLevel = 0;  // the rim at the surface's level and no near-field box: the quick tests' cells
+    m.jetLevel = 0;      // and times as measured
+    m.nearLevel = 0;
   } else if (name == "fine") {
     m.cellsPerD = 8;
     m.channelCellsY = 40;
@@ -87,6 +88,7 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     // level 3 at 4/D); the 605,382 cells were measured so.
     m.featureLevel = 0;
     m.jetLevel = 1;
+    m.nearLevel = 0;  // not measured on this preset: as its 605,382 cells were meshed
     m.holeLayers = 4;
   } else {
     std::string list;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -250,6 +251,23 @@ TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
   o.mesh.featureLevel = o.mesh.surfaceLevel;
   EXPECT_EQ(level(written("fc_feature_same")), o.mesh.surfaceLevel);
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
+}
+
+// The presets' measured rim and near-field settings (docs/FLOW.md, "Mesh levels and repeatability"): the
+// coarse preset refines the exit rim one level past its surface and has the near-field box; tiny and fine,
+// meshed and timed without them, have neither.
+TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
+  for (const std::string& name : filmCoolingPresetNames()) {
+    FilmCoolingMesh m;
+    applyFilmCoolingPreset(m, name);
+    const bool coarse = name == "coarse";
+    EXPECT_EQ(std::max(m.surfaceLevel, m.featureLevel), m.surfaceLevel + (coarse ? 1 : 0)) << name;
+    EXPECT_EQ(m.nearLevel > m.jetLevel, coarse) << name;
+  }
+  FilmCoolingMesh defaults, coarse;
+  applyFilmCoolingPreset(coarse, "coarse");
+  EXPECT_EQ(coarse.featureLevel, defaults.featureLevel);
+  EXPECT_EQ(coarse.nearLevel, defaults.nearLevel);
 }
 
 TEST(FilmCoolingResults, FieldValueHistoriesAcrossRestarts) {
