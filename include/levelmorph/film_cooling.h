@@ -60,14 +60,23 @@ struct FilmCoolingMesh {
   int channelCellsY = 14;  // background cells across the channel height, graded towards the plate
   double wallGrading = 8;  // last / first cell height of the channel's y grading
   int surfaceLevel = 2;    // snappyHexMesh level at the hole's surfaces (cell D / (cellsPerD * 2^level))
-  int jetLevel = 1;        // level of the box along the jet (exit to x/D = jetLength)
-  double jetLength = 16;   // jet box from the column's start to this far past the trailing edge (the test
-                           // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
-  double jetHeight = 1;    // jet box height above the plate, in D
-  int holeLayers = 0;      // boundary layers on the hole's walls (0: wall functions only)
+  // Level at the plate piece's feature edges (the exit and inlet rims, where the hole's wall meets the plate's
+  // faces), which snappyHexMesh snaps to explicitly. Only when featureLevel > surfaceLevel; otherwise the
+  // edges get surfaceLevel. 3 (D/32 at the rim, the plate piece's own lattice): with the edges at the
+  // surface's level 2 the round hole moved by a third of a surface cell scored eta -13 % and +11 %, at level 3
+  // -3.1 % and -1.3 %, for 6 % more cells (docs/FLOW.md, "Mesh levels and repeatability").
+  int featureLevel = 3;
+  int jetLevel = 1;       // level of the box along the jet (exit to x/D = jetLength)
+  double jetLength = 16;  // jet box from the column's start to this far past the trailing edge (the test
+                          // surface and 1 D more: a coarser mesh from x/D = 8 on lifted eta there by 12%)
+  double jetHeight = 1;   // jet box height above the plate, in D
+  int holeLayers = 0;     // boundary layers on the hole's walls (0: wall functions only)
   // A finer box over the exit's near field, where the coarse meshes differ most (eta at x/D < 5): from the
   // column's start to nearLength D past the trailing edge, nearHeight D high. Only when nearLevel > jetLevel.
-  int nearLevel = 0;
+  // 2 (D/16 at 4/D): with the rim at level 3 it brought the coarse preset's eta from 0.1213 to 0.0888, 2.0 %
+  // from the 6/D mesh's 0.0906 (34 % without it), and the hole moved by a third of a surface cell scored
+  // +1.4 % and -4.0 % (docs/FLOW.md, "Mesh levels and repeatability").
+  int nearLevel = 2;
   double nearLength = 5;
   double nearHeight = 0.5;
 };
@@ -250,12 +259,14 @@ class FilmCoolingEvaluator : public Evaluator {
   std::vector<std::string> objectiveNames() const override { return {"eta", "mdot"}; }
   Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
   /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Mesh levels and
-  /// repeatability"): the round hole moved by a third of a surface cell scored eta -13 % and +11 % and mdot
-  /// within 0.5 %, at table 2's conditions (the jet near lift-off).
+  /// repeatability"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored
+  /// eta +1.4 % and -4.0 % and mdot -0.4 % and -0.3 % with the preset's near-field box and the exit rim at
+  /// feature level 3; with the rim at the surface's level 2 and no box, eta -13 % and +11 %. At table 2's
+  /// conditions (the jet near lift-off).
   double repeatability(const std::string& objective) const override {
     return objective == "eta" ? kEtaRepeatability : objective == "mdot" ? kMassFlowRepeatability : 0;
   }
-  static constexpr double kEtaRepeatability = 0.12, kMassFlowRepeatability = 0.005;
+  static constexpr double kEtaRepeatability = 0.04, kMassFlowRepeatability = 0.005;
   const FilmCoolingOptions& options() const { return opt_; }
 
  private:

@@ -76,13 +76,19 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     m.channelCellsY = 6;
     m.wallGrading = 4;
     m.surfaceLevel = 1;
-    m.jetLevel = 0;
+    m.featureLevel = 0;  // the rim at the surface's level and no near-field box: the quick tests' cells
+    m.jetLevel = 0;      // and times as measured
+    m.nearLevel = 0;
   } else if (name == "fine") {
     m.cellsPerD = 8;
     m.channelCellsY = 40;
     m.wallGrading = 40;
     m.surfaceLevel = 2;
+    // The rim at the surface's level: at 8/D that is already D/32, the coarse preset's rim cell (feature
+    // level 3 at 4/D); the 605,382 cells were measured so.
+    m.featureLevel = 0;
     m.jetLevel = 1;
+    m.nearLevel = 0;  // not measured on this preset: as its 605,382 cells were meshed
     m.holeLayers = 4;
   } else {
     std::string list;
@@ -124,6 +130,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (m.channelCellsY < 2) throw Error("channel_cells_y", "must be at least 2");
   requirePositive("wall_grading", m.wallGrading);
   if (m.surfaceLevel < 0 || m.surfaceLevel > 6) throw Error("surface_level", "must be between 0 and 6");
+  if (m.featureLevel < 0 || m.featureLevel > 6) throw Error("feature_level", "must be between 0 and 6");
   if (m.jetLevel < 0 || m.jetLevel > 6) throw Error("jet_level", "must be between 0 and 6");
   if (m.nearLevel < 0 || m.nearLevel > 6) throw Error("near_level", "must be between 0 and 6");
   requirePositive("near_length", m.nearLength);
