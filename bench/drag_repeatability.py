@@ -15,7 +15,8 @@ docs/FLOW.md ("Repeatability"); results land in OUT/<shape>_<f>/ (the STL, the c
   bench/drag_repeatability.py                      # 4 shapes x 3 offsets, default mesh: ~15-30 min on 2 cores
   bench/drag_repeatability.py --shapes sphere,cube --offsets 0,0.5
   bench/drag_repeatability.py --mesh-only          # snappyHexMesh only: cells and layer coverage (seconds)
-  LEVELMORPH=build-wt1/apps/levelmorph/levelmorph bench/drag_repeatability.py --out /tmp/rep
+  bench/drag_repeatability.py --shapes demo --demo-run out/demo/run   # the best shape of a demo run
+  LEVELMORPH=build-asan/apps/levelmorph/levelmorph bench/drag_repeatability.py --out /tmp/rep  # another build
 """
 import argparse
 import json
@@ -34,10 +35,23 @@ SHAPES = {
     "cube": ("box:size=1", 0.01),
     "cylinder": ("cylinder:r=0.5,h=1,rot=0,90,0", 0.01),
     "cone": ("cone:r=0.5,h=1,rot=0,-90,0", 0.01),
-    "demo": ("/tmp/demo7/run/paths/g04_p2_A-G/frames/frame_003.stl", 1.0 / 48),
+    "demo": (None, 1.0 / 48),  # the demo's best shape: --demo-run's lowest-Cd shape (best_of_run)
 }
 UPSTREAM = 3.5  # DomainOptions::upstream, in body sizes
 BACKGROUND_CELLS, SURFACE_LEVEL = 2, 3  # the default mesh preset: surface cell L / (2 * 2^3)
+
+
+def best_of_run(run_dir):
+    """The STL of the lowest-Cd done shape of a drag run (RUN/shapes.csv, as `levelmorph optimize` writes it)."""
+    import csv
+    table = os.path.join(run_dir, "shapes.csv")
+    try:
+        rows = [r for r in csv.DictReader(open(table)) if r["status"] == "done" and r["cd"]]
+    except (OSError, KeyError) as e:
+        sys.exit(f"{table}: cannot read the demo's shapes ({e}); run scripts/demo or give --demo-run")
+    if not rows:
+        sys.exit(f"{table}: no done shape with a cd")
+    return min(rows, key=lambda r: float(r["cd"]))["stl"]
 
 
 def read_stl(path):
@@ -76,9 +90,8 @@ def run(argv, log):
     return r.returncode
 
 
-def make_stl(name, f, out):
+def make_stl(name, f, out, spec, h):
     """The shape moved by f surface cells in x, on a world-anchored lattice f voxels off the shape."""
-    spec, h = SHAPES[name]
     os.makedirs(out, exist_ok=True)
     stl = os.path.join(out, "shape.stl")
     # Surface cell of the default mesh for a unit body; the body size of each STL is within a voxel of 1.
@@ -102,6 +115,8 @@ def main():
     ap.add_argument("--shapes", default="sphere,cube,cylinder,demo")
     ap.add_argument("--offsets", default="0,0.3333333333,0.5", help="fractions of the surface cell")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "drag_repeatability"))
+    ap.add_argument("--demo-run", default=os.path.join(ROOT, "out", "demo", "run"),
+                    help="the run whose best shape is 'demo' (default: scripts/demo's)")
     ap.add_argument("--mesh-only", action="store_true", help="write each case and run only ./Allrun mesh")
     ap.add_argument("extra", nargs="*", help="more evaluate options after --, e.g. -- --layers 4")
     args = ap.parse_args()
@@ -110,10 +125,15 @@ def main():
     offsets = [float(x) for x in args.offsets.split(",")]
     rows = []
     for name in args.shapes.split(","):
+        if name not in SHAPES:
+            sys.exit(f"--shapes: unknown shape '{name}' (known: {', '.join(SHAPES)})")
+        spec, h = SHAPES[name]
+        if spec is None:
+            spec = best_of_run(args.demo_run)
         inlet = None
         for f in offsets:
             out = os.path.join(args.out, f"{name}_{f:.3f}")
-            stl, dx = make_stl(name, f, out)
+            stl, dx = make_stl(name, f, out, spec, h)
             lo, hi = stl_bounds(stl)
             size = max(hi[c] - lo[c] for c in range(3))
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)
