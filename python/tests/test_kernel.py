@@ -127,6 +127,17 @@ def test_core_errors_name_the_keyword_as_python_writes_it():
         lm.voxelize(lm.sphere(0.5), res=1048576)
 
 
+def test_voxelize_takes_the_lattice_anchor():
+    # As the CLI's --anchor: the lattice holds the anchor as a sample, so the origin lies a whole number of
+    # voxels from it (up to the rounding of origin = anchor + h k); a wrong point names the option.
+    g = lm.voxelize(lm.sphere(0.5), voxel=0.1, anchor=[0.03, -0.02, 0.01])
+    for o, a in zip(g.origin(), [0.03, -0.02, 0.01]):
+        k = (o - a) / 0.1
+        assert abs(k - round(k)) < 1e-9
+    with pytest.raises(lm.Error, match="voxelize: option 'anchor' must be a point"):
+        lm.voxelize(lm.sphere(0.5), voxel=0.1, anchor=[0.03, 0.01])
+
+
 def test_british_spellings_are_aliases():
     # voxelize and optimize as the CLI and C++ spell them; the British spellings of earlier scripts are
     # the same operations, each naming itself in its messages.

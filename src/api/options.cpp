@@ -70,6 +70,11 @@ LatticeOptions latticeOptions(const Options& opts, std::string_view op) {
   if (find(opts, "voxel") && !(l.voxel > 0)) throw Error(std::string(op), "option 'voxel' must be positive");
   l.bandwidth = float(number(opts, op, "band", kDefaultBandwidth));
   if (!(l.bandwidth >= 1 && l.bandwidth <= 64)) throw Error(std::string(op), "option 'band' must be in [1, 64]");
+  if (const OptionValue* v = find(opts, "anchor")) {  // only the operations that list it get here
+    auto* a = std::get_if<std::vector<double>>(v);
+    if (!a || a->size() != 3) throw Error(std::string(op), "option 'anchor' must be a point {x, y, z}");
+    l.anchor = Vec3{(*a)[0], (*a)[1], (*a)[2]};  // finiteness: makeLattice's check, named 'anchor'
+  }
   return l;
 }
 

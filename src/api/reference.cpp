@@ -39,7 +39,7 @@ const Operation kOperations[] = {
   {"describe",     S::Solid,  "",                         "string", "one-line spec of the tree, e.g. \"union(sphere:r=0.5, ...)\""},
   {"analytic",     S::Solid,  "",                         "boolean", "true when the tree has no mesh leaves (distance() works)"},
   // grids
-  {"voxelize",     S::Module, "solid | Mesh [, {res=, voxel=, band=}]", "Grid", "rasterise to a narrow-band signed distance grid"},
+  {"voxelize",     S::Module, "solid | Mesh [, {res=, voxel=, band=, anchor=}]", "Grid", "rasterise to a narrow-band signed distance grid"},
   {"voxelise",     S::Module, "as voxelize",              "Grid", "the same as voxelize (the spelling of earlier scripts)"},
   {"read_grid",    S::Module, "path",                     "Grid", "read a level set: .vdb (OpenVDB) or .vti (as Grid write writes it)"},
   {"reinitialise", S::Module, "grid",                     "Grid", "copy with |grad phi| = 1 restored around the zero level set"},
@@ -135,6 +135,7 @@ const OptionDoc kOptions[] = {
   {"voxelize", "res", "integer", "voxels across the bounding box (default 100)"},
   {"voxelize", "voxel", "number", "voxel size, world units (overrides res)"},
   {"voxelize", "band", "number", "narrow-band half-width, voxels (default 3)"},
+  {"voxelize", "anchor", "list of numbers", "{x, y, z}: the lattice holds this world point as a sample (default: centred on the shape; for sub-voxel repeatability studies)"},
   {"extract", "iso", "number", "iso value, world units (default 0)"},
   {"morph", "frames", "integer", "saved shapes K >= 2, including a and the final b (default 25)"},
   {"morph", "res", "integer", "voxels across the box of both shapes (default 100)"},
@@ -193,7 +194,7 @@ const OptionDoc kOptions[] = {
   {"optimize", "max_generations", "integer", "generations per phase (default 10)"},
   {"optimize", "explore", "integer", "exploration rounds after convergence (default 5)"},
   {"optimize", "seed", "integer", "run seed (default 1)"},
-  {"optimize", "tie_tolerance", "number", "objective differences below this fraction are ties (default: objective 1's measured repeatability: 6.2 % for drag's cd, 12 % for film cooling's eta, 0.5 % for its mdot, 0 otherwise)"},
+  {"optimize", "tie_tolerance", "number", "objective differences below this fraction are ties (default: objective 1's measured repeatability: 6.2 % for drag's cd, 4 % for film cooling's eta, 0.5 % for its mdot, 0 otherwise)"},
   {"optimize", "workers", "integer", "evaluations at once (default 1; script objectives run one at a time)"},
   {"optimize", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
   {"optimize", "region", "Solid | string", "morph only inside this solid (e.g. lm.film_cooling_region())"},
@@ -217,7 +218,7 @@ struct FieldOption {
   std::string_view field, option;
 };
 const FieldOption kFieldOptions[] = {
-  {"resolution", "res"}, {"voxel", "voxel"}, {"band", "band"},
+  {"resolution", "res"}, {"voxel", "voxel"}, {"band", "band"}, {"anchor", "anchor"},
   {"frames", "frames"}, {"tolerance", "tolerance"}, {"max_time", "max_time"}, {"max_steps", "max_steps"},
   {"cfl", "cfl"}, {"reinit_every", "reinit_every"}, {"output.dir", "output"},
   {"run_dir", "output"}, {"objectives", "objectives"}, {"threshold", "threshold"},

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -67,6 +68,25 @@ TEST(LuaApi, CoreErrorsNameTheOptionAsLuaWritesIt) {
   EXPECT_NE(m.find("res =: "), std::string::npos) << m;
   EXPECT_NE(m.find("GiB"), std::string::npos) << m;
   EXPECT_EQ(m.find("resolution:"), std::string::npos) << m;
+}
+
+// The lattice anchor, as the CLI's --anchor: the grid holds the anchor as a sample, so its origin lies a
+// whole number of voxels from it (exact up to the rounding of origin = anchor + h k); a wrong point is
+// an error naming the option.
+TEST(LuaApi, VoxelizeTakesTheLatticeAnchor) {
+  const json r = lm::lua::runString(R"(
+    local g = lm.voxelize(lm.sphere(0.5), {voxel = 0.1, anchor = {0.03, -0.02, 0.01}})
+    local o = g:origin()
+    local _, e = pcall(lm.voxelize, lm.sphere(0.5), {voxel = 0.1, anchor = {0.03, 0.01}})
+    return {x = o[1], y = o[2], z = o[3], e = e}
+  )",
+                                    "anchor.lua");
+  const double a[3] = {0.03, -0.02, 0.01};
+  for (int i = 0; i < 3; ++i) {
+    const double k = (r[std::string(1, "xyz"[i])].get<double>() - a[i]) / 0.1;
+    EXPECT_NEAR(k, std::round(k), 1e-9) << "xyz"[i];
+  }
+  EXPECT_NE(r["e"].get<std::string>().find("voxelize: option 'anchor' must be a point"), std::string::npos) << r["e"];
 }
 
 // voxelize and optimize are spelled as the CLI and C++ spell them; the British spellings earlier scripts
