@@ -48,7 +48,13 @@ struct OpenFoamOptions {
   double wakeWidth = 1.5;      // wake box width, in multiples of the body's lateral extent
   int layers = 3;              // boundary layers on the body
   double layerExpansion = 1.2;
-  double finalLayerThickness = 0.5;    // relative to the local cell size
+  double finalLayerThickness = 0.5;  // relative to the local cell size
+  // Layers judged by the relaxed mesh quality from their first iteration (snapping keeps the strict one):
+  // on the default mesh layer coverage went from 63-89 % to at least 98 % and the demo's best shape's Cd
+  // spread under sub-cell moves from 3.4 % to 1.5 % (docs/FLOW.md, "Repeatability"). The coarse preset
+  // keeps the strict check: with full layers there it read the demo's first cylinder-to-cone frame at
+  // Cd 0.570 against the default mesh's 0.466 (strict, 80 % coverage: 0.470).
+  bool relaxedLayerQuality = true;
   int featureAngle = 150;              // surfaceFeatureExtract included angle (edges of a cube are snapped)
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
 

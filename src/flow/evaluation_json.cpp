@@ -40,6 +40,7 @@ void openFoamFields(V& v, O& o) {
   v("layers", o.layers);
   v("layer_expansion", o.layerExpansion);
   v("final_layer_thickness", o.finalLayerThickness);
+  v("relaxed_layer_quality", o.relaxedLayerQuality);
   v("feature_angle", o.featureAngle);
   v("location_in_mesh", o.locationInMesh);
   v("iterations", o.iterations);

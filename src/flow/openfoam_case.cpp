@@ -191,14 +191,14 @@ std::string snappyHexMeshDict(const OpenFoamOptions& opt, const CasePlan& p) {
        "    nSmoothSurfaceNormals 1;\n    nSmoothNormals 3;\n    nSmoothThickness 10;\n"
        "    maxFaceThicknessRatio 0.5;\n    maxThicknessToMedialRatio 0.3;\n    minMedialAxisAngle 90;\n"
        "    nBufferCellsNoExtrude 0;\n    nLayerIter 50;\n"
-       // Layers are checked against the relaxed quality from the first iteration: with the snapping's
-       // minTetQuality 1e-15 a few layer cells on a marching-cubes STL fail the face-decomposition tet test
-       // and snappyHexMesh thins the layers around them, so coverage was 63-88 % on some frames and moved
-       // with a sub-cell shift of the same shape (docs/FLOW.md, "Repeatability": the demo's best shape 78 %,
-       // 100 % relaxed). Snapping keeps the strict value; checkMesh still has to pass.
-       "    nRelaxedIter 0;\n}\n\n";
+    // relaxedLayerQuality: layers are checked against the relaxed quality from the first iteration: with
+    // the snapping's minTetQuality 1e-15 a few layer cells on a marching-cubes STL fail the
+    // face-decomposition tet test and snappyHexMesh thins the layers around them, so coverage was 63-88 %
+    // on some frames and moved with a sub-cell shift of the same shape (docs/FLOW.md, "Repeatability": the
+    // demo's best shape 78 %, 100 % relaxed). Snapping keeps the strict value; checkMesh still has to pass.
+    << (opt.relaxedLayerQuality ? "    nRelaxedIter 0;\n" : "") << "}\n\n";
   // Quality settings inline: #includeEtc "caseDicts/meshQualityDict" fails with Debian's package.
-  o << foam::snappyQualityControls(1e-13, "        minTetQuality -1e30;\n")
+  o << foam::snappyQualityControls(1e-13, opt.relaxedLayerQuality ? "        minTetQuality -1e30;\n" : "")
     << "writeFlags\n(\n    scalarLevels\n    layerSets\n    layerFields\n);\n\nmergeTolerance 1e-6;\n";
   return o.str();
 }

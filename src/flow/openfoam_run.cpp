@@ -367,6 +367,7 @@ std::vector<std::string> meshPresetNames() { return {"default", "coarse", "fine"
 void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
   const OpenFoamOptions d;
   opt.backgroundCells = d.backgroundCells;
+  opt.relaxedLayerQuality = d.relaxedLayerQuality;
   if (name == "default") {
     opt.surfaceLevel = d.surfaceLevel;
     opt.wakeLevel = d.wakeLevel;
@@ -375,6 +376,7 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
     opt.surfaceLevel = 2;
     opt.wakeLevel = 1;
     opt.layers = 2;
+    opt.relaxedLayerQuality = false;  // measured (OpenFoamOptions::relaxedLayerQuality)
   } else if (name == "fine") {
     opt.surfaceLevel = 4;
     opt.wakeLevel = 3;

@@ -83,6 +83,7 @@ EvaluatorSpec everyFieldSet() {
   o.layers = 5;
   o.layerExpansion = 1.3;
   o.finalLayerThickness = 0.4;
+  o.relaxedLayerQuality = false;
   o.featureAngle = 120;
   o.locationInMesh = Vec3{1.5, -2, 0.125};
   o.iterations = 900;

@@ -118,6 +118,13 @@ TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
   const std::string snappy = test::slurp(dir + "/system/snappyHexMeshDict");
   EXPECT_NE(snappy.find("level (2 2)"), std::string::npos);
   EXPECT_NE(snappy.find("nSurfaceLayers 2;"), std::string::npos);
+  // The coarse preset keeps the strict layer check (OpenFoamOptions::relaxedLayerQuality: measured), and
+  // the default preset restores the relaxed one.
+  EXPECT_FALSE(o.relaxedLayerQuality);
+  EXPECT_EQ(snappy.find("nRelaxedIter"), std::string::npos);
+  EXPECT_EQ(snappy.find("-1e30"), std::string::npos);
+  applyMeshPreset(o, "default");
+  EXPECT_TRUE(o.relaxedLayerQuality);
 }
 
 TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {

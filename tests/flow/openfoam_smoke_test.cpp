@@ -185,6 +185,7 @@ TEST(OpenFoamSmoke, TimeoutKillsAndFails) {
   fs::create_directories(dir + "/case");
   OpenFoamOptions o = tiny();
   o.iterations = 100000;
+  o.stopWhenConverged = false;  // else a quiet machine converges (about 370 iterations) inside the 4 s
   o.timeoutSeconds = 4;
   const Evaluation e = runDragCase(stl, dir + "/case", o);
   EXPECT_FALSE(e.ok());
