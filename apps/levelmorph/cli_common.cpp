@@ -230,6 +230,7 @@ void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::s
   if (!cmd.count("--surface-level")) of.surfaceLevel = p.surfaceLevel;
   if (!cmd.count("--wake-level")) of.wakeLevel = p.wakeLevel;
   if (!cmd.count("--layers")) of.layers = p.layers;
+  of.relaxedLayerQuality = p.relaxedLayerQuality;  // no flag: the preset's measured choice
 }
 
 void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a) {
