@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -108,13 +109,15 @@ class SdfGrid {
   SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwidth = kDefaultBandwidth);
 
   /// @brief A grid whose domain covers `box` padded by (bandwidth + 1) voxels on every side, the sample
-  /// lattice centred on the box.
+  /// lattice centred on the box, or, given an anchor, holding the anchor as a sample.
   /// @param box        the world box to cover
   /// @param h          voxel size (> 0)
   /// @param bandwidth  narrow-band half-width in voxels
-  /// @throw lm::Error when `box` is empty, h is not a positive finite number, an axis would need more
-  /// than 2^20 blocks, or as the constructor does
-  static SdfGrid covering(const BBox& box, double h, float bandwidth = kDefaultBandwidth);
+  /// @param anchor     a world point the lattice must sample (none: centred on the box)
+  /// @throw lm::Error when `box` is empty, h is not a positive finite number, the anchor is not finite,
+  /// an axis would need more than 2^20 blocks, or as the constructor does
+  static SdfGrid covering(const BBox& box, double h, float bandwidth = kDefaultBandwidth,
+                          const std::optional<Vec3>& anchor = std::nullopt);
   /// @brief The voxel size that puts `n` voxels across the largest extent of `box` (the seed's default
   /// n = 100).
   /// @throw lm::Error when n < 2, or `box` is empty, degenerate or not finite

@@ -101,24 +101,30 @@ double SdfGrid::voxelSizeFor(const BBox& box, int n) {
   return box.maxExtent() / n;
 }
 
-SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth) {
+SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth, const std::optional<Vec3>& anchor) {
   if (box.empty()) throw Error("geometry", "bounding box is empty; nothing to rasterise");
   if (!(h > 0) || !std::isfinite(h)) throw Error("voxel", "voxel size must be a positive finite number");
-  const double pad = (bandwidth + 1.0) * h;
-  BBox b = box.padded(pad);
+  if (anchor && !(std::isfinite(anchor->x) && std::isfinite(anchor->y) && std::isfinite(anchor->z)))
+    throw Error("anchor", "the lattice anchor must be a finite point");
+  const BBox b = box.padded((bandwidth + 1.0) * h);
+  // Anchored, the first sample moves down onto the anchor's lattice (origin = anchor + h k), so a shape
+  // moved by a fraction of a voxel is sampled anew; whole blocks then reach the padded box's far side.
+  Vec3 first = b.lo;
+  if (anchor)
+    for (int a = 0; a < 3; ++a) first[a] = (*anchor)[a] + h * std::floor((b.lo[a] - (*anchor)[a]) / h);
   Coord nb;
   for (int a = 0; a < 3; ++a) {
-    double samples = std::ceil((b.hi[a] - b.lo[a]) / h) + 1;
-    double blocks = std::ceil(samples / kBlockDim);
+    const double samples = std::ceil((b.hi[a] - first[a]) / h) + 1;
+    const double blocks = std::ceil(samples / kBlockDim);
     if (blocks > double(1 << 20))
       throw Error("resolution",
                   "grid would exceed 8 million voxels along one axis; use a coarser resolution or voxel size");
     nb[a] = int32_t(blocks);
   }
-  // Centre the sample lattice on the box so padding is symmetric.
-  Vec3 span{(nb.i * kBlockDim - 1) * h, (nb.j * kBlockDim - 1) * h, (nb.k * kBlockDim - 1) * h};
-  Vec3 origin = b.center() - span * 0.5;
-  return SdfGrid(origin, h, nb, bandwidth);
+  if (anchor) return SdfGrid(first, h, nb, bandwidth);
+  // Unanchored, the sample lattice is centred on the box so the padding is symmetric.
+  const Vec3 span{(nb.i * kBlockDim - 1) * h, (nb.j * kBlockDim - 1) * h, (nb.k * kBlockDim - 1) * h};
+  return SdfGrid(b.center() - span * 0.5, h, nb, bandwidth);
 }
 
 BBox SdfGrid::worldBounds() const {

@@ -42,25 +42,7 @@ SdfGrid makeLattice(const BBox& box, const LatticeOptions& opt) {
   const double leafBytes = area * (2 * opt.bandwidth + kBlockDim) * sizeof(float);
   const double tableBytes = s.x * s.y * s.z / kBlockVoxels * sizeof(int32_t);
   requireMemory(leafBytes + tableBytes, param, "a grid of voxel size " + std::to_string(h));
-  if (!opt.anchor) return SdfGrid::covering(box, h, opt.bandwidth);
-  const Vec3 a = *opt.anchor;
-  if (!std::isfinite(a.x) || !std::isfinite(a.y) || !std::isfinite(a.z))
-    throw Error("anchor", "the lattice anchor must be a finite point");
-  if (box.empty()) throw Error("geometry", "bounding box is empty; nothing to rasterise");
-  // The same padding as SdfGrid::covering (band plus one voxel), with the first sample moved down onto the
-  // anchor's lattice and whole blocks up to the padded box's far side.
-  const BBox b = box.padded((opt.bandwidth + 1.0) * h);
-  Vec3 origin;
-  Coord nb;
-  for (int ax = 0; ax < 3; ++ax) {
-    origin[ax] = a[ax] + h * std::floor((b.lo[ax] - a[ax]) / h);
-    const double samples = std::ceil((b.hi[ax] - origin[ax]) / h) + 1;
-    const double blocks = std::ceil(samples / kBlockDim);
-    if (blocks > double(1 << 20))
-      throw Error(param, "grid would exceed 8 million voxels along one axis; use a coarser resolution or voxel size");
-    nb[ax] = int32_t(blocks);
-  }
-  return SdfGrid(origin, h, nb, opt.bandwidth);
+  return SdfGrid::covering(box, h, opt.bandwidth, opt.anchor);
 }
 
 }  // namespace lm
