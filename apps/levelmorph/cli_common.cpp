@@ -222,15 +222,16 @@ FlagNames optimizeFlags() {
   return f;
 }
 
+// The preset first, then only the mesh flags that were given, as the API does with its options: a preset
+// field without a flag (the layer check, relaxedLayerQuality) reaches evaluate and optimize unlisted.
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset) {
   if (preset.empty()) return;
-  OpenFoamOptions p = of;
-  applyMeshPreset(p, preset);
-  if (!cmd.count("--background-cells")) of.backgroundCells = p.backgroundCells;
-  if (!cmd.count("--surface-level")) of.surfaceLevel = p.surfaceLevel;
-  if (!cmd.count("--wake-level")) of.wakeLevel = p.wakeLevel;
-  if (!cmd.count("--layers")) of.layers = p.layers;
-  of.relaxedLayerQuality = p.relaxedLayerQuality;  // no flag: the preset's measured choice
+  const OpenFoamOptions given = of;  // CLI11 wrote the flags' values into it
+  applyMeshPreset(of, preset);
+  if (cmd.count("--background-cells")) of.backgroundCells = given.backgroundCells;
+  if (cmd.count("--surface-level")) of.surfaceLevel = given.surfaceLevel;
+  if (cmd.count("--wake-level")) of.wakeLevel = given.wakeLevel;
+  if (cmd.count("--layers")) of.layers = given.layers;
 }
 
 void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a) {

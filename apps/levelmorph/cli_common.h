@@ -47,7 +47,7 @@ Similarity parsePlacement(const std::string& text, const std::string& option);
 // --surface-level, --wake-level, --layers, --upstream, --downstream, --lateral; and when a solve stops:
 // --min-iterations, --warm-min-iterations, --fixed-iterations.
 void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset);
-// After parsing: the preset's values for each mesh option not given on the command line.
+// After parsing: the preset, then the mesh options given on the command line over it.
 void applyFlowMeshOptions(const CLI::App& cmd, OpenFoamOptions& of, const std::string& preset);
 
 // Film-cooling options on a subcommand (OpenFOAM case film-cooling): --blowing-ratio, --plenum-pressure,

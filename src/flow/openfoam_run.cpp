@@ -350,6 +350,10 @@ std::string OpenFoamDragEvaluator::name() const {
                 opt_.wakeLevel, opt_.layers, opt_.domain.upstream, opt_.domain.downstream, opt_.domain.lateral,
                 opt_.iterations);
   std::string n = std::string("openfoam:drag:re=") + re + (opt_.laminar ? ":laminar" : ":kOmegaSST") + rest;
+  // The relaxed layer check changed the default mesh's layers (docs/FLOW.md, "Repeatability"): named, so a
+  // store of strict-check results is not resumed with it. The strict check (the coarse preset's) keeps the
+  // names it always had.
+  if (opt_.relaxedLayerQuality) n += ":layer_check=relaxed";
   // The window Cd is averaged over, and the criterion that decides where it is read, change the number: named
   // when not the defaults only, so the names (and the stores keyed on them) of default runs stay as they were.
   const OpenFoamOptions d;

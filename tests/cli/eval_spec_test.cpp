@@ -149,5 +149,28 @@ TEST_F(EvalSpecCli, EvaluatorErrorsNameTheFlags) {
   EXPECT_EQ(out.rfind("levelmorph: --objective: ", 0), 0u) << out;
 }
 
+// `--mesh PRESET` gives the preset's every field, then the mesh flags given over it: the coarse preset's
+// strict layer check (a field without a flag) reached optimize only once the CLI stopped copying the
+// preset field by field. The run's evaluator_spec.json is what its evaluations and Slurm jobs use; the
+// 1 s timeout fails the solves, which this test does not need.
+TEST_F(EvalSpecCli, MeshPresetThenTheGivenMeshFlags) {
+  const std::string a = dir + "/a.stl", c = dir + "/c.stl";
+  writeStl(a, test::boxMesh({0, 0, 0}, {1, 1, 1}));
+  writeStl(c, test::boxMesh({0, 0, 0}, {1, 2, 1}));
+  std::string out;
+  ASSERT_EQ(
+      test::runCli("optimize " + a + " " + box + " " + c + " -o " + dir + "/run --solver openfoam --mesh coarse " +
+                       "--layers 3 --timeout 1 --frames 3 --max-generations 1 -q",
+                   &out),
+      0)
+      << out;
+  const OpenFoamOptions o =
+      evaluatorSpecFromJson(slurp(dir + "/run/evaluator_spec.json"), "evaluator_spec.json").openfoam;
+  EXPECT_EQ(o.layers, 3);        // the flag
+  EXPECT_EQ(o.surfaceLevel, 2);  // the preset's
+  EXPECT_EQ(o.wakeLevel, 1);
+  EXPECT_FALSE(o.relaxedLayerQuality);  // the preset's, no flag
+}
+
 }  // namespace
 }  // namespace lm

@@ -69,13 +69,18 @@ TEST(PlanCase, BadInputsAreErrors) {
   EXPECT_THROW(planCase(test::boxMesh({0, 0, 0}, {1, 1, 1}), o), Error);
 }
 
-// The evaluator's name is a run store's identity: the defaults give the name they gave before issue 15;
-// the averaging window and the criterion (they define the number) are named when not the defaults; the
-// floors, stopping and warm starts (they move a converged result only within the tolerance) are not, so a
-// run resumes with other floors.
+// The evaluator's name is a run store's identity: the mesh, with its layer check when relaxed (that changed
+// the default mesh's layers; the strict check keeps the names of before); the averaging window and the
+// criterion (they define the number) when not the defaults; not the floors, stopping and warm starts (they
+// move a converged result only within the tolerance), so a run resumes with other floors.
 TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
-  const std::string base = "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400";
+  const std::string base =
+      "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed";
   EXPECT_EQ(OpenFoamDragEvaluator().name(), base);
+  OpenFoamOptions coarse;
+  applyMeshPreset(coarse, "coarse");
+  EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400");  // the demo's stores
   OpenFoamOptions o;
   o.minIterations = 200;
   o.warmMinIterations = 90;
