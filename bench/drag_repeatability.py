@@ -90,12 +90,13 @@ def run(argv, log):
     return r.returncode
 
 
-def make_stl(name, f, out, spec, h):
+def make_stl(name, f, out, spec, h, level):
     """The shape moved by f surface cells in x, on a world-anchored lattice f voxels off the shape."""
     os.makedirs(out, exist_ok=True)
     stl = os.path.join(out, "shape.stl")
-    # Surface cell of the default mesh for a unit body; the body size of each STL is within a voxel of 1.
-    dx = f / (BACKGROUND_CELLS * 2**SURFACE_LEVEL)
+    # Surface cell of the mesh at this surface level for a unit body; the body size of each STL is within a
+    # voxel of 1.
+    dx = f / (BACKGROUND_CELLS * 2**level)
     anchor = [dx - f * h, -f * h, -f * h]  # the shape's reference point sits at f voxels from a sample
     a = ",".join(f"{c:.9g}" for c in anchor)
     if spec.endswith(".stl"):
@@ -118,6 +119,8 @@ def main():
     ap.add_argument("--demo-run", default=os.path.join(ROOT, "out", "demo", "run"),
                     help="the run whose best shape is 'demo' (default: scripts/demo's)")
     ap.add_argument("--mesh-only", action="store_true", help="write each case and run only ./Allrun mesh")
+    ap.add_argument("--surface-level", type=int, default=SURFACE_LEVEL,
+                    help="evaluate at this snappyHexMesh surface level; the offsets are fractions of its cell")
     ap.add_argument("extra", nargs="*", help="more evaluate options after --, e.g. -- --layers 4")
     args = ap.parse_args()
     if not os.access(LM, os.X_OK):
@@ -133,7 +136,7 @@ def main():
         inlet = None
         for f in offsets:
             out = os.path.join(args.out, f"{name}_{f:.3f}")
-            stl, dx = make_stl(name, f, out, spec, h)
+            stl, dx = make_stl(name, f, out, spec, h, args.surface_level)
             lo, hi = stl_bounds(stl)
             size = max(hi[c] - lo[c] for c in range(3))
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)
@@ -142,6 +145,8 @@ def main():
             case = os.path.join(out, "case")
             argv = [LM, "evaluate", stl, "--solver", "openfoam", "--case", "drag", "--re", "1e4",
                     "--upstream", f"{upstream:.9g}", "-o", case] + args.extra
+            if args.surface_level != SURFACE_LEVEL:
+                argv += ["--surface-level", str(args.surface_level)]
             if args.mesh_only:
                 argv += ["--iterations", "1", "--fixed-iterations"]
             code = run(["nice", "-n", "5"] + argv, os.path.join(out, "evaluate.log"))
