@@ -121,6 +121,9 @@ def main():
     ap.add_argument("--mesh-only", action="store_true", help="write each case and run only ./Allrun mesh")
     ap.add_argument("--surface-level", type=int, default=SURFACE_LEVEL,
                     help="evaluate at this snappyHexMesh surface level; the offsets are fractions of its cell")
+    ap.add_argument("--shift", type=float, default=0.0,
+                    help="move the flow mesh this fraction of the surface cell upstream of where planCase puts it "
+                         "(the front of the body's box on a cell face), for every offset alike")
     ap.add_argument("extra", nargs="*", help="more evaluate options after --, e.g. -- --layers 4")
     args = ap.parse_args()
     if not os.access(LM, os.X_OK):
@@ -141,7 +144,8 @@ def main():
             size = max(hi[c] - lo[c] for c in range(3))
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)
                 inlet = lo[0] - UPSTREAM * size
-            upstream = (lo[0] - inlet) / size
+            cell = 1.0 / (BACKGROUND_CELLS * 2**args.surface_level)
+            upstream = (lo[0] - inlet + args.shift * cell) / size
             case = os.path.join(out, "case")
             argv = [LM, "evaluate", stl, "--solver", "openfoam", "--case", "drag", "--re", "1e4",
                     "--upstream", f"{upstream:.9g}", "-o", case] + args.extra
