@@ -9,6 +9,9 @@ starts from the body's bounds (planCase), so both would move with it. So the mov
     its samples on every axis;
   - the flow mesh stays where the unmoved shape's was: --upstream is set so the inlet (and with it every
     background cell face in x) is where it was, and the shape sits f surface cells further along x.
+  - planCase puts the body's front on a cell face (whole background cells from the inlet); --shift D moves
+    the flow mesh D surface cells further upstream for every offset alike, to tell the flow mesh's position
+    from the STL's (docs/FLOW.md, "Sharp front faces").
 Prints one row per shape and offset and each shape's spread (max - min) / mean of Cd. Written for
 docs/FLOW.md ("Repeatability"); results land in OUT/<shape>_<f>/ (the STL, the case, evaluation.json).
 
