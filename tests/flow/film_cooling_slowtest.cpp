@@ -76,7 +76,7 @@ void expectPhysical(const CaseRun& r) {
 TEST(FilmCoolingSlow, RoundHoleAtTable2Conditions) {
   // The seed's own operating point: the jet near lift-off, M about 1.3, DR about 2.3, I about 0.7.
   const CaseRun r = run("fc_table2", "circle", FilmCoolingOptions{});
-  expectPhysical(r);
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(r));
   EXPECT_NEAR(r.d("blowing_ratio"), 1.3, 0.3);
   EXPECT_NEAR(r.d("density_ratio"), 2.3, 0.1);
   EXPECT_NEAR(r.d("momentum_flux_ratio"), 0.7, 0.25);
@@ -96,7 +96,7 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
   FilmCoolingOptions low;
   low.conditions.blowingRatio = 0.5;
   const CaseRun a = run("fc_m05", "circle", low);
-  expectPhysical(a);
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(a));
   EXPECT_NEAR(a.d("blowing_ratio"), 0.5, 0.03 * 0.5);
   const double eta = a.e.objectives.at("eta");
   EXPECT_GE(eta, 0.10);
@@ -110,7 +110,7 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
   FilmCoolingOptions high;
   high.conditions.blowingRatio = 2.0;
   const CaseRun b = run("fc_m2", "circle", high);
-  expectPhysical(b);
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(b));
   EXPECT_NEAR(b.d("blowing_ratio"), 2.0, 0.03 * 2.0);
   EXPECT_LT(b.lateralMean(0, 5), a.lateralMean(0, 5));
 }
@@ -121,10 +121,13 @@ TEST(FilmCoolingSlow, TwoMeshLevelsAgree) {
   medium.mesh.cellsPerD = 6;
   medium.mesh.channelCellsY = 20;
   medium.mesh.wallGrading = 12;
+  // 385k cells: about 11 min of CPU, but 60 min of wall on the shared 2 cores beside other solves was not
+  // enough (2026-12-18: killed at the 3600 s limit in iteration 329). The limit guards against hangs only.
+  medium.timeoutSeconds = 4 * 3600;
   const CaseRun a = run("fc_mesh_coarse", "circle", coarse);
   const CaseRun b = run("fc_mesh_medium", "circle", medium);
-  expectPhysical(a);
-  expectPhysical(b);
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(a));
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(b));
   EXPECT_GT(b.d("cells"), 2 * a.d("cells"));
   const double ea = a.e.objectives.at("eta"), eb = b.e.objectives.at("eta");
   std::printf("mesh levels: eta %.4f (%.0f cells) vs %.4f (%.0f cells): %.1f%%\n", ea, a.d("cells"), eb, b.d("cells"),
@@ -142,8 +145,8 @@ TEST(FilmCoolingSlow, DecomposedRunMatchesSerial) {
   parallel.np = 2;
   const CaseRun a = run("fc_np1", "circle", serial);
   const CaseRun b = run("fc_np2", "circle", parallel);
-  expectPhysical(a);
-  expectPhysical(b);
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(a));
+  ASSERT_NO_FATAL_FAILURE(expectPhysical(b));
   for (const char* k : {"eta", "mdot"})
     EXPECT_NEAR(a.e.objectives.at(k), b.e.objectives.at(k), serial.tolerance * a.e.objectives.at(k)) << k;
 }
@@ -154,7 +157,7 @@ TEST(FilmCoolingSlow, ParentsPassDifferentMassFlows) {
   std::vector<double> m;
   for (const auto& s : filmCoolingHoleShapes()) {
     const CaseRun r = run("fc_parent_" + s, s, FilmCoolingOptions{});
-    expectPhysical(r);
+    ASSERT_NO_FATAL_FAILURE(expectPhysical(r));
     m.push_back(r.e.objectives.at("mdot"));
   }
   for (size_t i = 0; i < m.size(); ++i)
