@@ -93,13 +93,17 @@ def run(argv, log):
     return r.returncode
 
 
-def make_stl(name, f, out, spec, h, level):
+def surface_cell(level):
+    """The surface cell of the drag mesh at this snappyHexMesh level, for a unit body."""
+    return 1.0 / (BACKGROUND_CELLS * 2**level)
+
+
+def make_stl(name, f, out, spec, h, cell):
     """The shape moved by f surface cells in x, on a world-anchored lattice f voxels off the shape."""
     os.makedirs(out, exist_ok=True)
     stl = os.path.join(out, "shape.stl")
-    # Surface cell of the mesh at this surface level for a unit body; the body size of each STL is within a
-    # voxel of 1.
-    dx = f / (BACKGROUND_CELLS * 2**level)
+    # f surface cells for a unit body; the body size of each STL is within a voxel of 1.
+    dx = f * cell
     anchor = [dx - f * h, -f * h, -f * h]  # the shape's reference point sits at f voxels from a sample
     a = ",".join(f"{c:.9g}" for c in anchor)
     if spec.endswith(".stl"):
@@ -132,6 +136,7 @@ def main():
     if not os.access(LM, os.X_OK):
         sys.exit(f"no levelmorph at {LM}: build it or set LEVELMORPH")
     offsets = [float(x) for x in args.offsets.split(",")]
+    cell = surface_cell(args.surface_level)
     rows = []
     for name in args.shapes.split(","):
         if name not in SHAPES:
@@ -142,12 +147,11 @@ def main():
         inlet = None
         for f in offsets:
             out = os.path.join(args.out, f"{name}_{f:.3f}")
-            stl, dx = make_stl(name, f, out, spec, h, args.surface_level)
+            stl, dx = make_stl(name, f, out, spec, h, cell)
             lo, hi = stl_bounds(stl)
             size = max(hi[c] - lo[c] for c in range(3))
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)
                 inlet = lo[0] - UPSTREAM * size
-            cell = 1.0 / (BACKGROUND_CELLS * 2**args.surface_level)
             upstream = (lo[0] - inlet + args.shift * cell) / size
             case = os.path.join(out, "case")
             argv = [LM, "evaluate", stl, "--solver", "openfoam", "--case", "drag", "--re", "1e4",

@@ -193,8 +193,7 @@ void addOptimize(CLI::App& app) {
          "--tie-tolerance", x->opt.tieTolerance,
          "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, "
          "and the run says so (default: objective 1's measured repeatability: 0.062 for drag's cd, 0.04 for film "
-         "cooling's eta, 0.005 for its mdot, 0 for "
-         "geometric)")
+         "cooling's eta, 0.005 for its mdot, 0 for geometric)")
       ->check(CLI::Range(0.0, 0.999));
 
   cmd->add_option("--executor", x->executor, "local (threads, default) or slurm (one sbatch per evaluation)")

@@ -73,7 +73,7 @@ LatticeOptions latticeOptions(const Options& opts, std::string_view op) {
   if (const OptionValue* v = find(opts, "anchor")) {  // only the operations that list it get here
     auto* a = std::get_if<std::vector<double>>(v);
     if (!a || a->size() != 3) throw Error(std::string(op), "option 'anchor' must be a point {x, y, z}");
-    l.anchor = Vec3{(*a)[0], (*a)[1], (*a)[2]};  // finiteness: makeLattice's check, named 'anchor'
+    l.anchor = Vec3{(*a)[0], (*a)[1], (*a)[2]};  // finiteness: SdfGrid::covering's check, named 'anchor'
   }
   return l;
 }

@@ -355,7 +355,7 @@ std::string OpenFoamDragEvaluator::name() const {
   // names it always had.
   if (opt_.relaxedLayerQuality) n += ":layer_check=relaxed";
   // The window Cd is averaged over, and the criterion that decides where it is read, change the number: named
-  // when not the defaults only, so the names (and the stores keyed on them) of default runs stay as they were.
+  // when not the defaults only, so default runs keep the names (and the stores keyed on them) they had.
   const OpenFoamOptions d;
   if (opt_.averageWindow != d.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.cdTolerance != d.cdTolerance) {
