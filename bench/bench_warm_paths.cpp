@@ -263,13 +263,12 @@ int main(int argc, char** argv) {
             for (size_t f = 0; f < floors.size(); ++f) {
               size_t n = size_t(std::max(floors[f], 1));
               for (; n < h.size(); ++n)
-                if (lm::cdStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), warm.averageWindow,
-                                     warm.cdTolerance)
+                if (lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm))
                         .converged)
                   break;
               n = std::min(n, h.size());
               const double cdF =
-                  lm::cdStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), warm.averageWindow, 1).mean;
+                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm)).mean;
               const double dF = 100 * (cdF - cdOf(ec)) / cdOf(ec);
               floorWorst[f] = std::max(floorWorst[f], std::fabs(dF));
               floorIters[f] += double(n);

@@ -99,7 +99,15 @@ struct FilmCoolingOptions {
   int minIterations = 300;  // the solver stops once the objectives have converged, but not before this
   bool doubleIfNotConverged = true;
   int averageWindow = 200;              // the objectives are averaged over the last this many iterations
-  double tolerance = 0.01;              // converged when each objective's (max - min) / |mean| over the window is below
+  // The window criterion (openfoam.h's WindowCriterion) of both objectives: converged when each one's band over
+  // the window, max - min, is within `tolerance` of its mean, or for eta within `etaAbsoluteTolerance` if
+  // that is larger, and the window's half means differ by at most `drift` of that band. eta's noise does not
+  // scale with eta: on the coarse preset it swings by about 0.003 (3 K of wall temperature) at eta 0.05 and
+  // at 0.17 alike, so 1 % of eta held the low-eta frames of the paper's run unconverged for 2000 iterations
+  // (docs/FLOW.md, "An absolute band for eta").
+  double tolerance = 0.01;
+  double etaAbsoluteTolerance = 0.005;  // 4.5 K of the 900 K between the hot gas and the coolant
+  double drift = 0.25;
   double blowingRatioTolerance = 0.03;  // |M / target - 1| accepted for a target blowing ratio
   int maxPressureCorrections = 3;       // plenum-pressure corrections (restarts) towards a target M
   int np = 1;                           // MPI ranks (decomposePar hierarchical; 1 = serial)

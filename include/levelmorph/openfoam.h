@@ -73,9 +73,10 @@ struct OpenFoamOptions {
   bool warmStart = true;
   int averageWindow = 100;    // Cd is averaged over the last this many iterations
   double cdTolerance = 0.02;  // converged when (max - min) / |mean| of Cd over the window is below this
+  double cdDrift = 0.25;      // ... and the window's half means differ by at most this fraction of that band
   // name() names averageWindow and cdTolerance when they differ from these defaults (they define the number
-  // returned); the floors, stopping and warm starts move a converged result only within cdTolerance, so a
-  // store's results stay valid across them and a run resumes with other floors.
+  // returned); the drift check, the floors, stopping and warm starts move a converged result only within
+  // cdTolerance, so a store's results stay valid across them and a run resumes with other floors.
   double relaxU = 0.7, relaxP = 0.3, relaxTurbulence = 0.7;
   int np = 1;  // MPI ranks for simpleFoam (decomposePar hierarchical; 1 = serial)
 
@@ -88,7 +89,7 @@ struct OpenFoamOptions {
 ///        bad setting is refused before any shape is meshed.
 /// @throw lm::Error naming the field as the evaluator spec's JSON spells it: "re", "iterations", "np",
 ///        "background_cells", "average_window", "surface_level", "wake_level", "layers", "domain.upstream",
-///        "domain.downstream", "domain.lateral", "timeout_seconds", "min_iterations", "warm_min_iterations".
+///        "domain.downstream", "domain.lateral", "timeout_seconds", "min_iterations", "warm_min_iterations", "cd_tolerance", "cd_drift".
 void checkOpenFoamOptions(const OpenFoamOptions& opt);
 
 // Named mesh settings, for a quick choice of resolution (the individual options still override them):
@@ -173,19 +174,41 @@ CoefficientTable parseCoefficientDat(const std::string& text);
 // All postProcessing/forceCoeffs/<start>/coefficient*.dat of a case, in time order (restarts appended).
 CoefficientTable readForceCoeffs(const std::string& caseDir);
 
-struct CdStatistics {
+// The window criterion that judges every objective's history (the paper: averaged over the last iterations,
+// converged when it no longer moves). Over the last `window` samples the history is converged when
+//  - its band is narrow: max - min <= allowance = max(relative |mean|, absolute), and
+//  - it has no trend: the means of the window's two halves differ by at most drift * allowance.
+// The band alone passes a steady drift just under it (the axial cylinder's Cd fell 1.5 % per 100 iterations
+// when the band accepted it, and settled 1.4 % lower; docs/FLOW.md, "Stopping on a drifting mean"). The
+// absolute term is for an objective whose noise does not scale with its value: a film's eta swings by
+// about 0.003 (3 K of wall temperature) whether eta is 0.05 or 0.17.
+struct WindowCriterion {
+  int window = 100;
+  double relative = 0.02;
+  double absolute = 0;
+  double drift = 0.25;
+  double allowance(double mean) const;
+};
+
+struct WindowStatistics {
   double mean = 0, min = 0, max = 0, stddev = 0;
+  double drift = 0;  // |mean of the window's second half - mean of its first half|
   int samples = 0;
-  bool converged = false;  // (max - min) / |mean| <= tolerance and enough samples
+  bool converged = false;  // the criterion holds and the window is full
   bool finite = true;
 };
-CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tolerance);
-// The smallest n >= floor for which the window criterion holds on the first n samples of every history in
-// `histories` (0 when it never does). A run stopped on convergence is read at n, not where the solver
-// happened to stop: the watcher polls once a second, so where it stops depends on the machine's load, and
-// the result must not.
-size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histories, int window, double tolerance,
-                           int floor);
+WindowStatistics windowStatistics(const std::vector<double>& history, const WindowCriterion& c);
+// Cd's criterion from the drag options.
+WindowCriterion dragCriterion(const OpenFoamOptions& opt);
+// One history and the criterion it is judged by.
+struct JudgedHistory {
+  const std::vector<double>* values;
+  WindowCriterion criterion;
+};
+// The smallest n >= floor for which every history's criterion holds on its first n samples (0 when it never
+// does). A run stopped on convergence is read at n, not where the solver happened to stop: the watcher polls
+// once a second, so where it stops depends on the machine's load, and the result must not.
+size_t firstConvergedCount(const std::vector<JudgedHistory>& histories, int floor);
 
 // Number of faces of each patch in constant/polyMesh/boundary text.
 std::vector<std::pair<std::string, long>> parseBoundary(const std::string& text);

@@ -51,6 +51,7 @@ void openFoamFields(V& v, O& o) {
   v("warm_start", o.warmStart);
   v("average_window", o.averageWindow);
   v("cd_tolerance", o.cdTolerance);
+  v("cd_drift", o.cdDrift);
   v("relax_u", o.relaxU);
   v("relax_p", o.relaxP);
   v("relax_turbulence", o.relaxTurbulence);
@@ -127,6 +128,8 @@ void filmCoolingFields(V& v, O& o) {
   v("double_if_not_converged", o.doubleIfNotConverged);
   v("average_window", o.averageWindow);
   v("tolerance", o.tolerance);
+  v("eta_absolute_tolerance", o.etaAbsoluteTolerance);
+  v("drift", o.drift);
   v("blowing_ratio_tolerance", o.blowingRatioTolerance);
   v("max_pressure_corrections", o.maxPressureCorrections);
   v("np", o.np);

@@ -140,6 +140,10 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
   if (opt.averageWindow < 1) throw Error("average", "must be at least 1");
   if (opt.np < 1) throw Error("np", "must be at least 1");
+  if (!(opt.tolerance > 0)) throw Error("tolerance", "must be positive");
+  if (!(opt.etaAbsoluteTolerance >= 0)) throw Error("eta_absolute_tolerance", "must not be negative");
+  // 1 switches the drift check off: the half means never differ by more than the band.
+  if (!(opt.drift > 0) || !(opt.drift <= 1)) throw Error("drift", "must be in (0, 1]");
   if (!(c.blowingRatio >= 0) || !std::isfinite(c.blowingRatio))
     throw Error("blowing_ratio", "must be a positive number (or 0: the plenum pressure as given)");
   if (!(opt.blowingRatioTolerance > 0) || !(opt.blowingRatioTolerance < 1))

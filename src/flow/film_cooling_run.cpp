@@ -105,7 +105,12 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
   const double tHot = opt.conditions.crossflowTotalTemperature, tCold = opt.conditions.plenumTotalTemperature;
   std::vector<double> eta, mdot;
-  CdStatistics etaStats, mdotStats;
+  WindowStatistics etaStats, mdotStats;
+  WindowCriterion etaCriterion, mdotCriterion;
+  etaCriterion.window = mdotCriterion.window = opt.averageWindow;
+  etaCriterion.relative = mdotCriterion.relative = opt.tolerance;
+  etaCriterion.drift = mdotCriterion.drift = opt.drift;
+  etaCriterion.absolute = opt.etaAbsoluteTolerance;
   auto readHistories = [&] {
     eta.clear();
     for (double T : readFieldValues(workDir, "wallTemperature").column("areaAverage(T)"))
@@ -122,8 +127,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     if (stopped) return;
     readHistories();
     if (int(eta.size()) < floor) return;
-    if (!cdStatistics(eta, opt.averageWindow, opt.tolerance).converged ||
-        !cdStatistics(mdot, opt.averageWindow, opt.tolerance).converged)
+    if (!windowStatistics(eta, etaCriterion).converged || !windowStatistics(mdot, mdotCriterion).converged)
       return;
     stopped = pl.requestWriteNow();
   };
@@ -142,8 +146,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
             "massFlux_plenumInlet)";
         return false;
       }
-      etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
-      mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
+      etaStats = windowStatistics(eta, etaCriterion);
+      mdotStats = windowStatistics(mdot, mdotCriterion);
       if (s.nan || !etaStats.finite || !mdotStats.finite || std::isnan(s.maxInitialResidual)) {
         ev.reason =
             "solver diverged: NaN in the residuals or the objectives at iteration " + std::to_string(s.lastIteration);
@@ -153,11 +157,11 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       ran = eta.size();
       // Read where both criteria first held, whenever the watcher stopped the solver (it polls once a
       // second, so that depends on the load; the objectives must not).
-      if (const size_t n = firstConvergedCount({&eta, &mdot}, opt.averageWindow, opt.tolerance, floor)) {
+      if (const size_t n = firstConvergedCount({{&eta, etaCriterion}, {&mdot, mdotCriterion}}, floor)) {
         eta.resize(n);
         mdot.resize(n);
-        etaStats = cdStatistics(eta, opt.averageWindow, opt.tolerance);
-        mdotStats = cdStatistics(mdot, opt.averageWindow, opt.tolerance);
+        etaStats = windowStatistics(eta, etaCriterion);
+        mdotStats = windowStatistics(mdot, mdotCriterion);
       }
       const bool settled = etaStats.converged && mdotStats.converged;
       if (settled || !opt.doubleIfNotConverged || round == 1) return true;
@@ -244,6 +248,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   ev.diagnostics["converged"] = converged ? 1 : 0;
   ev.diagnostics["eta_spread"] = etaStats.max - etaStats.min;
   ev.diagnostics["mdot_spread"] = mdotStats.max - mdotStats.min;
+  ev.diagnostics["eta_drift"] = etaStats.drift;
+  ev.diagnostics["mdot_drift"] = mdotStats.drift;
 
   // --- The side figures ---
   const double mIn = crossflowInletFlow();
@@ -292,9 +298,10 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   ev.status = Evaluation::Status::Done;
   if (!converged)
     ev.note += std::string(ev.note.empty() ? "" : "; ") + "not converged after " + std::to_string(eta.size()) +
-               " iterations (spread over the last " + std::to_string(etaStats.samples) + ": eta " +
-               fmt(100 * (etaStats.max - etaStats.min) / std::fabs(etaStats.mean), "%.2g") + "%, mass flow " +
-               fmt(100 * (mdotStats.max - mdotStats.min) / std::fabs(mdotStats.mean), "%.2g") + "%)";
+               " iterations (over the last " + std::to_string(etaStats.samples) + ": eta spread " +
+               fmt(etaStats.max - etaStats.min, "%.2g") + ", drift " + fmt(etaStats.drift, "%.2g") +
+               "; mass flow spread " + fmt(100 * (mdotStats.max - mdotStats.min) / std::fabs(mdotStats.mean), "%.2g") +
+               "%, drift " + fmt(100 * mdotStats.drift / std::fabs(mdotStats.mean), "%.2g") + "%)";
   return finish();
 }
 
@@ -322,6 +329,11 @@ std::string FilmCoolingEvaluator::name() const {
   if (m.featureLevel > m.surfaceLevel) n += ":feature=" + std::to_string(m.featureLevel);
   if (m.nearLevel > m.jetLevel)
     n += ":near=" + std::to_string(m.nearLevel) + "/" + fmt(m.nearLength, "%g") + "/" + fmt(m.nearHeight, "%g");
+  // The window criterion decides where the objectives are read: named when not the defaults.
+  const FilmCoolingOptions o;
+  if (opt_.averageWindow != o.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
+  if (opt_.tolerance != o.tolerance || opt_.etaAbsoluteTolerance != o.etaAbsoluteTolerance)
+    n += ":tol=" + fmt(opt_.tolerance, "%g") + "/" + fmt(opt_.etaAbsoluteTolerance, "%g");
   // A target blowing ratio replaces the given plenum pressure.
   if (c.blowingRatio > 0) n += ":M=" + fmt(c.blowingRatio, "%g");
   return n;

@@ -66,6 +66,9 @@ void checkOpenFoamOptions(const OpenFoamOptions& opt) {
   // it misses it and refines nothing.
   if (!(opt.backgroundCells >= 2)) throw Error("background_cells", "must be at least 2 cells across the body");
   if (opt.averageWindow < 1) throw Error("average_window", "must be at least 1 iteration");
+  if (!(opt.cdTolerance > 0)) throw Error("cd_tolerance", "must be positive");
+  // 1 switches the drift check off: the half means never differ by more than the band.
+  if (!(opt.cdDrift > 0) || !(opt.cdDrift <= 1)) throw Error("cd_drift", "must be in (0, 1]");
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
   if (opt.warmMinIterations < 0) throw Error("warm_min_iterations", "must not be negative");
   if (opt.surfaceLevel < 0) throw Error("surface_level", "must not be negative");

@@ -242,19 +242,31 @@ CoefficientTable readForceCoeffs(const std::string& caseDir) {
   return all;
 }
 
-size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histories, int window, double tolerance,
-                           int floor) {
+double WindowCriterion::allowance(double mean) const { return std::max(relative * std::fabs(mean), absolute); }
+
+WindowCriterion dragCriterion(const OpenFoamOptions& opt) {
+  WindowCriterion c;
+  c.window = opt.averageWindow;
+  c.relative = opt.cdTolerance;
+  c.drift = opt.cdDrift;
+  return c;
+}
+
+size_t firstConvergedCount(const std::vector<JudgedHistory>& histories, int floor) {
   if (histories.empty()) return 0;
-  size_t shortest = histories[0]->size();
-  for (const auto* h : histories) shortest = std::min(shortest, h->size());
-  const size_t w = size_t(std::max(window, 1));
+  size_t shortest = histories[0].values->size(), w = 1;
+  for (const JudgedHistory& h : histories) {
+    shortest = std::min(shortest, h.values->size());
+    w = std::max(w, size_t(std::max(h.criterion.window, 1)));
+  }
   for (size_t n = std::max(size_t(std::max(floor, 1)), w); n <= shortest; ++n) {
     bool all = true;
-    for (const auto* h : histories) {
-      // The window criterion reads only the last w of the first n values (n >= w), so only they are copied:
+    for (const JudgedHistory& h : histories) {
+      // The criterion reads only the last window of the first n values (n >= w), so only they are copied:
       // O(N w) over a history, not O(N^2).
-      const std::vector<double> head(h->begin() + std::ptrdiff_t(n - w), h->begin() + std::ptrdiff_t(n));
-      if (!cdStatistics(head, window, tolerance).converged) {
+      const size_t hw = size_t(std::max(h.criterion.window, 1));
+      const std::vector<double> head(h.values->begin() + std::ptrdiff_t(n - hw), h.values->begin() + std::ptrdiff_t(n));
+      if (!windowStatistics(head, h.criterion).converged) {
         all = false;
         break;
       }
@@ -264,26 +276,30 @@ size_t firstConvergedCount(const std::vector<const std::vector<double>*>& histor
   return 0;
 }
 
-CdStatistics cdStatistics(const std::vector<double>& cd, int window, double tolerance) {
-  CdStatistics s;
-  if (cd.empty()) return s;
-  const size_t n = std::min(cd.size(), size_t(std::max(window, 1)));
-  const size_t first = cd.size() - n;
-  s.min = s.max = cd[first];
-  double sum = 0;
-  for (size_t i = first; i < cd.size(); ++i) {
-    if (!std::isfinite(cd[i])) s.finite = false;
-    s.min = std::min(s.min, cd[i]);
-    s.max = std::max(s.max, cd[i]);
-    sum += cd[i];
+WindowStatistics windowStatistics(const std::vector<double>& history, const WindowCriterion& c) {
+  WindowStatistics s;
+  if (history.empty()) return s;
+  const size_t window = size_t(std::max(c.window, 1));
+  const size_t n = std::min(history.size(), window);
+  const size_t first = history.size() - n, half = first + n / 2;
+  s.min = s.max = history[first];
+  double sum = 0, firstHalf = 0;
+  for (size_t i = first; i < history.size(); ++i) {
+    if (!std::isfinite(history[i])) s.finite = false;
+    s.min = std::min(s.min, history[i]);
+    s.max = std::max(s.max, history[i]);
+    sum += history[i];
+    if (i < half) firstHalf += history[i];
   }
   s.samples = int(n);
   s.mean = sum / double(n);
+  if (n >= 2) s.drift = std::fabs((sum - firstHalf) / double(n - n / 2) - firstHalf / double(n / 2));
   double var = 0;
-  for (size_t i = first; i < cd.size(); ++i) var += (cd[i] - s.mean) * (cd[i] - s.mean);
+  for (size_t i = first; i < history.size(); ++i) var += (history[i] - s.mean) * (history[i] - s.mean);
   s.stddev = std::sqrt(var / double(n));
-  s.converged = s.finite && int(n) >= std::max(window, 1) && std::fabs(s.mean) > 0 &&
-                (s.max - s.min) / std::fabs(s.mean) <= tolerance;
+  const double allowance = c.allowance(s.mean);
+  s.converged = s.finite && n >= window && allowance > 0 && s.max - s.min <= allowance &&
+                s.drift <= c.drift * allowance;
   return s;
 }
 

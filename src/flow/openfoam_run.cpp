@@ -253,11 +253,12 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   // below) holds, the solver is told to write and stop (controlDict is re-read at run time).
   const int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
   ev.diagnostics["min_iterations"] = floor;
+  const WindowCriterion criterion = dragCriterion(opt);
   bool stopped = false;
   auto watch = [&] {
     if (stopped || !opt.stopWhenConverged) return;
     const std::vector<double> now = readForceCoeffs(workDir).column("Cd");
-    if (int(now.size()) < floor || !cdStatistics(now, opt.averageWindow, opt.cdTolerance).converged) return;
+    if (int(now.size()) < floor || !windowStatistics(now, criterion).converged) return;
     stopped = pl.requestWriteNow();
   };
   auto solve = [&](const std::string& logName) {
@@ -267,7 +268,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     return true;
   };
   int endTime = opt.iterations;
-  CdStatistics stats;
+  WindowStatistics stats;
   std::vector<double> cd;
   size_t ran = 0;  // iterations the solver ran (cd may end earlier: where the criterion first held)
   CoefficientTable table;
@@ -282,7 +283,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
       ev.reason = "solver: no drag history (postProcessing/forceCoeffs/*/coefficient.dat is missing or empty)";
       return finish();
     }
-    stats = cdStatistics(cd, opt.averageWindow, opt.cdTolerance);
+    stats = windowStatistics(cd, criterion);
     if (s.nan || !stats.finite || std::isnan(s.maxInitialResidual)) {
       ev.reason = "solver diverged: NaN in the residuals or Cd at iteration " + std::to_string(s.lastIteration);
       return finish();
@@ -295,9 +296,9 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
     ran = cd.size();
     if (opt.stopWhenConverged)
-      if (const size_t n = firstConvergedCount({&cd}, opt.averageWindow, opt.cdTolerance, floor)) {
+      if (const size_t n = firstConvergedCount({{&cd, criterion}}, floor)) {
         cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
-        stats = cdStatistics(cd, opt.averageWindow, opt.cdTolerance);
+        stats = windowStatistics(cd, criterion);
       }
     if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
     endTime = 2 * opt.iterations;
@@ -316,12 +317,15 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   ev.diagnostics["cd_std"] = stats.stddev;
   ev.diagnostics["cd_min"] = stats.min;
   ev.diagnostics["cd_max"] = stats.max;
+  ev.diagnostics["cd_drift"] = stats.drift;
   ev.diagnostics["cd_last"] = cd.back();
   for (const char* c : {"Cl", "Cs", "Cd(f)", "Cd(r)"}) {
     auto v = table.column(c);
     if (v.empty()) continue;
     v.resize(std::min(v.size(), cd.size()));  // the window Cd is read over
-    const CdStatistics s = cdStatistics(v, opt.averageWindow, 1);
+    WindowCriterion mean = criterion;  // only the window's mean is read
+    mean.relative = 1;
+    const WindowStatistics s = windowStatistics(v, mean);
     std::string key = c;
     for (char& ch : key) ch = (ch == '(' || ch == ')') ? '_' : char(std::tolower(ch));
     while (!key.empty() && key.back() == '_') key.pop_back();
@@ -332,7 +336,8 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   ev.status = Evaluation::Status::Done;
   if (!stats.converged) {
     const std::string n = "Cd not converged after " + std::to_string(cd.size()) + " iterations (spread " +
-                          fmt(100 * (stats.max - stats.min) / std::fabs(stats.mean), "%.2g") + "% over the last " +
+                          fmt(100 * (stats.max - stats.min) / std::fabs(stats.mean), "%.2g") + "%, drift " +
+                          fmt(100 * stats.drift / std::fabs(stats.mean), "%.2g") + "% over the last " +
                           std::to_string(stats.samples) + ")";
     ev.note = ev.note.empty() ? n : ev.note + "; " + n;
   }

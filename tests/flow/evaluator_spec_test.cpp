@@ -94,6 +94,7 @@ EvaluatorSpec everyFieldSet() {
   o.warmStart = false;
   o.averageWindow = 150;
   o.cdTolerance = 0.01;
+  o.cdDrift = 0.5;
   o.relaxU = 0.6;
   o.relaxP = 0.2;
   o.relaxTurbulence = 0.5;
@@ -109,6 +110,8 @@ EvaluatorSpec everyFieldSet() {
   f.doubleIfNotConverged = false;
   f.averageWindow = 250;
   f.tolerance = 0.005;
+  f.etaAbsoluteTolerance = 0.002;
+  f.drift = 0.4;
   f.blowingRatioTolerance = 0.05;
   f.maxPressureCorrections = 5;
   f.np = 8;
@@ -287,6 +290,9 @@ TEST(MakeEvaluator, ErrorsNameTheField) {
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.timeoutSeconds = 0; }), "timeout_seconds");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.minIterations = -1; }), "min_iterations");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.warmMinIterations = -1; }), "warm_min_iterations");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdTolerance = 0; }), "cd_tolerance");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdDrift = 0; }), "cd_drift");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdDrift = 1.5; }), "cd_drift");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.objectives = {{"volume", false}}; }), "objectives");
 }
 

@@ -91,6 +91,9 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = -1; }, "blowing_ratio");
   fails([](FilmCoolingOptions& o) { o.blowingRatioTolerance = 0; }, "blowing_ratio_tolerance");
   fails([](FilmCoolingOptions& o) { o.maxPressureCorrections = -1; }, "max_pressure_corrections");
+  fails([](FilmCoolingOptions& o) { o.tolerance = 0; }, "tolerance");
+  fails([](FilmCoolingOptions& o) { o.etaAbsoluteTolerance = -0.1; }, "eta_absolute_tolerance");
+  fails([](FilmCoolingOptions& o) { o.drift = 0; }, "drift");
   FilmCoolingMesh m;
   EXPECT_THROW(applyFilmCoolingPreset(m, "huge"), Error);
 }
@@ -251,6 +254,24 @@ TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
   o.mesh.featureLevel = o.mesh.surfaceLevel;
   EXPECT_EQ(level(written("fc_feature_same")), o.mesh.surfaceLevel);
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
+}
+
+// The window criterion decides where eta and the mass flow are read, so a store refuses to mix criteria: the
+// window and the bands are named when they are not the defaults (default names are as before they existed);
+// the drift check moves a converged result only within the band and is not named.
+TEST(FilmCoolingEvaluator, WindowCriterionIsNamedWhenNotTheDefault) {
+  FilmCoolingOptions o;
+  const std::string plain = FilmCoolingEvaluator(o).name();
+  EXPECT_EQ(plain.find(":tol="), std::string::npos) << plain;
+  EXPECT_EQ(plain.find(":avg="), std::string::npos) << plain;
+  o.etaAbsoluteTolerance = 0;
+  EXPECT_NE(FilmCoolingEvaluator(o).name().find(":tol=0.01/0"), std::string::npos) << FilmCoolingEvaluator(o).name();
+  o = {};
+  o.averageWindow = 100;
+  EXPECT_NE(FilmCoolingEvaluator(o).name().find(":avg=100"), std::string::npos);
+  o = {};
+  o.drift = 1;
+  EXPECT_EQ(FilmCoolingEvaluator(o).name(), plain);
 }
 
 // The presets' measured rim and near-field settings (docs/FLOW.md, "Mesh levels and repeatability"): the

@@ -208,37 +208,87 @@ TEST(ForceCoeffs, RestartsAreAppendedInTimeOrder) {
   EXPECT_TRUE(readForceCoeffs(dir + "/nothing").rows.empty());
 }
 
-TEST(CdStatistics, WindowMeanAndConvergence) {
+WindowCriterion band(int window, double relative) {
+  WindowCriterion c;
+  c.window = window;
+  c.relative = relative;
+  return c;
+}
+
+TEST(WindowStatistics, WindowMeanAndConvergence) {
   std::vector<double> cd(300, 0.4);
   for (int i = 0; i < 100; ++i) cd[size_t(i)] = 5.0 - i * 0.04;  // start-up transient, outside the window
-  CdStatistics s = cdStatistics(cd, 100, 0.02);
+  WindowStatistics s = windowStatistics(cd, band(100, 0.02));
   EXPECT_NEAR(s.mean, 0.4, 1e-12);
   EXPECT_TRUE(s.converged);
   EXPECT_EQ(s.samples, 100);
   for (int i = 200; i < 300; ++i) cd[size_t(i)] = 0.4 + 0.02 * std::sin(i);  // +-5 %: not converged
-  s = cdStatistics(cd, 100, 0.02);
+  s = windowStatistics(cd, band(100, 0.02));
   EXPECT_FALSE(s.converged);
   EXPECT_NEAR(s.mean, 0.4, 0.005);
-  EXPECT_FALSE(cdStatistics(std::vector<double>(50, 0.4), 100, 0.02).converged);  // too few samples
+  EXPECT_FALSE(windowStatistics(std::vector<double>(50, 0.4), band(100, 0.02)).converged);  // too few samples
+  EXPECT_FALSE(windowStatistics(std::vector<double>(100, 0.0), band(100, 0.02)).converged);  // no band at 0
   cd.back() = NAN;
-  EXPECT_FALSE(cdStatistics(cd, 100, 0.02).finite);
+  EXPECT_FALSE(windowStatistics(cd, band(100, 0.02)).finite);
 }
 
-TEST(CdStatistics, FirstConvergedCountIsWhereEveryHistoryFirstSettles) {
+// A steady drift inside the band is caught by the half means (the axial cylinder's case: its Cd fell about
+// 1.5 % per 100 iterations when the band alone accepted it); oscillations of the same band are not.
+TEST(WindowStatistics, DriftInsideTheBandIsNotConverged) {
+  std::vector<double> drifting(100), swinging(100);
+  for (int i = 0; i < 100; ++i) {
+    drifting[size_t(i)] = 1.1 * (1 - 0.015 * i / 99.0);   // band 1.5 %, half means 0.76 % apart
+    swinging[size_t(i)] = 1.1 * (1 + 0.0075 * std::sin(0.5 * i));  // band 1.5 %, half means < 0.1 % apart
+  }
+  const WindowCriterion c = band(100, 0.02);  // the drag default: drift at most 0.25 of the band
+  const WindowStatistics d = windowStatistics(drifting, c), w = windowStatistics(swinging, c);
+  EXPECT_NEAR(d.drift / d.mean, 0.015 * 50 / 99, 1e-4);  // the half means of a line: half its span apart
+  EXPECT_FALSE(d.converged);
+  EXPECT_TRUE(w.converged) << w.drift / w.mean;
+  WindowCriterion off = c;
+  off.drift = 1;  // the band alone, as before the drift check
+  EXPECT_TRUE(windowStatistics(drifting, off).converged);
+}
+
+// The absolute band: eta near 0.05 swinging by 0.003 is converged at 0.005 absolute, not at 1 % relative;
+// at eta 0.8 the relative term (0.008) is the larger one.
+TEST(WindowStatistics, AbsoluteBandForAnObjectiveWhoseNoiseDoesNotScale) {
+  std::vector<double> low(200), high(200);
+  for (int i = 0; i < 200; ++i) {
+    low[size_t(i)] = 0.05 + 0.0015 * std::sin(0.3 * i);
+    high[size_t(i)] = 0.8 + 0.0035 * std::sin(0.3 * i);
+  }
+  WindowCriterion c = band(200, 0.01);
+  EXPECT_FALSE(windowStatistics(low, c).converged);
+  c.absolute = 0.005;
+  EXPECT_TRUE(windowStatistics(low, c).converged);
+  EXPECT_NEAR(c.allowance(0.8), 0.008, 1e-15);
+  EXPECT_TRUE(windowStatistics(high, c).converged);  // band 0.007 < 0.008
+  c.relative = 0.001;
+  EXPECT_FALSE(windowStatistics(high, c).converged);  // band 0.007 > 0.005
+}
+
+TEST(WindowStatistics, FirstConvergedCountIsWhereEveryHistoryFirstSettles) {
   // A transient of 100 samples then constant: with a window of 50 the criterion first holds once the window
   // has left the transient (n = 150 at 2%, whatever comes after); a floor above that moves it to the floor.
   std::vector<double> a(400, 0.4), b(400, 2.0);
   for (int i = 0; i < 100; ++i) a[size_t(i)] = 5.0 - i * 0.04;
-  for (int i = 0; i < 180; ++i) b[size_t(i)] = 2.0 + (180 - i) * 0.01;  // settles later: 1% spread at n = 230
-  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 0), 150u);
+  for (int i = 0; i < 180; ++i) b[size_t(i)] = 2.0 + (180 - i) * 0.01;  // settles later
+  const WindowCriterion c = band(50, 0.02);
+  EXPECT_EQ(firstConvergedCount({{&a, c}}, 0), 150u);
   for (int i = 300; i < 400; ++i) a[size_t(i)] = 0.4 + 0.1 * std::sin(i);  // later noise changes nothing
-  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 0), 150u);
-  EXPECT_EQ(firstConvergedCount({&a}, 50, 0.02, 200), 200u);
-  const size_t both = firstConvergedCount({&a, &b}, 50, 0.02, 0);
+  EXPECT_EQ(firstConvergedCount({{&a, c}}, 0), 150u);
+  EXPECT_EQ(firstConvergedCount({{&a, c}}, 200), 200u);
+  const size_t both = firstConvergedCount({{&a, c}, {&b, c}}, 0);
   EXPECT_GT(both, 150u);  // b holds it back
-  EXPECT_TRUE(cdStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both)), 50, 0.02).converged);
-  EXPECT_FALSE(cdStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both - 1)), 50, 0.02).converged);
-  EXPECT_EQ(firstConvergedCount({&a}, 500, 0.02, 0), 0u);  // never: fewer samples than the window
+  EXPECT_TRUE(windowStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both)), c).converged);
+  EXPECT_FALSE(windowStatistics(std::vector<double>(b.begin(), b.begin() + std::ptrdiff_t(both - 1)), c).converged);
+  EXPECT_EQ(firstConvergedCount({{&a, band(500, 0.02)}}, 0), 0u);  // never: fewer samples than the window
+  // Each history is judged by its own criterion: b's band loosened to 20 % (its drift check off) lets the
+  // pair settle with a.
+  WindowCriterion loose = band(50, 0.2);
+  loose.drift = 1;
+  EXPECT_EQ(firstConvergedCount({{&a, c}, {&b, loose}}, 0), 150u);
 }
 
 TEST(Boundary, FacesPerPatch) {
