@@ -12,7 +12,7 @@
 // lattice). The warm run's first frame starts cold (stopped on convergence past the cold floor) unless the
 // previous path ended on the same shape (--no-chain turns that off): B->C's first frame is B, the last of
 // A->B. --reuse-cold reads a cold frame's evaluation.json left by an earlier run of the same --out instead
-// of solving it again (its wall time is the stored one). --start-from CASE chains a run to an earlier
+// of solving it again (its wall time is the stored one), where that run's evaluator had the same name. --start-from CASE chains a run to an earlier
 // one: `--paths BC --start-from OUT/AB/warm/frame_006` starts B->C's first frame from A->B's last.
 //
 // --floor-study measures which warm floor is safe: each frame also runs warm from the same solution without
@@ -228,7 +228,12 @@ int main(int argc, char** argv) {
         const std::string stl = (root / "morph" / "frames" / (std::string(frame(k)) + ".stl")).string();
         const fs::path cdir = root / "cold" / frame(k), wdir = root / "warm" / frame(k);
         lm::Evaluation ec;
-        if (a.reuseCold && fs::exists(cdir / "evaluation.json")) {
+        // A cold result is reused only from the same evaluator: its name carries every setting that changes
+        // Cd (a reuse across the relaxed layer check once compared meshes of 84 % and 100 % layer coverage).
+        lm::OpenFoamDragEvaluator evc(cold);
+        std::string solvedBy;
+        std::getline(std::ifstream(cdir / "evaluator_name"), solvedBy);
+        if (a.reuseCold && fs::exists(cdir / "evaluation.json") && solvedBy == evc.name()) {
           std::ifstream in(cdir / "evaluation.json");
           std::stringstream s;
           s << in.rdbuf();
@@ -239,8 +244,8 @@ int main(int argc, char** argv) {
         } else {
           fs::remove_all(cdir);
           fs::create_directories(cdir);
-          lm::OpenFoamDragEvaluator evc(cold);
           ec = withCpu(cdir, [&] { return evc.evaluate(stl, cdir.string(), 0); });
+          std::ofstream(cdir / "evaluator_name") << evc.name() << "\n";
         }
         fs::remove_all(wdir);
         fs::create_directories(wdir);
@@ -268,7 +273,8 @@ int main(int argc, char** argv) {
                   break;
               n = std::min(n, h.size());
               const double cdF =
-                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm)).mean;
+                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm))
+                      .mean;
               const double dF = 100 * (cdF - cdOf(ec)) / cdOf(ec);
               floorWorst[f] = std::max(floorWorst[f], std::fabs(dF));
               floorIters[f] += double(n);

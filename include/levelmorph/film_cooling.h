@@ -98,7 +98,7 @@ struct FilmCoolingOptions {
   int iterations = 1000;    // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
   int minIterations = 300;  // the solver stops once the objectives have converged, but not before this
   bool doubleIfNotConverged = true;
-  int averageWindow = 200;              // the objectives are averaged over the last this many iterations
+  int averageWindow = 200;  // the objectives are averaged over the last this many iterations
   // The window criterion (openfoam.h's WindowCriterion) of both objectives: converged when each one's band over
   // the window, max - min, is within `tolerance` of its mean, or for eta within `etaAbsoluteTolerance` if
   // that is larger, and the window's half means differ by at most `drift` of that band. eta's noise does not
@@ -140,10 +140,14 @@ struct FilmCoolingPlan {
   double xTestEnd = 0;        // end of the test surface
   double halfPitch = 0, height = 0, plenumDepth = 0;
   double plenumA = 0, plenumB = 0;  // the plenum's extent in x (beyond the column)
-  // Mainstream from the cross-flow totals and Re (isentropic): the outlet's static pressure.
+  // Mainstream from the cross-flow totals and Re (isentropic): the state wanted at the cross-flow inlet.
   double machInf = 0, uInf = 0, tInf = 0, pInf = 0, rhoInf = 0, muInf = 0;
   // Ideal jet (plenum totals expanded to pInf), for the estimates of k and omega at the plenum inlet.
   double uJetIdeal = 0, rhoJetIdeal = 0, massFlowIdeal = 0;  // mass flow of the half hole, kg/s
+  // The outlet's static pressure: below pInf by what the coolant's mass adds to the channel's flow (1D
+  // mixing of the two streams, planFilmCooling), so the cross-flow inlet runs at Re.
+  double pOutlet = 0;
+  double coolantFlowPlanned = 0;  // the coolant's mass flow that balance assumes (half hole), kg/s
   double plenumInletVelocity = 0;
   int cellsX[4] = {0, 0, 0, 0};  // channel blocks: upstream, column, test surface, downstream
   int cellsXPlenum[2] = {0, 0};  // plenum blocks upstream and downstream of the column
@@ -155,6 +159,9 @@ struct FilmCoolingPlan {
 constexpr double kGasConstantAir = 287.05;  // J/(kg K)
 constexpr double kGammaAir = 1.4;
 constexpr double kCpAir = kGammaAir * kGasConstantAir / (kGammaAir - 1);  // 1004.7 J/(kg K), constant
+// The discharge coefficient the outlet's plan assumes for the coolant's flow where no blowing ratio is the
+// target: the round hole's measured 0.66 at table 2 (docs/FLOW.md); 0.55-0.85 would move Re by about 2 %.
+constexpr double kPlannedDischarge = 0.66;
 /// @brief Sutherland's law for air (As = 1.458e-6 kg/(m s K^0.5), Ts = 110.4 K), as the case's
 /// thermophysics.
 /// @param temperature  in K

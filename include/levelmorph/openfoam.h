@@ -89,7 +89,8 @@ struct OpenFoamOptions {
 ///        bad setting is refused before any shape is meshed.
 /// @throw lm::Error naming the field as the evaluator spec's JSON spells it: "re", "iterations", "np",
 ///        "background_cells", "average_window", "surface_level", "wake_level", "layers", "domain.upstream",
-///        "domain.downstream", "domain.lateral", "timeout_seconds", "min_iterations", "warm_min_iterations", "cd_tolerance", "cd_drift".
+///        "domain.downstream", "domain.lateral", "timeout_seconds", "min_iterations", "warm_min_iterations",
+///        "cd_tolerance", "cd_drift".
 void checkOpenFoamOptions(const OpenFoamOptions& opt);
 
 // Named mesh settings, for a quick choice of resolution (the individual options still override them):

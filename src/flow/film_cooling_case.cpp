@@ -314,7 +314,7 @@ void writeFields(const fs::path& d, const FilmCoolingOptions& opt, const FilmCoo
   foam::writeText(d / "0.orig/p", field("volScalarField", "p", "[1 -1 -2 0 0 0 0]", uniform(p.pInf),
                                         {{"crossflowInlet", total("totalPressure", "p0", c.crossflowTotalPressure)},
                                          {"plenumInlet", total("totalPressure", "p0", c.plenumTotalPressure)},
-                                         {"outlet", fixed(p.pInf)},
+                                         {"outlet", fixed(p.pOutlet)},
                                          {kSymmetry, sym},
                                          {kWalls, zeroGrad}}));
   foam::writeText(d / "0.orig/T",
@@ -419,9 +419,14 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
                      {"reynolds", c.reynolds},
                      {"turbulence_intensity", c.turbulenceIntensity},
                      {"viscosity_ratio", c.viscosityRatio}};
-  j["mainstream"] = {
-      {"mach", p.machInf},   {"velocity", p.uInf},  {"static_temperature", p.tInf}, {"outlet_static_pressure", p.pInf},
-      {"density", p.rhoInf}, {"viscosity", p.muInf}};
+  j["mainstream"] = {{"mach", p.machInf},
+                     {"velocity", p.uInf},
+                     {"static_temperature", p.tInf},
+                     {"static_pressure", p.pInf},
+                     {"outlet_static_pressure", p.pOutlet},
+                     {"coolant_flow_planned", p.coolantFlowPlanned},
+                     {"density", p.rhoInf},
+                     {"viscosity", p.muInf}};
   j["ideal_jet"] = {{"velocity", p.uJetIdeal}, {"density", p.rhoJetIdeal}, {"half_hole_mass_flow", p.massFlowIdeal}};
   const FilmCoolingMesh& m = opt.mesh;
   j["mesh"] = {{"cells_per_d", m.cellsPerD},

@@ -127,8 +127,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     if (stopped) return;
     readHistories();
     if (int(eta.size()) < floor) return;
-    if (!windowStatistics(eta, etaCriterion).converged || !windowStatistics(mdot, mdotCriterion).converged)
-      return;
+    if (!windowStatistics(eta, etaCriterion).converged || !windowStatistics(mdot, mdotCriterion).converged) return;
     stopped = pl.requestWriteNow();
   };
   // One leg: from iteration `start` to start + iterations, continued once to start + 2 iterations when the
@@ -320,7 +319,9 @@ std::string FilmCoolingEvaluator::name() const {
                 g.diameter, g.inclinationDeg, g.lengthOverD, g.pitchOverD, c.crossflowTotalTemperature,
                 c.plenumTotalTemperature, c.crossflowTotalPressure, c.plenumTotalPressure, c.reynolds, m.cellsPerD,
                 m.channelCellsY, m.wallGrading, m.surfaceLevel, m.jetLevel, m.holeLayers, opt_.iterations);
-  std::string n = s;
+  // The outlet set below the mainstream's static pressure by the coolant's mass (planFilmCooling) changed
+  // every case's numbers: named, so stores of the earlier outlet (at the mainstream's pressure) are not resumed.
+  std::string n = std::string(s) + ":outlet=mixed";
   // The jet box's extent, the feature edges' level, the near-field box and a target blowing ratio are named only when
   // they differ from the defaults, so older stores match.
   const FilmCoolingMesh d;

@@ -323,7 +323,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     auto v = table.column(c);
     if (v.empty()) continue;
     v.resize(std::min(v.size(), cd.size()));  // the window Cd is read over
-    WindowCriterion mean = criterion;  // only the window's mean is read
+    WindowCriterion mean = criterion;         // only the window's mean is read
     mean.relative = 1;
     const WindowStatistics s = windowStatistics(v, mean);
     std::string key = c;

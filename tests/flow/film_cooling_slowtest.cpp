@@ -80,6 +80,9 @@ TEST(FilmCoolingSlow, RoundHoleAtTable2Conditions) {
   EXPECT_NEAR(r.d("blowing_ratio"), 1.3, 0.3);
   EXPECT_NEAR(r.d("density_ratio"), 2.3, 0.1);
   EXPECT_NEAR(r.d("momentum_flux_ratio"), 0.7, 0.25);
+  // Table 2's mainstream Re at the cross-flow inlet: the outlet's momentum balance assumes the coolant at a
+  // discharge coefficient of 0.66; 0.55-0.85 would move Re by about 2 % (measured: 10 013 at C_D 0.70).
+  EXPECT_NEAR(r.d("reynolds"), 1e4, 0.02e4);
   const double eta = r.e.objectives.at("eta");
   EXPECT_GE(eta, 0.08);  // the band for this point
   EXPECT_LE(eta, 0.25);

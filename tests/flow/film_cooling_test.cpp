@@ -45,6 +45,39 @@ TEST(FilmCoolingPlan, MainstreamHasTheReynoldsNumberAndIsentropicState) {
   EXPECT_GT(p.xTestEnd, p.colB);
 }
 
+// The outlet's pressure closes the channel's x-momentum balance with the planned mainstream at the inlet and
+// the coolant's estimate added: checked here with the outlet's velocity found by fixed-point iteration of
+// mass and energy (planFilmCooling solves a quadratic), the friction of a 1/7-power-law flat plate.
+TEST(FilmCoolingPlan, OutletClosesTheChannelsMomentumBalance) {
+  FilmCoolingOptions o;
+  auto imbalance = [](const FilmCoolingPlan& p) {
+    const double A = p.height * p.halfPitch, hole = 0.125 * pi * p.D * p.D;
+    const double m = p.rhoInf * p.uInf * A, mc = p.coolantFlowPlanned;
+    const double t0 = (m * 1600 + mc * 700) / (m + mc);
+    double u = p.uInf;
+    for (int i = 0; i < 100; ++i) u = (m + mc) * kGasConstantAir * (t0 - u * u / (2 * kCpAir)) / (p.pOutlet * A);
+    const double L = p.x1 - p.x0;
+    const double cf = 0.074 * std::pow(p.rhoInf * p.uInf * L / p.muInf, -0.2);
+    const double in = p.pInf * A + m * p.uInf + mc * (mc / (p.rhoJetIdeal * hole)) * std::cos(35 * pi / 180) -
+                      0.5 * p.rhoInf * p.uInf * p.uInf * cf * L * p.halfPitch;
+    return (p.pOutlet * A + (m + mc) * u - in) / in;
+  };
+  const FilmCoolingPlan p = planFilmCooling(o);
+  EXPECT_NEAR(p.coolantFlowPlanned, kPlannedDischarge * p.massFlowIdeal, 1e-15);
+  EXPECT_NEAR(imbalance(p), 0, 1e-12);
+  // Table 2: the coolant is about 7 % of the mainstream; the outlet sits about 0.1 bar below pInf (half of
+  // it the coolant's acceleration, a fifth the friction, by hand with these formulas).
+  EXPECT_NEAR(p.coolantFlowPlanned / (p.rhoInf * p.uInf * p.height * p.halfPitch), 0.066, 0.01);
+  EXPECT_GT(p.pOutlet, p.pInf - 0.15e5);
+  EXPECT_LT(p.pOutlet, p.pInf - 0.05e5);
+  // A target blowing ratio sets the estimate: M times the mainstream's mass flux through the half hole.
+  o.conditions.blowingRatio = 0.5;
+  const FilmCoolingPlan q = planFilmCooling(o);
+  EXPECT_NEAR(q.coolantFlowPlanned, 0.5 * q.rhoInf * q.uInf * 0.125 * pi * 1e-6, 1e-15);
+  EXPECT_NEAR(imbalance(q), 0, 1e-12);
+  EXPECT_GT(q.pOutlet, p.pOutlet);  // less coolant: closer to pInf
+}
+
 TEST(FilmCoolingPlan, PlenumPressureForABlowingRatio) {
   // The inverse of the ideal jet: planning with the pressure found gives back M = cd * G_jet / G_inf.
   FilmCoolingOptions o;

@@ -226,7 +226,7 @@ TEST(WindowStatistics, WindowMeanAndConvergence) {
   s = windowStatistics(cd, band(100, 0.02));
   EXPECT_FALSE(s.converged);
   EXPECT_NEAR(s.mean, 0.4, 0.005);
-  EXPECT_FALSE(windowStatistics(std::vector<double>(50, 0.4), band(100, 0.02)).converged);  // too few samples
+  EXPECT_FALSE(windowStatistics(std::vector<double>(50, 0.4), band(100, 0.02)).converged);   // too few samples
   EXPECT_FALSE(windowStatistics(std::vector<double>(100, 0.0), band(100, 0.02)).converged);  // no band at 0
   cd.back() = NAN;
   EXPECT_FALSE(windowStatistics(cd, band(100, 0.02)).finite);
@@ -237,7 +237,7 @@ TEST(WindowStatistics, WindowMeanAndConvergence) {
 TEST(WindowStatistics, DriftInsideTheBandIsNotConverged) {
   std::vector<double> drifting(100), swinging(100);
   for (int i = 0; i < 100; ++i) {
-    drifting[size_t(i)] = 1.1 * (1 - 0.015 * i / 99.0);   // band 1.5 %, half means 0.76 % apart
+    drifting[size_t(i)] = 1.1 * (1 - 0.015 * i / 99.0);            // band 1.5 %, half means 0.76 % apart
     swinging[size_t(i)] = 1.1 * (1 + 0.0075 * std::sin(0.5 * i));  // band 1.5 %, half means < 0.1 % apart
   }
   const WindowCriterion c = band(100, 0.02);  // the drag default: drift at most 0.25 of the band
