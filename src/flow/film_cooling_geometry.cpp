@@ -26,6 +26,49 @@ Solid alongAxis(const Solid& s, double inclinationDeg, bool flip) {
   return flip ? s.rotatedDeg({90, 0, 90 + inclinationDeg}) : s.rotatedDeg({-90, 0, inclinationDeg - 90});
 }
 
+// Sets p.pOutlet, the outlet's static pressure, and p.coolantFlowPlanned, the coolant's flow it assumes, from
+// the plan's mainstream and ideal jet.
+void planOutlet(FilmCoolingPlan& p, const FilmCoolingConditions& c) {
+  // The coolant joins the mainstream between the inlet and the outlet, which have the same section, and the
+  // plate's friction acts between them, so with the outlet at pInf the cross-flow inlet ran 7.7 % under the
+  // planned flow (Re 9 225 on the coarse preset at table 2; the coolant is 7 % of it). A
+  // total-enthalpy balance at the cross-flow's total pressure (no losses) took back half of that (Re 9 662).
+  // So the outlet is put where the channel's x-momentum balance puts it, the inlet at (pInf, uInf):
+  //   pInf A + m uInf + mc Uc cos(alpha) - F = pOut A + (m + mc) Uout,
+  // the coolant's flow mc estimated as the ideal jet times kPlannedDischarge (or, for a target blowing
+  // ratio, as that ratio of the mainstream's mass flux), its velocity Uc at the ideal jet's density, the
+  // outlet's temperature the two total enthalpies mixed, and F the plate's friction over the channel's
+  // length, a turbulent flat plate from the inlet: cf = 0.074 Re_L^-0.2 (Prandtl's 1/7-power law).
+  const double R = kGasConstantAir, D = p.D;
+  const double area = p.height * p.halfPitch, holeArea = 0.125 * kPi * D * D;
+  const double mMain = p.rhoInf * p.uInf * area;
+  p.coolantFlowPlanned =
+      c.blowingRatio > 0 ? c.blowingRatio * p.rhoInf * p.uInf * holeArea : kPlannedDischarge * p.massFlowIdeal;
+  const double mc = p.coolantFlowPlanned, mOut = mMain + mc;
+  const double t0Out = (mMain * c.crossflowTotalTemperature + mc * c.plenumTotalTemperature) / mOut;
+  const double jetMomentum = mc * mc / (p.rhoJetIdeal * holeArea) * p.cosA;
+  const double lengthRe = p.rhoInf * p.uInf * (p.x1 - p.x0) / p.muInf;
+  const double friction =
+      0.5 * p.rhoInf * p.uInf * p.uInf * 0.074 * std::pow(lengthRe, -0.2) * (p.x1 - p.x0) * p.halfPitch;
+  const double momentumIn = p.pInf * area + mMain * p.uInf + jetMomentum - friction;
+  auto momentumOut = [&](double pOut) {
+    // Uout from mOut = rho U A with T = t0Out - U^2 / (2 cp): a quadratic in U, its subsonic root.
+    const double b = mOut * R / (pOut * area), q = b / (2 * kCpAir);
+    const double u = (std::sqrt(1 + 4 * q * b * t0Out) - 1) / (2 * q);
+    return pOut * area + mOut * u;
+  };
+  double lo = 0.5 * p.pInf, hi = p.pInf;
+  if (!(momentumOut(lo) < momentumIn) || !(momentumOut(hi) > momentumIn))
+    throw Error("reynolds",
+                "no outlet pressure between half the mainstream's static pressure and it passes the "
+                "mainstream and the coolant");
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (momentumOut(mid) < momentumIn ? lo : hi) = mid;
+  }
+  p.pOutlet = 0.5 * (lo + hi);
+}
+
 }  // namespace
 
 double sutherlandViscosity(double temperature) { return 1.458e-6 * std::pow(temperature, 1.5) / (temperature + 110.4); }
@@ -200,44 +243,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   p.uJetIdeal = std::sqrt(2 * kCpAir * (c.plenumTotalTemperature - tJet));
   p.rhoJetIdeal = p.pInf / (R * tJet);
   p.massFlowIdeal = p.rhoJetIdeal * p.uJetIdeal * 0.125 * kPi * D * D;
-  // The outlet. The coolant joins the mainstream between the inlet and the outlet, which have the same
-  // section, and the plate's friction acts between them, so with the outlet at pInf the cross-flow inlet ran
-  // 7.7 % under the planned flow (Re 9 225 on the coarse preset at table 2; the coolant is 7 % of it). A
-  // total-enthalpy balance at the cross-flow's total pressure (no losses) took back half of that (Re 9 662).
-  // So the outlet is put where the channel's x-momentum balance puts it, the inlet at (pInf, uInf):
-  //   pInf A + m uInf + mc Uc cos(alpha) - F = pOut A + (m + mc) Uout,
-  // the coolant's flow mc estimated as the ideal jet times kPlannedDischarge (or, for a target blowing
-  // ratio, as that ratio of the mainstream's mass flux), its velocity Uc at the ideal jet's density, the
-  // outlet's temperature the two total enthalpies mixed, and F the plate's friction over the channel's
-  // length, a turbulent flat plate from the inlet: cf = 0.074 Re_L^-0.2 (Prandtl's 1/7-power law).
-  const double area = p.height * p.halfPitch, holeArea = 0.125 * kPi * D * D;
-  const double mMain = p.rhoInf * p.uInf * area;
-  p.coolantFlowPlanned =
-      c.blowingRatio > 0 ? c.blowingRatio * p.rhoInf * p.uInf * holeArea : kPlannedDischarge * p.massFlowIdeal;
-  const double mc = p.coolantFlowPlanned, mOut = mMain + mc;
-  const double t0Out = (mMain * c.crossflowTotalTemperature + mc * c.plenumTotalTemperature) / mOut;
-  const double jetMomentum = mc * mc / (p.rhoJetIdeal * holeArea) * p.cosA;
-  const double lengthRe = p.rhoInf * p.uInf * (p.x1 - p.x0) / p.muInf;
-  const double friction =
-      0.5 * p.rhoInf * p.uInf * p.uInf * 0.074 * std::pow(lengthRe, -0.2) * (p.x1 - p.x0) * p.halfPitch;
-  const double momentumIn = p.pInf * area + mMain * p.uInf + jetMomentum - friction;
-  auto momentumOut = [&](double pOut) {
-    // Uout from mOut = rho U A with T = t0Out - U^2 / (2 cp): a quadratic in U, its subsonic root.
-    const double b = mOut * R / (pOut * area), q = b / (2 * kCpAir);
-    const double u = (std::sqrt(1 + 4 * q * b * t0Out) - 1) / (2 * q);
-    return pOut * area + mOut * u;
-  };
-  lo = 0.5 * p.pInf;
-  hi = p.pInf;
-  if (!(momentumOut(lo) < momentumIn) || !(momentumOut(hi) > momentumIn))
-    throw Error("reynolds",
-                "no outlet pressure between half the mainstream's static pressure and it passes the "
-                "mainstream and the coolant");
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (momentumOut(mid) < momentumIn ? lo : hi) = mid;
-  }
-  p.pOutlet = 0.5 * (lo + hi);
+  planOutlet(p, c);
 
   const double rhoPlenum = c.plenumTotalPressure / (R * c.plenumTotalTemperature);
   p.plenumInletVelocity = p.massFlowIdeal / (rhoPlenum * (p.colB - p.colA + 2 * g.plenumMargin * D) * p.halfPitch);
