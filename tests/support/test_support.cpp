@@ -1,22 +1,60 @@
 #include "test_support.h"
 
+#include <gtest/gtest.h>
 #include <sys/mount.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <mutex>
 #include <numbers>
 #include <random>
+#include <vector>
 
 namespace lm::test {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// The folders tempDir made in this process, removed when it exits if every test passed: a failed test's
+// folders stay for a look (so do all with LM_KEEP_TEST_DIRS set, e.g. to read a slow test's OpenFOAM
+// cases). Before, every run left them all: 46 GB of /tmp/lm_* on the development machine.
+class MadeFolders {
+ public:
+  void add(const fs::path& p) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    paths_.push_back(p);
+  }
+  ~MadeFolders() {
+    if (std::getenv("LM_KEEP_TEST_DIRS")) return;
+    const ::testing::UnitTest* run = ::testing::UnitTest::GetInstance();
+    if (!run || !run->Passed()) return;
+    std::error_code ec;
+    for (const fs::path& p : paths_) fs::remove_all(p, ec);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<fs::path> paths_;
+};
+
+MadeFolders& madeFolders() {
+  // gtest's UnitTest is constructed first, so it is destroyed after `made`, whose destructor asks it.
+  (void)::testing::UnitTest::GetInstance();
+  static MadeFolders made;
+  return made;
+}
+
+}  // namespace
 
 std::string tempDir(const std::string& tag) {
   static std::random_device rd;
   fs::path p = fs::temp_directory_path() / ("lm_" + tag + "_" + std::to_string(rd()));
   fs::remove_all(p);
   fs::create_directories(p);
+  madeFolders().add(p);
   return p.string();
 }
 

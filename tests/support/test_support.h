@@ -6,7 +6,8 @@
 
 namespace lm::test {
 
-// A fresh empty folder under the system temp dir, removed at process exit.
+// A fresh empty folder under the system temp dir, removed at process exit when every test of the process
+// passed and LM_KEEP_TEST_DIRS is not set.
 std::string tempDir(const std::string& tag);
 // A UV sphere of radius r centred at c with roughly `triangles` triangles (closed, outward).
 TriMesh uvSphere(double r, const Vec3& c, int triangles);
