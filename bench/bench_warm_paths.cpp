@@ -12,8 +12,9 @@
 // lattice). The warm run's first frame starts cold (stopped on convergence past the cold floor) unless the
 // previous path ended on the same shape (--no-chain turns that off): B->C's first frame is B, the last of
 // A->B. --reuse-cold reads a cold frame's evaluation.json left by an earlier run of the same --out instead
-// of solving it again (its wall time is the stored one), where that run's evaluator had the same name. --start-from CASE chains a run to an earlier
-// one: `--paths BC --start-from OUT/AB/warm/frame_006` starts B->C's first frame from A->B's last.
+// of solving it again (its wall time is the stored one), where that run's evaluator had the same name. --start-from
+// CASE chains a run to an earlier one: `--paths BC --start-from OUT/AB/warm/frame_006` starts B->C's first frame from
+// A->B's last.
 //
 // --floor-study measures which warm floor is safe: each frame also runs warm from the same solution without
 // stopping (to the ceiling), and for each candidate floor F its Cd history says where the stop would have
@@ -266,15 +267,12 @@ int main(int argc, char** argv) {
             std::printf("      floor study (warm to %zu, Cd %.5f, %+.3f%%):", h.size(), cdOf(ef),
                         100 * (cdOf(ef) - cdOf(ec)) / cdOf(ec));
             for (size_t f = 0; f < floors.size(); ++f) {
-              size_t n = size_t(std::max(floors[f], 1));
-              for (; n < h.size(); ++n)
-                if (lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm))
-                        .converged)
-                  break;
-              n = std::min(n, h.size());
+              // Where a stop past this floor would have read Cd (the runner's own rule); the whole run if never.
+              const lm::WindowCriterion criterion = lm::dragCriterion(warm);
+              size_t n = lm::firstConvergedCount({{&h, criterion}}, floors[f]);
+              if (n == 0) n = h.size();
               const double cdF =
-                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), lm::dragCriterion(warm))
-                      .mean;
+                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), criterion).mean;
               const double dF = 100 * (cdF - cdOf(ec)) / cdOf(ec);
               floorWorst[f] = std::max(floorWorst[f], std::fabs(dF));
               floorIters[f] += double(n);
