@@ -129,7 +129,7 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
   cmd.add_option("--mesh", preset,
                  "openfoam: mesh preset; drag (" + names +
                      "): default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells); "
-                     "film-cooling: tiny, coarse (default, ~110k cells), fine (~0.6M cells, for a cluster)")
+                     "film-cooling: tiny, coarse (default, ~110k cells), medium (~0.4M), fine (~0.9M, for a cluster)")
       ->check(CLI::IsMember(presets));
   cmd.add_option("--background-cells", of.backgroundCells, "openfoam: blockMesh cells across the body (default 2)")
       ->check(numberIn(2.0, 1000.0));

@@ -16,9 +16,9 @@ namespace lm::cli {
 
 namespace {
 
-// --gci: the run's parents and best shape on three mesh levels, with the run's own drag settings (the spec
-// levelmorph optimize wrote as RUN/evaluator_spec.json, or --gci-spec).
-void gridStudy(const std::string& run, const std::string& specPath, const std::vector<std::string>& levels) {
+// --gci: the run's parents and best shape on three mesh levels, with the run's own settings (the spec
+// levelmorph optimize wrote as RUN/evaluator_spec.json, or --gci-spec): the drag or the film-cooling case.
+void gridStudy(const std::string& run, const std::string& specPath, std::vector<std::string> levels) {
   const std::string path = specPath.empty() ? (std::filesystem::path(run) / "evaluator_spec.json").string() : specPath;
   std::ifstream in(path, std::ios::binary);
   if (!in)
@@ -26,16 +26,14 @@ void gridStudy(const std::string& run, const std::string& specPath, const std::v
   std::ostringstream text;
   text << in.rdbuf();
   const EvaluatorSpec spec = evaluatorSpecFromJson(text.str(), path);
-  if (spec.kind != "openfoam" || spec.flowCase != "drag")
-    throw Error("--gci", "the grid study runs the OpenFOAM drag case; this run's evaluator is " + spec.kind);
-  OpenFoamOptions base = spec.openfoam;
-  if (spec.timeoutSeconds > 0) base.timeoutSeconds = spec.timeoutSeconds;
-  requireOpenFoam(base);
+  const FlagNames flags = {{"kind", "--gci"}, {"mesh", "--gci-levels"}};
+  if (levels.empty()) levels = withFlagNames(flags, [&] { return defaultGridLevels(spec); });
+  const auto studyLevels = withFlagNames(flags, [&] { return presetLevels(spec, levels); });
   std::printf("grid study: %s levels", run.c_str());
   for (const auto& l : levels) std::printf(" %s", l.c_str());
   std::printf("\n");
   std::fflush(stdout);
-  const GridStudy g = runGridStudy(run, presetLevels(base, levels), [](const GridStudyShape& s) {
+  const GridStudy g = runGridStudy(run, studyLevels, [](const GridStudyShape& s) {
     std::printf("%-18s #%-5lld", s.label.c_str(), (long long)s.shapeId);
     for (size_t i = 0; i < s.values.size(); ++i) std::printf(" %10.5g (%6.0f cells)", s.values[i], s.cells[i]);
     if (s.gci.ok)
@@ -54,7 +52,7 @@ void addReport(CLI::App& app) {
   auto* cmd = app.add_subcommand("report", "HTML report of a design run (levelmorph optimize): plots, lineage, shapes");
   struct Args {
     std::string run, output, csv, gciSpec;
-    std::vector<std::string> gciLevels = {"coarse", "default", "fine"};
+    std::vector<std::string> gciLevels;  // empty: the case's (defaultGridLevels)
     bool gci = false;
     ReportOptions opt;
   };
@@ -64,12 +62,13 @@ void addReport(CLI::App& app) {
   cmd->add_option("--pictures", x->opt.pictures, "best shapes pictured (default 6)")->check(CLI::Range(0, 100));
   cmd->add_option("--csv", x->csv, "also write the store as CSV, one line per shape");
   cmd->add_flag("--gci", x->gci,
-                "first evaluate the parents and the best shape on three mesh levels (OpenFOAM drag runs) and add "
-                "their grid convergence index to the report (RUN/gci.json; finished levels are reused)");
+                "first evaluate the parents and the best shape on three mesh levels (OpenFOAM drag and film-cooling "
+                "runs) and add the grid convergence index of objective 1 to the report (RUN/gci.json; finished "
+                "levels are reused)");
   cmd->add_option("--gci-levels", x->gciLevels,
-                  "--gci: three mesh presets, coarse to fine (default coarse default fine)")
-      ->expected(3)
-      ->check(CLI::IsMember(meshPresetNames()));
+                  "--gci: three mesh presets, coarse to fine (default: drag coarse default fine; film cooling "
+                  "coarse medium fine)")
+      ->expected(3);
   cmd->add_option("--gci-spec", x->gciSpec, "--gci: the evaluator spec (JSON) when RUN has no evaluator_spec.json");
   cmd->callback([x] {
     if (x->gci) gridStudy(x->run, x->gciSpec, x->gciLevels);

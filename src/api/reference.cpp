@@ -166,7 +166,7 @@ const OptionDoc kOptions[] = {
   {"openfoam", "warm_min_iterations", "integer", "drag: the floor of a warm start (default 125)"},
   {"openfoam", "warm_start", "boolean", "drag: start from a nearby shape's solution when given one (default true; false: always cold)"},
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
-  {"openfoam", "mesh", "string", "mesh preset: drag \"default\" or \"coarse\"; film-cooling \"tiny\", \"coarse\" (default) or \"fine\""},
+  {"openfoam", "mesh", "string", "mesh preset: drag \"coarse\", \"default\" or \"fine\"; film-cooling \"tiny\", \"coarse\" (default), \"medium\" or \"fine\""},
   {"openfoam", "timeout", "number", "seconds per evaluation (default 3600)"},
   {"openfoam", "blowing_ratio", "number", "film-cooling: run at this blowing ratio (plenum pressure corrected to it)"},
   {"openfoam", "plenum_pressure", "number", "film-cooling: plenum total pressure, Pa (default 13.44e5)"},

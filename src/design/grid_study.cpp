@@ -2,6 +2,7 @@
 // (include/levelmorph/grid_study.h).
 #include "levelmorph/grid_study.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,7 +13,9 @@
 #include "levelmorph/atomic_file.h"
 #include "levelmorph/error.h"
 #include "levelmorph/evaluation_json.h"
+#include "levelmorph/film_cooling.h"
 #include "levelmorph/frame_evaluation.h"
+#include "levelmorph/openfoam.h"
 #include "levelmorph/store.h"
 
 namespace lm {
@@ -108,20 +111,38 @@ json toJson(const GridStudy& g) {
   return j;
 }
 
+// The study's levels are mesh presets, which only the OpenFOAM cases have.
+void requireMeshPresets(const EvaluatorSpec& spec) {
+  if (spec.kind != "openfoam")
+    throw Error("kind",
+                "the grid study refines the mesh: only the OpenFOAM cases have mesh levels, not '" + spec.kind + "'");
+}
+
 }  // namespace
 
-std::vector<GridStudyLevel> presetLevels(const OpenFoamOptions& base, const std::vector<std::string>& names) {
+std::vector<GridStudyLevel> presetLevels(const EvaluatorSpec& base, const std::vector<std::string>& names) {
+  requireMeshPresets(base);
+  const bool film = base.flowCase == "film-cooling";
   std::vector<GridStudyLevel> out;
   for (const auto& n : names) {
     GridStudyLevel l{n, base};
-    applyMeshPreset(l.options, n);
+    if (film)
+      applyFilmCoolingPreset(l.spec.filmCooling.mesh, n);
+    else
+      applyMeshPreset(l.spec.openfoam, n);
     out.push_back(l);
   }
   return out;
 }
 
+std::vector<std::string> defaultGridLevels(const EvaluatorSpec& spec) {
+  requireMeshPresets(spec);
+  if (spec.flowCase == "film-cooling") return {"coarse", "medium", "fine"};
+  return {"coarse", "default", "fine"};
+}
+
 GridStudy runGridStudy(const std::string& runDir, const std::vector<GridStudyLevel>& levels,
-                       const std::function<void(const GridStudyShape&)>& shapeDone) {
+                       const std::function<void(const GridStudyShape&)>& shapeDone, const EvaluatorFactory& make) {
   if (levels.size() != 3) throw Error("levels", "the grid convergence index takes three mesh levels, coarse to fine");
   const fs::path db = fs::path(runDir) / "store.sqlite";
   std::error_code ec;
@@ -135,9 +156,15 @@ GridStudy runGridStudy(const std::string& runDir, const std::vector<GridStudyLev
   GridStudy g;
   g.objective = cfg["objectives"][0][0].get<std::string>();
   const bool maximize = cfg["objectives"][0][1].get<std::string>() == "max";
-  if (g.objective != "cd")
-    throw Error(runDir,
-                "the grid study runs the OpenFOAM drag case: the run's objective 1 is '" + g.objective + "', not cd");
+  // Every level's evaluator first: a setting no shape would evaluate under stops the study before any solve.
+  std::vector<std::unique_ptr<Evaluator>> evs;
+  for (const auto& l : levels) {
+    evs.push_back(make(l.spec));
+    const auto names = evs.back()->objectiveNames();
+    if (std::find(names.begin(), names.end(), g.objective) == names.end())
+      throw Error(runDir, "the run's objective 1 is '" + g.objective + "', which the level '" + l.name +
+                              "' evaluator (" + evs.back()->name() + ") does not return");
+  }
   for (const auto& l : levels) g.levels.push_back(l.name);
 
   // The parents (the roots' first frames) and the best shape by objective 1 (ties: the lower id).
@@ -165,19 +192,14 @@ GridStudy runGridStudy(const std::string& runDir, const std::vector<GridStudyLev
   if (best && !bestIsParent) shapes.push_back(studyShape("best", best, st.get(best)->lineage.stl));
   if (shapes.empty()) throw Error(runDir, "the run has no evaluated shapes");
 
-  std::vector<OpenFoamDragEvaluator> evs;
-  for (const auto& l : levels) {
-    checkOpenFoamOptions(l.options);
-    evs.emplace_back(l.options);
-  }
   for (auto& s : shapes) {
     for (size_t i = 0; i < levels.size(); ++i) {
       const fs::path dir = fs::path(runDir) / "gci" / std::to_string(s.shapeId) / levels[i].name;
-      if (auto e = earlier(dir, evs[i].name())) {
+      if (auto e = earlier(dir, evs[i]->name())) {
         s.levels.push_back(*e);
         continue;
       }
-      s.levels.push_back(evaluateInFreshFolder(evs[i], s.stl, dir.string(), 0));
+      s.levels.push_back(evaluateInFreshFolder(*evs[i], s.stl, dir.string(), 0));
     }
     study(s, g.objective, g.levels);
     if (shapeDone) shapeDone(s);

@@ -108,7 +108,7 @@ Solid filmCoolingRegion(const FilmCoolingGeometry& g) {
   return Solid::box({big, big, big}).translated({0, -g.exitFraction * t + 0.5 * big, 0});
 }
 
-std::vector<std::string> filmCoolingPresetNames() { return {"tiny", "coarse", "fine"}; }
+std::vector<std::string> filmCoolingPresetNames() { return {"tiny", "coarse", "medium", "fine"}; }
 
 void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
   const FilmCoolingMesh d;
@@ -122,17 +122,17 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     m.featureLevel = 0;  // the rim at the surface's level and no near-field box: the quick tests' cells
     m.jetLevel = 0;      // and times as measured
     m.nearLevel = 0;
-  } else if (name == "fine") {
-    m.cellsPerD = 8;
-    m.channelCellsY = 40;
-    m.wallGrading = 40;
-    m.surfaceLevel = 2;
-    // The rim at the surface's level: at 8/D that is already D/32, the coarse preset's rim cell (feature
-    // level 3 at 4/D); the 605,382 cells were measured so.
-    m.featureLevel = 0;
-    m.jetLevel = 1;
-    m.nearLevel = 0;  // not measured on this preset: as its 605,382 cells were meshed
-    m.holeLayers = 4;
+  } else if (name == "medium" || name == "fine") {
+    // The coarse preset one step finer everywhere (the grid study's family): 1.5x and 2x the cells across D,
+    // so the rim (feature level 3) is D/48 and D/64 and the near-field box (level 2) D/24 and D/32. The
+    // channel's background rows (before the boxes refine them) are 0.103 D at the plate and 0.83 D at the top
+    // on coarse, 0.055 and 0.66 D on medium, 0.041 and 0.49 D on fine: fine's rows chosen so both shrink by
+    // medium's 4/3. Round hole at table 2: 385,425 and 925,639 cells (docs/FLOW.md, "Mesh levels and
+    // repeatability"). The fine preset is meant for Slurm + MPI; the paper's mesh had 1.2 M cells.
+    const bool fine = name == "fine";
+    m.cellsPerD = fine ? 8 : 6;
+    m.channelCellsY = fine ? 27 : 20;
+    m.wallGrading = 12;
   } else {
     std::string list;
     for (const auto& n : filmCoolingPresetNames()) list += (list.empty() ? "" : ", ") + n;

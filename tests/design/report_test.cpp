@@ -85,5 +85,91 @@ TEST(Report, GridStudySectionAndStartedFrom) {
   EXPECT_NE(html.find("<td class=l>cold</td>"), std::string::npos);  // the test objective takes no hints
 }
 
+// runGridStudy end to end, on an objective with a known discretisation error: phi(h) = 1 + 0.5 h^2, h = 1/N
+// for N = the level's geometric.resolution, and N^3 cells. The study must pick the run's three parents and
+// its best shape, recover the order 2 and the extrapolated 1 (Richardson is exact for a pure power law; the
+// ratios differ, 20/15 and 15/10, so p comes from Celik's fixed-point iteration: 1e-6), write gci.json, and
+// reuse every finished level when called again.
+TEST(GridStudy, RecoversAKnownOrderAndReusesFinishedLevels) {
+  const std::string dir = test::reportRun("grid_study");
+  struct PowerLaw : Evaluator {
+    int n;
+    int* calls;
+    PowerLaw(int n, int* calls) : n(n), calls(calls) {}
+    std::string name() const override { return "powerlaw:n=" + std::to_string(n); }
+    std::vector<std::string> objectiveNames() const override { return {"symdiff"}; }
+    Evaluation evaluate(const std::string&, const std::string&, uint64_t) override {
+      ++*calls;
+      Evaluation e;
+      e.status = Evaluation::Status::Done;
+      e.objectives["symdiff"] = 1 + 0.5 / (double(n) * n);
+      e.diagnostics["cells"] = double(n) * n * n;
+      return e;
+    }
+  };
+  int calls = 0;
+  const EvaluatorFactory make = [&](const EvaluatorSpec& s) -> std::unique_ptr<Evaluator> {
+    return std::make_unique<PowerLaw>(s.geometric.resolution, &calls);
+  };
+  std::vector<GridStudyLevel> levels;
+  for (int n : {10, 15, 20}) {
+    GridStudyLevel l{"n" + std::to_string(n), {}};
+    l.spec.geometric.resolution = n;
+    levels.push_back(l);
+  }
+  const GridStudy g = runGridStudy(dir, levels, {}, make);
+  EXPECT_EQ(g.objective, "symdiff");
+  ASSERT_GE(g.shapes.size(), 3u);  // the three parents, and the best shape unless it is one of them
+  EXPECT_EQ(calls, int(3 * g.shapes.size()));
+  for (const auto& s : g.shapes) {
+    ASSERT_TRUE(s.gci.ok) << s.label << ": " << s.gci.note;
+    EXPECT_NEAR(s.r21, 20.0 / 15, 1e-12);
+    EXPECT_NEAR(s.r32, 1.5, 1e-12);
+    EXPECT_NEAR(s.gci.p, 2, 1e-6) << s.label;
+    EXPECT_NEAR(s.gci.extrapolated, 1, 1e-6) << s.label;
+    EXPECT_TRUE(fs::exists(fs::path(dir) / "gci" / std::to_string(s.shapeId) / "n20" / "result.json"));
+  }
+  const auto back = readGridStudy(dir);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->shapes.size(), g.shapes.size());
+  runGridStudy(dir, levels, {}, make);
+  EXPECT_EQ(calls, int(3 * g.shapes.size()));  // every level was reused
+  // An evaluator that does not return the run's objective 1 stops the study before any evaluation.
+  struct Other : PowerLaw {
+    using PowerLaw::PowerLaw;
+    std::vector<std::string> objectiveNames() const override { return {"cd"}; }
+  };
+  const EvaluatorFactory other = [&](const EvaluatorSpec&) -> std::unique_ptr<Evaluator> {
+    return std::make_unique<Other>(10, &calls);
+  };
+  EXPECT_THROW(runGridStudy(dir, levels, {}, other), Error);
+  EXPECT_EQ(calls, int(3 * g.shapes.size()));
+}
+
+// The cases' own levels: the film-cooling study takes coarse, medium, fine; the drag study coarse, default,
+// fine; an evaluator without meshes, and a preset the case does not know, are errors naming the setting.
+TEST(GridStudy, PresetLevelsOfEachCase) {
+  EvaluatorSpec film;
+  film.kind = "openfoam";
+  film.flowCase = "film-cooling";
+  EXPECT_EQ(defaultGridLevels(film), (std::vector<std::string>{"coarse", "medium", "fine"}));
+  const auto fl = presetLevels(film, defaultGridLevels(film));
+  ASSERT_EQ(fl.size(), 3u);
+  EXPECT_EQ(fl[1].spec.filmCooling.mesh.cellsPerD, 6);
+  EXPECT_EQ(fl[2].spec.filmCooling.mesh.cellsPerD, 8);
+  EvaluatorSpec drag;
+  drag.kind = "openfoam";
+  EXPECT_EQ(defaultGridLevels(drag), (std::vector<std::string>{"coarse", "default", "fine"}));
+  EXPECT_EQ(presetLevels(drag, defaultGridLevels(drag)).size(), 3u);
+  try {
+    presetLevels(film, {"coarse", "default", "fine"});
+    ADD_FAILURE() << "the film-cooling case has no preset 'default'";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.source(), "mesh");
+    EXPECT_NE(e.problem().find("medium"), std::string::npos) << e.what();  // the known presets are listed
+  }
+  EXPECT_THROW(defaultGridLevels(EvaluatorSpec{}), Error);  // geometric
+}
+
 }  // namespace
 }  // namespace lm

@@ -119,11 +119,10 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
 }
 
 TEST(FilmCoolingSlow, TwoMeshLevelsAgree) {
-  // The coarse preset against one with 1.5x the cells across D: area-averaged eta within 10%.
+  // The coarse preset against the medium one (1.5x the cells across D, everything else one step finer with
+  // them): area-averaged eta within 10%.
   FilmCoolingOptions coarse, medium;
-  medium.mesh.cellsPerD = 6;
-  medium.mesh.channelCellsY = 20;
-  medium.mesh.wallGrading = 12;
+  applyFilmCoolingPreset(medium.mesh, "medium");
   // 385k cells: about 11 min of CPU, but 60 min of wall on the shared 2 cores beside other solves was not
   // enough (2026-12-18: killed at the 3600 s limit in iteration 329). The limit guards against hangs only.
   medium.timeoutSeconds = 4 * 3600;

@@ -307,21 +307,47 @@ TEST(FilmCoolingEvaluator, WindowCriterionIsNamedWhenNotTheDefault) {
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plain);
 }
 
-// The presets' measured rim and near-field settings (docs/FLOW.md, "Mesh levels and repeatability"): the
-// coarse preset refines the exit rim one level past its surface and has the near-field box; tiny and fine,
-// meshed and timed without them, have neither.
+// The presets' measured rim and near-field settings (docs/FLOW.md, "Mesh levels and repeatability"): coarse,
+// medium and fine refine the exit rim one level past their surface and have the near-field box; tiny, meshed
+// and timed without them, has neither.
 TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
   for (const std::string& name : filmCoolingPresetNames()) {
     FilmCoolingMesh m;
     applyFilmCoolingPreset(m, name);
-    const bool coarse = name == "coarse";
-    EXPECT_EQ(std::max(m.surfaceLevel, m.featureLevel), m.surfaceLevel + (coarse ? 1 : 0)) << name;
-    EXPECT_EQ(m.nearLevel > m.jetLevel, coarse) << name;
+    const bool tiny = name == "tiny";
+    EXPECT_EQ(std::max(m.surfaceLevel, m.featureLevel), m.surfaceLevel + (tiny ? 0 : 1)) << name;
+    EXPECT_EQ(m.nearLevel > m.jetLevel, !tiny) << name;
   }
   FilmCoolingMesh defaults, coarse;
   applyFilmCoolingPreset(coarse, "coarse");
   EXPECT_EQ(coarse.featureLevel, defaults.featureLevel);
   EXPECT_EQ(coarse.nearLevel, defaults.nearLevel);
+}
+
+// The grid study's levels (coarse, medium, fine) are one refinement family: only the background cells
+// change, 1.5x and 2x across D, and the channel's first row shrinks with them (so does every refined cell,
+// the levels being relative to the background's).
+TEST(FilmCoolingCase, StudyPresetsAreOneRefinementFamily) {
+  FilmCoolingMesh c, m, f;
+  applyFilmCoolingPreset(c, "coarse");
+  applyFilmCoolingPreset(m, "medium");
+  applyFilmCoolingPreset(f, "fine");
+  EXPECT_EQ(m.cellsPerD, 1.5 * c.cellsPerD);
+  EXPECT_EQ(f.cellsPerD, 2 * c.cellsPerD);
+  for (const FilmCoolingMesh* x : {&m, &f}) {
+    EXPECT_EQ(x->surfaceLevel, c.surfaceLevel);
+    EXPECT_EQ(x->featureLevel, c.featureLevel);
+    EXPECT_EQ(x->jetLevel, c.jetLevel);
+    EXPECT_EQ(x->nearLevel, c.nearLevel);
+    EXPECT_EQ(x->holeLayers, c.holeLayers);
+  }
+  // First row of a geometric grading of n cells, last/first = g, across the channel height.
+  auto first = [](const FilmCoolingMesh& x) {
+    const double r = std::pow(x.wallGrading, 1.0 / (x.channelCellsY - 1));
+    return (r - 1) / (std::pow(r, x.channelCellsY) - 1);
+  };
+  EXPECT_GT(first(c), first(m));
+  EXPECT_NEAR(first(m) / first(f), 4.0 / 3, 0.02);  // medium to fine: the cells' ratio across D, within 1.5 %
 }
 
 TEST(FilmCoolingResults, FieldValueHistoriesAcrossRestarts) {
