@@ -150,7 +150,8 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
                  "uniform fields; film-cooling: its own floor)")
       ->check(CLI::Range(0, 1000000));
   cmd.add_option("--warm-min-iterations", of.warmMinIterations,
-                 "openfoam drag: the floor of a warm start (fields mapped from a nearby solution; default 125)")
+                 "openfoam: the floor of a warm start (fields mapped from a nearby solution; drag default 125, "
+                 "film-cooling 200)")
       ->check(CLI::Range(0, 1000000));
   cmd.add_flag_function(
       "--fixed-iterations", [&of](int64_t) { of.stopWhenConverged = false; },
@@ -158,7 +159,7 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
       "has converged");
   cmd.add_flag_function(
       "--cold-start", [&of](int64_t) { of.warmStart = false; },
-      "openfoam drag: start every solve from uniform fields, never from a nearby shape's solution (by default a "
+      "openfoam: start every solve from uniform fields, never from a nearby shape's solution (by default a "
       "frame starts from the previous frame's, docs/FLOW.md)");
 }
 
@@ -259,6 +260,9 @@ FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingAr
   if (cmd.count("--iterations")) fc.iterations = of.iterations;
   if (cmd.count("--average")) fc.averageWindow = of.averageWindow;
   if (cmd.count("--min-iterations")) fc.minIterations = of.minIterations;
+  if (cmd.count("--warm-min-iterations")) fc.warmMinIterations = of.warmMinIterations;
+  if (cmd.count("--cold-start")) fc.warmStart = false;
+  if (cmd.count("--fixed-iterations")) throw Error("--fixed-iterations", "belongs to the drag case");
   if (cmd.count("--np")) fc.np = of.np;
   if (a.blowingRatio > 0) {
     if (cmd.count("--plenum-pressure")) throw Error("--blowing-ratio", "give it or --plenum-pressure, not both");

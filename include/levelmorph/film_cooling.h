@@ -97,6 +97,12 @@ struct FilmCoolingOptions {
   FilmCoolingMesh mesh;
   int iterations = 1000;    // rhoSimpleFoam iterations (the paper: at most 1000, doubled when unconverged)
   int minIterations = 300;  // the solver stops once the objectives have converged, but not before this
+  // Warm start: an evaluation given a StartHint (evaluate.h; the previous frame on a morph path) maps that
+  // case's converged fields onto its own mesh (mapFields -consistent) and starts from them, with this floor:
+  // the window's 200 samples, which the criterion needs anyway. Off: hints are ignored, every run starts
+  // cold. A target blowing ratio's pressure corrections start cold (see runFilmCoolingCase).
+  int warmMinIterations = 200;
+  bool warmStart = true;
   bool doubleIfNotConverged = true;
   int averageWindow = 200;  // the objectives are averaged over the last this many iterations
   // The window criterion (openfoam.h's WindowCriterion) of both objectives: converged when each one's band over
@@ -248,16 +254,19 @@ EffectivenessProfile effectiveness(const SurfaceFaces& wallT, const FilmCoolingP
 /// @brief Writes the hole shape's case and runs it: objectives {"eta", "mdot"} (area-averaged effectiveness
 /// over the test surface, coolant mass flow through the half hole in kg/s); diagnostics: blowing_ratio,
 /// density_ratio, momentum_flux_ratio, velocity_ratio, discharge_coefficient, reynolds, mass_imbalance,
-/// energy_imbalance, eta_min, eta_max, cells, iterations, converged, seconds_mesh, seconds_solve; the
-/// eta(x/D) curves in eta_profile.csv of the work folder. A hole that cannot be set up, meshed, solved
-/// or post-processed is a Failed evaluation with its reason.
-/// @param holePath  the hole shape (a mesh file)
-/// @param workDir   the case folder
-/// @param opt       the settings
+/// energy_imbalance, eta_min, eta_max, cells, iterations, converged, seconds_mesh, seconds_solve,
+/// warm_start, min_iterations; the eta(x/D) curves in eta_profile.csv of the work folder. A hole that cannot
+/// be set up, meshed, solved or post-processed is a Failed evaluation with its reason.
+/// @param holePath   the hole shape (a mesh file)
+/// @param workDir    the case folder
+/// @param opt        the settings
+/// @param startFrom  a finished case folder of this evaluator (only read) to start from when opt.warmStart;
+///                   empty: cold. A warm start that fails is a note, and the case starts cold.
 /// @throw lm::Error for a configuration problem: a missing OpenFOAM program (see
 /// requireFilmCoolingTools()), a bad setting (as planFilmCooling() and, for a target blowing ratio,
 /// plenumPressureForBlowingRatio() throw)
-Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt);
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& opt,
+                              const std::string& startFrom = "");
 
 /// @brief Checks that the programs the case needs are installed (scripts/setup installs them).
 /// @throw lm::Error ("openfoam") when a program is not on PATH or foamDir has no etc/controlDict
@@ -273,6 +282,10 @@ class FilmCoolingEvaluator : public Evaluator {
   std::string name() const override;
   std::vector<std::string> objectiveNames() const override { return {"eta", "mdot"}; }
   Evaluation evaluate(const std::string& stlPath, const std::string& workDir, uint64_t seed) override;
+  /// @brief As evaluate(), starting from start.caseDir's solution when options().warmStart.
+  Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
+                          const StartHint& start) override;
+  bool takesStartHints() const override { return opt_.warmStart; }
   /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Mesh levels and
   /// repeatability"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored
   /// eta +1.4 % and -4.0 % and mdot -0.4 % and -0.3 % with the preset's near-field box and the exit rim at

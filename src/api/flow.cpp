@@ -70,8 +70,10 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       fc.iterations = int(integer(opts, op, "iterations", fc.iterations, 1, 1000000));
       fc.averageWindow = int(integer(opts, op, "average", fc.averageWindow, 1, 1000000));
       fc.minIterations = int(integer(opts, op, "min_iterations", fc.minIterations, 0, 1000000));
-      for (const char* drag : {"stop_when_converged", "warm_min_iterations", "warm_start"})
-        if (find(opts, drag)) throw Error("openfoam", std::string("option '") + drag + "' belongs to the drag case");
+      fc.warmMinIterations = int(integer(opts, op, "warm_min_iterations", fc.warmMinIterations, 0, 1000000));
+      fc.warmStart = boolean(opts, op, "warm_start", fc.warmStart);
+      if (find(opts, "stop_when_converged"))
+        throw Error("openfoam", "option 'stop_when_converged' belongs to the drag case");
       fc.np = int(integer(opts, op, "np", fc.np, 1, 4096));
       fc.conditions.plenumTotalPressure = number(opts, op, "plenum_pressure", fc.conditions.plenumTotalPressure);
       if (find(opts, "blowing_ratio")) {

@@ -163,8 +163,8 @@ const OptionDoc kOptions[] = {
   {"openfoam", "average", "integer", "objectives averaged over the last N iterations"},
   {"openfoam", "stop_when_converged", "boolean", "drag: stop once Cd has converged, past the floor (default true; false: run to iterations)"},
   {"openfoam", "min_iterations", "integer", "the floor before a run may stop on convergence (drag 300 from uniform fields; film-cooling 300)"},
-  {"openfoam", "warm_min_iterations", "integer", "drag: the floor of a warm start (default 125)"},
-  {"openfoam", "warm_start", "boolean", "drag: start from a nearby shape's solution when given one (default true; false: always cold)"},
+  {"openfoam", "warm_min_iterations", "integer", "the floor of a warm start (drag default 125, film-cooling 200)"},
+  {"openfoam", "warm_start", "boolean", "start from a nearby shape's solution when given one (default true; false: always cold)"},
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
   {"openfoam", "mesh", "string", "mesh preset: drag \"coarse\", \"default\" or \"fine\"; film-cooling \"tiny\", \"coarse\" (default), \"medium\" or \"fine\""},
   {"openfoam", "timeout", "number", "seconds per evaluation (default 3600)"},
@@ -201,7 +201,7 @@ const OptionDoc kOptions[] = {
   {"optimize", "refine", "number", "insert frames between neighbours whose objective differs by more (0: off)"},
   {"evaluate", "work_dir", "string", "folder to evaluate in, kept (default: a temporary folder, removed afterwards)"},
   {"evaluate", "seed", "integer", "seed passed to the evaluator (default 0)"},
-  {"evaluate", "start_from", "string", "warm start: the work_dir of an evaluated nearby shape, only read (drag: its solution is mapped)"},
+  {"evaluate", "start_from", "string", "warm start: the work_dir of an evaluated nearby shape, only read (the OpenFOAM cases map its solution)"},
 };
 
 // Other names scripts call an operation by: the British spellings earlier scripts use. The operation's

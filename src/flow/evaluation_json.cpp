@@ -125,6 +125,8 @@ void filmCoolingFields(V& v, O& o) {
   v("mesh", o.mesh);
   v("iterations", o.iterations);
   v("min_iterations", o.minIterations);
+  v("warm_min_iterations", o.warmMinIterations);
+  v("warm_start", o.warmStart);
   v("double_if_not_converged", o.doubleIfNotConverged);
   v("average_window", o.averageWindow);
   v("tolerance", o.tolerance);

@@ -181,6 +181,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (m.holeLayers < 0 || m.holeLayers > 20) throw Error("hole_layers", "must be between 0 and 20");
   if (opt.iterations < 1) throw Error("iterations", "must be at least 1");
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
+  if (opt.warmMinIterations < 0) throw Error("warm_min_iterations", "must not be negative");
   if (opt.averageWindow < 1) throw Error("average", "must be at least 1");
   if (opt.np < 1) throw Error("np", "must be at least 1");
   if (!(opt.tolerance > 0)) throw Error("tolerance", "must be positive");

@@ -43,8 +43,8 @@ void requireFilmCoolingTools(const FilmCoolingOptions& opt) {
                      opt.np, opt.foamDir);
 }
 
-Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir,
-                              const FilmCoolingOptions& given) {
+Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& workDir, const FilmCoolingOptions& given,
+                              const std::string& startFrom) {
   // A target blowing ratio starts from the estimated plenum pressure (corrected after the first solve).
   FilmCoolingOptions opt = given;
   if (given.conditions.blowingRatio > 0)
@@ -99,6 +99,19 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   if (!pl.step("setFields", {"setFields"})) return finish();
   ev.diagnostics["seconds_mesh"] = std::chrono::duration<double>(Clock::now() - tm).count();
 
+  // --- Warm start: the nearby solution's latest fields mapped onto this mesh (every film-cooling case has the
+  // same patches). Only the exit part differs between frames of a path; the walls' conditions are this
+  // case's own. A failed mapping puts the initial fields back and starts cold.
+  bool warm = false;
+  if (!startFrom.empty() && opt.warmStart) {
+    warm = pl.mapSolutionFrom(startFrom);
+    if (!warm) {
+      pl.copyInitialFields();
+      if (!pl.step("setFields", {"setFields"})) return finish();
+    }
+  }
+  ev.diagnostics["warm_start"] = warm ? 1 : 0;
+
   // --- Solve, continued once to twice the iterations when eta or the mass flow has not settled ---
   const auto ts = Clock::now();
   const bool parallel = opt.np > 1;
@@ -121,7 +134,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // While the solver runs: once both objectives have converged (and the floor is passed), it is told to
   // write and stop (controlDict is re-read at run time), rather than running out its iterations.
   bool stopped = false;
-  const int floor = opt.minIterations;
+  int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
+  ev.diagnostics["min_iterations"] = floor;
   size_t ran = 0;  // iterations the solver ran (the histories may end earlier)
   auto watch = [&] {
     if (stopped) return;
@@ -233,6 +247,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     }
     pl.copyInitialFields();
     if (!pl.step("setFields", {"setFields"})) return finish();
+    floor = std::min(opt.minIterations, opt.iterations);  // from the initial fields: the cold floor
     if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
     if (!solveLeg(0, "rhoSimpleFoam")) return finish();
   }
@@ -342,6 +357,11 @@ std::string FilmCoolingEvaluator::name() const {
 
 Evaluation FilmCoolingEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {
   return runFilmCoolingCase(stlPath, workDir, opt_);
+}
+
+Evaluation FilmCoolingEvaluator::evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t,
+                                              const StartHint& start) {
+  return runFilmCoolingCase(stlPath, workDir, opt_, start.caseDir);
 }
 
 }  // namespace lm

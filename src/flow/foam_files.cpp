@@ -242,6 +242,51 @@ bool Pipeline::requestWriteNow() const {
   }
 }
 
+std::string latestSolution(const fs::path& caseDir) {
+  std::error_code ec;
+  double best = 0;
+  std::string name;
+  for (const auto& e : fs::directory_iterator(caseDir, ec)) {
+    if (!e.is_directory()) continue;
+    const std::string n = e.path().filename().string();
+    char* end = nullptr;
+    const double t = std::strtod(n.c_str(), &end);
+    if (end == n.c_str() || *end != '\0' || !(t > best) || !fs::exists(e.path() / "U", ec)) continue;
+    best = t;
+    name = n;
+  }
+  return name;
+}
+
+bool Pipeline::mapSolutionFrom(const std::string& source) {
+  std::error_code ec;
+  const fs::path src = fs::absolute(source, ec);
+  const std::string time = latestSolution(src);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  bool mapped = false;
+  if (time.empty()) {
+    why = "it has no solution";
+  } else if (!step("mapFields", {"mapFields", src.string(), "-consistent", "-sourceTime", time})) {
+    why = ev.reason;
+    ev.reason.clear();
+  } else {
+    // mapFields writes every field of the source, also those this case does not start from (rhoSimpleFoam's
+    // rho): created new, their cells the source does not cover hold whatever memory held (1e+179 seen, and
+    // a floating-point exception in the first iteration). Only the fields 0.orig has are kept.
+    for (const auto& e : fs::directory_iterator(dir / "0", ec))
+      if (e.is_regular_file() && !fs::exists(dir / "0.orig" / e.path().filename(), ec)) fs::remove(e.path(), ec);
+    mapped = true;
+    ev.startedFrom = (src / time).string();
+  }
+  ev.diagnostics["seconds_map"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!mapped) {
+    const std::string n = "started cold: the warm start from " + src.string() + " failed (" + why + ")";
+    ev.note = ev.note.empty() ? n : ev.note + "; " + n;
+  }
+  return mapped;
+}
+
 std::vector<std::string> Pipeline::solverCommand(const std::string& solver, int np) {
   if (np <= 1) return {solver};
   std::vector<std::string> argv = {"mpirun"};

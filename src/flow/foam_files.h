@@ -76,6 +76,15 @@ struct Pipeline {
   // `writeNow;` (OpenFOAM re-reads controlDict while it runs). False when the file has no such line or
   // cannot be written. Used by the stop-on-convergence watchers of the drag and film-cooling runs.
   bool requestWriteNow() const;
+  // Warm start: maps the latest solution of the case folder `source` (only read) onto this case's mesh, into
+  // 0/ (mapFields -consistent: both cases have the same patches; cells the source does not cover keep what
+  // 0/ held; only the fields 0.orig has are kept). True when it did: ev.startedFrom names the solution. False when the source has no solution or
+  // mapFields failed: ev gets a note ("started cold: ..."), its reason stays clear, and the caller puts back
+  // its initial fields. Records the diagnostic seconds_map.
+  bool mapSolutionFrom(const std::string& source);
 };
+
+// The latest solution time of a case folder (a numeric folder above 0 holding U), or empty when none.
+std::string latestSolution(const std::filesystem::path& caseDir);
 
 }  // namespace lm::foam

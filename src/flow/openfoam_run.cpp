@@ -132,27 +132,6 @@ void requireOpenFoam(const OpenFoamOptions& opt) {
                      opt.foamDir);
 }
 
-namespace {
-
-// The latest solution time of a case folder (a numeric folder above 0 holding U), or empty when none.
-std::string latestSolution(const fs::path& caseDir) {
-  std::error_code ec;
-  double best = 0;
-  std::string name;
-  for (const auto& e : fs::directory_iterator(caseDir, ec)) {
-    if (!e.is_directory()) continue;
-    const std::string n = e.path().filename().string();
-    char* end = nullptr;
-    const double t = std::strtod(n.c_str(), &end);
-    if (end == n.c_str() || *end != '\0' || !(t > best) || !fs::exists(e.path() / "U", ec)) continue;
-    best = t;
-    name = n;
-  }
-  return name;
-}
-
-}  // namespace
-
 Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
                        const std::string& startFrom) {
   Evaluation ev;
@@ -222,26 +201,8 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   // the wall's cells from the first iteration), nutUSpalding; k there starts from the mapped values.
   bool warm = false;
   if (!startFrom.empty() && opt.warmStart) {
-    std::error_code ec;
-    const fs::path src = fs::absolute(startFrom, ec);
-    const std::string time = latestSolution(src);
-    const auto tw = Clock::now();
-    std::string why;
-    if (time.empty()) {
-      why = "it has no solution";
-    } else if (!pl.step("mapFields", {"mapFields", src.string(), "-consistent", "-sourceTime", time})) {
-      why = ev.reason;
-      ev.reason.clear();
-      pl.copyInitialFields();  // whatever mapFields wrote is replaced by the uniform fields
-    } else {
-      warm = true;
-      ev.startedFrom = (src / time).string();
-    }
-    ev.diagnostics["seconds_map"] = std::chrono::duration<double>(Clock::now() - tw).count();
-    if (!warm) {
-      const std::string n = "started cold: the warm start from " + src.string() + " failed (" + why + ")";
-      ev.note = ev.note.empty() ? n : ev.note + "; " + n;
-    }
+    warm = pl.mapSolutionFrom(startFrom);
+    if (!warm) pl.copyInitialFields();  // whatever mapFields wrote is replaced by the uniform fields
   }
   ev.diagnostics["warm_start"] = warm ? 1 : 0;
 

@@ -107,6 +107,8 @@ EvaluatorSpec everyFieldSet() {
   f.mesh = {5, 16, 10, 3, 4, 2, 12, 1.25, 2, 3, 4, 0.75};
   f.iterations = 1500;
   f.minIterations = 400;
+  f.warmMinIterations = 150;
+  f.warmStart = false;
   f.doubleIfNotConverged = false;
   f.averageWindow = 250;
   f.tolerance = 0.005;
@@ -160,6 +162,8 @@ TEST(EvaluatorSpecJson, RoundTripsEveryField) {
   EXPECT_EQ(r.openfoam.minIterations, 500);
   EXPECT_EQ(r.openfoam.warmMinIterations, 220);
   EXPECT_FALSE(r.openfoam.warmStart);
+  EXPECT_EQ(r.filmCooling.warmMinIterations, 150);
+  EXPECT_FALSE(r.filmCooling.warmStart);
   EXPECT_EQ(r.openfoam.foamDir, "/opt/openfoam");
   EXPECT_EQ(j["objectives"], json({"cd:min", "cl:max"}));
 }

@@ -3,6 +3,8 @@
 // The accuracy checks against published data are in film_cooling_slowtest.cpp. Needs Debian's openfoam.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -94,6 +96,44 @@ TEST(FilmCoolingSmoke, TinyRoundHoleReachesATargetBlowingRatio) {
   }();
   EXPECT_NE(json.find("\"plenum_total_pressure\": " + std::to_string(long(p0)).substr(0, 5)), std::string::npos)
       << json.substr(0, 400);
+}
+
+// Issue 15's warm start in the film-cooling case: the square parent started from the round hole's solution
+// (mapped onto its own mesh) scores what its cold start scores within the window criterion (the band of
+// either objective: eta max(1 %, 0.005), mdot 1 %; a converged result is only defined that well), in
+// fewer iterations, and records where it started from.
+TEST(FilmCoolingSmoke, SquareStartsFromTheRoundHolesSolution) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  o.iterations = 300;
+  o.averageWindow = 100;
+  o.warmMinIterations = 100;
+  const std::string dir = test::tempDir("fc_smoke_warm");
+  FilmCoolingEvaluator ev(o);
+  ASSERT_TRUE(ev.takesStartHints());
+  const Evaluation round = ev.evaluate(holeStl(o.geometry, "circle", dir + "/round.stl"), dir + "/round", 0);
+  ASSERT_TRUE(round.ok()) << round.reason;
+  const std::string square = holeStl(o.geometry, "square", dir + "/square.stl");
+  const Evaluation cold = ev.evaluate(square, dir + "/cold", 0);
+  const Evaluation warm = ev.evaluateFrom(square, dir + "/warm", 0, StartHint{dir + "/round"});
+  ASSERT_TRUE(cold.ok()) << cold.reason;
+  ASSERT_TRUE(warm.ok()) << warm.reason;
+  EXPECT_EQ(cold.diagnostics.at("warm_start"), 0);
+  EXPECT_EQ(warm.diagnostics.at("warm_start"), 1);
+  EXPECT_EQ(warm.startedFrom.rfind(fs::absolute(dir + "/round").string() + "/", 0), 0u) << warm.startedFrom;
+  EXPECT_EQ(warm.diagnostics.at("min_iterations"), 100);
+  EXPECT_EQ(warm.diagnostics.at("converged"), 1) << warm.note;
+  std::printf(
+      "square: cold eta %.5f mdot %.5g in %.0f iterations; warm from the round hole eta %.5f mdot %.5g in %.0f\n",
+      cold.objectives.at("eta"), cold.objectives.at("mdot"), cold.diagnostics.at("iterations"),
+      warm.objectives.at("eta"), warm.objectives.at("mdot"), warm.diagnostics.at("iterations"));
+  EXPECT_LT(warm.diagnostics.at("iterations"), cold.diagnostics.at("iterations"));
+  const double eta = cold.objectives.at("eta"), mdot = cold.objectives.at("mdot");
+  EXPECT_NEAR(warm.objectives.at("eta"), eta, std::max(o.tolerance * eta, o.etaAbsoluteTolerance));
+  EXPECT_NEAR(warm.objectives.at("mdot"), mdot, o.tolerance * mdot);
+  // Warm starts off: the hint is ignored.
+  o.warmStart = false;
+  EXPECT_FALSE(FilmCoolingEvaluator(o).takesStartHints());
 }
 
 TEST(FilmCoolingSmoke, AHoleThatMissesThePlenumIsAFailedEvaluation) {

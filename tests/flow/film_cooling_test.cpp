@@ -126,6 +126,7 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.maxPressureCorrections = -1; }, "max_pressure_corrections");
   fails([](FilmCoolingOptions& o) { o.tolerance = 0; }, "tolerance");
   fails([](FilmCoolingOptions& o) { o.etaAbsoluteTolerance = -0.1; }, "eta_absolute_tolerance");
+  fails([](FilmCoolingOptions& o) { o.warmMinIterations = -1; }, "warm_min_iterations");
   fails([](FilmCoolingOptions& o) { o.drift = 0; }, "drift");
   FilmCoolingMesh m;
   EXPECT_THROW(applyFilmCoolingPreset(m, "huge"), Error);

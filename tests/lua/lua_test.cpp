@@ -473,7 +473,17 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
   EXPECT_EQ(r["name"], "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:avg=50");
   EXPECT_EQ(r["ok"], true);
   EXPECT_EQ(r["from"], "");
-  EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_start = false})").what()).find("drag case"),
+  EXPECT_NE(
+      std::string(scriptFails("lm.openfoam('film-cooling', {stop_when_converged = false})").what()).find("drag case"),
+      std::string::npos);
+  // The film-cooling case takes warm starts too: the options reach its evaluator (not named: they move a
+  // converged result only within the window criterion).
+  const json f = lm::lua::runString(R"(
+    local fc = lm.openfoam("film-cooling", {warm_start = false, warm_min_iterations = 150})
+    return {name = fc:name()})");
+  EXPECT_EQ(f["name"].get<std::string>().rfind("openfoam:film-cooling:", 0), 0u);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_min_iterations = -1})").what())
+                .find("warm_min_iterations"),
             std::string::npos);
   EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {min_iterations = -1})").what()).find("min_iterations"),
             std::string::npos);
