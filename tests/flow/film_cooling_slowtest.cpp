@@ -1,6 +1,6 @@
-// Film-cooling accuracy checks (label "slow"; each case is a coarse mesh of ~50-70k cells, a few minutes
-// serial): the round 35-degree hole against the published band of its effectiveness, discharge
-// coefficient and lift-off, the table 2 operating point, two mesh levels, the three parents' mass flows,
+// Film-cooling accuracy checks (label "slow"; each case is the coarse preset, ~110k cells and a few minutes
+// serial, but for the mesh levels' medium and fine ones, 20 and 40 min): the round 35-degree hole against the published band of its effectiveness, discharge
+// coefficient and lift-off, the table 2 operating point, three mesh levels, the three parents' mass flows,
 // and a decomposed run against a serial one. Reference facts: /work/shared/reference/validation.md
 // ("Film cooling"); docs/FLOW.md has the measured table.
 #include <gtest/gtest.h>
@@ -9,8 +9,10 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 #include "levelmorph/film_cooling.h"
+#include "levelmorph/grid_convergence.h"
 #include "levelmorph/marching_cubes.h"
 #include "levelmorph/mesh_io.h"
 #include "levelmorph/rasterise.h"
@@ -118,23 +120,38 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
   EXPECT_LT(b.lateralMean(0, 5), a.lateralMean(0, 5));
 }
 
-TEST(FilmCoolingSlow, TwoMeshLevelsAgree) {
-  // The coarse preset against the medium one (1.5x the cells across D, everything else one step finer with
-  // them): area-averaged eta within 10%.
-  FilmCoolingOptions coarse, medium;
-  applyFilmCoolingPreset(medium.mesh, "medium");
-  // 385k cells: about 11 min of CPU, but 60 min of wall on the shared 2 cores beside other solves was not
-  // enough (2026-12-18: killed at the 3600 s limit in iteration 329). The limit guards against hangs only.
-  medium.timeoutSeconds = 4 * 3600;
-  const CaseRun a = run("fc_mesh_coarse", "circle", coarse);
-  const CaseRun b = run("fc_mesh_medium", "circle", medium);
-  ASSERT_NO_FATAL_FAILURE(expectPhysical(a));
-  ASSERT_NO_FATAL_FAILURE(expectPhysical(b));
-  EXPECT_GT(b.d("cells"), 2 * a.d("cells"));
-  const double ea = a.e.objectives.at("eta"), eb = b.e.objectives.at("eta");
-  std::printf("mesh levels: eta %.4f (%.0f cells) vs %.4f (%.0f cells): %.1f%%\n", ea, a.d("cells"), eb, b.d("cells"),
-              100 * (ea - eb) / eb);
-  EXPECT_NEAR(ea, eb, 0.10 * eb);
+TEST(FilmCoolingSlow, ThreeMeshLevelsAndTheirGci) {
+  // The presets coarse, medium and fine (one refinement family: 4, 6 and 8 cells across D). The issue's
+  // checks: two mesh levels within 10 % (medium and fine), and the coarse preset within 15 % of the fine
+  // one. Measured 2026-12-24: 0.0998, 0.1369, 0.1391 (112k, 385k, 926k cells): medium and fine 1.6 %
+  // apart, GCI_fine 0.3 %; the coarse preset 28 % under the fine one, which fails the second check (the
+  // jet near lift-off does not reattach on the coarse mesh; docs/FLOW.md, "Three mesh levels and the GCI").
+  std::vector<CaseRun> runs;
+  for (const char* level : {"coarse", "medium", "fine"}) {
+    FilmCoolingOptions o;
+    applyFilmCoolingPreset(o.mesh, level);
+    // The fine level is 38 min here serial; the limit guards against hangs only (60 min of wall was not
+    // enough for the medium level beside two other solves, 2026-12-18).
+    o.timeoutSeconds = 6 * 3600;
+    runs.push_back(run(std::string("fc_mesh_") + level, "circle", o));
+    ASSERT_NO_FATAL_FAILURE(expectPhysical(runs.back()));
+  }
+  const double e3 = runs[0].e.objectives.at("eta"), e2 = runs[1].e.objectives.at("eta"),
+               e1 = runs[2].e.objectives.at("eta");
+  const double r21 = refinementRatio(runs[2].d("cells"), runs[1].d("cells"));
+  const double r32 = refinementRatio(runs[1].d("cells"), runs[0].d("cells"));
+  const GridConvergence g = gridConvergence(e1, e2, e3, r21, r32);
+  std::printf(
+      "mesh levels: eta %.4f, %.4f, %.4f (%.0f, %.0f, %.0f cells); medium %+.1f%%, coarse %+.1f%% of fine; %s\n", e3,
+      e2, e1, runs[0].d("cells"), runs[1].d("cells"), runs[2].d("cells"), 100 * (e2 - e1) / e1, 100 * (e3 - e1) / e1,
+      g.ok ? ("p " + std::to_string(g.p) + ", extrapolated " + std::to_string(g.extrapolated) + ", GCI_fine " +
+              std::to_string(100 * g.gciFine) + " %")
+                 .c_str()
+           : ("no GCI: " + g.note).c_str());
+  EXPECT_GT(runs[1].d("cells"), 2 * runs[0].d("cells"));
+  EXPECT_GT(runs[2].d("cells"), 2 * runs[1].d("cells"));
+  EXPECT_NEAR(e2, e1, 0.10 * e1);  // two levels within 10 %
+  EXPECT_NEAR(e3, e1, 0.15 * e1);  // the coarse preset's goal: within 15 % of the fine preset
 }
 
 TEST(FilmCoolingSlow, DecomposedRunMatchesSerial) {
