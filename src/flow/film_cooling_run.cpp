@@ -248,6 +248,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     pl.copyInitialFields();
     if (!pl.step("setFields", {"setFields"})) return finish();
     floor = std::min(opt.minIterations, opt.iterations);  // from the initial fields: the cold floor
+    ev.diagnostics["min_iterations"] = floor;
     if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
     if (!solveLeg(0, "rhoSimpleFoam")) return finish();
   }
