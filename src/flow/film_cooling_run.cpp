@@ -101,10 +101,12 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
 
   // --- Warm start: the nearby solution's latest fields mapped onto this mesh (every film-cooling case has the
   // same patches). Only the exit part differs between frames of a path; the walls' conditions are this
-  // case's own. A failed mapping puts the initial fields back and starts cold.
+  // case's own. A failed mapping puts the initial fields back and starts cold. By the nearest cell:
+  // mapFields' default interpolation stopped with a floating-point exception (or a segmentation fault) in
+  // alphat on the coarse preset's square hole mapped from the round one (2026-12-24).
   bool warm = false;
   if (!startFrom.empty() && opt.warmStart) {
-    warm = pl.mapSolutionFrom(startFrom);
+    warm = pl.mapSolutionFrom(startFrom, "mapNearest");
     if (!warm) {
       pl.copyInitialFields();
       if (!pl.step("setFields", {"setFields"})) return finish();

@@ -258,16 +258,18 @@ std::string latestSolution(const fs::path& caseDir) {
   return name;
 }
 
-bool Pipeline::mapSolutionFrom(const std::string& source) {
+bool Pipeline::mapSolutionFrom(const std::string& source, const std::string& method) {
   std::error_code ec;
   const fs::path src = fs::absolute(source, ec);
   const std::string time = latestSolution(src);
   const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> argv{"mapFields", src.string(), "-consistent", "-sourceTime", time};
+  if (!method.empty()) argv.insert(argv.end(), {"-mapMethod", method});
   std::string why;
   bool mapped = false;
   if (time.empty()) {
     why = "it has no solution";
-  } else if (!step("mapFields", {"mapFields", src.string(), "-consistent", "-sourceTime", time})) {
+  } else if (!step("mapFields", argv)) {
     why = ev.reason;
     ev.reason.clear();
   } else {

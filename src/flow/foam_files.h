@@ -78,10 +78,11 @@ struct Pipeline {
   bool requestWriteNow() const;
   // Warm start: maps the latest solution of the case folder `source` (only read) onto this case's mesh, into
   // 0/ (mapFields -consistent: both cases have the same patches; cells the source does not cover keep what
-  // 0/ held; only the fields 0.orig has are kept). True when it did: ev.startedFrom names the solution. False when the source has no solution or
-  // mapFields failed: ev gets a note ("started cold: ..."), its reason stays clear, and the caller puts back
-  // its initial fields. Records the diagnostic seconds_map.
-  bool mapSolutionFrom(const std::string& source);
+  // 0/ held; only the fields 0.orig has are kept). True when it did: ev.startedFrom names the solution. False when the
+  // source has no solution or mapFields failed: ev gets a note ("started cold: ..."), its reason stays clear, and the
+  // caller puts back its initial fields. Records the diagnostic seconds_map. `method`: mapFields' -mapMethod (empty:
+  // its default, interpolate).
+  bool mapSolutionFrom(const std::string& source, const std::string& method = "");
 };
 
 // The latest solution time of a case folder (a numeric folder above 0 holding U), or empty when none.
