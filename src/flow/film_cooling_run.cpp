@@ -136,7 +136,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // While the solver runs: once both objectives have converged (and the floor is passed), it is told to
   // write and stop (controlDict is re-read at run time), rather than running out its iterations.
   bool stopped = false;
-  int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
+  const int coldFloor = std::min(opt.minIterations, opt.iterations);
+  int floor = warm ? std::min(opt.warmMinIterations, opt.iterations) : coldFloor;
   ev.diagnostics["min_iterations"] = floor;
   size_t ran = 0;  // iterations the solver ran (the histories may end earlier)
   auto watch = [&] {
@@ -249,7 +250,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     }
     pl.copyInitialFields();
     if (!pl.step("setFields", {"setFields"})) return finish();
-    floor = std::min(opt.minIterations, opt.iterations);  // from the initial fields: the cold floor
+    floor = coldFloor;  // from the initial fields
     ev.diagnostics["min_iterations"] = floor;
     if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
     if (!solveLeg(0, "rhoSimpleFoam")) return finish();

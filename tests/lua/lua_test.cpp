@@ -470,14 +470,15 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     local vol = lm.geometric("volume")
     local e = lm.evaluate(vol, lm.extract(lm.voxelise(lm.box(1, 1, 1), {res = 16})), {start_from = "/nonexistent/earlier"})
     return {name = drag:name(), ok = e.ok, from = e.started_from})");
-  EXPECT_EQ(r["name"], "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:avg=50");
+  EXPECT_EQ(r["name"],
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:avg=50");
   EXPECT_EQ(r["ok"], true);
   EXPECT_EQ(r["from"], "");
   EXPECT_NE(
       std::string(scriptFails("lm.openfoam('film-cooling', {stop_when_converged = false})").what()).find("drag case"),
       std::string::npos);
-  // The film-cooling case takes warm starts too: the options reach its evaluator (not named: they move a
-  // converged result only within the window criterion).
+  // The film-cooling case takes warm starts too: the options are accepted and checked (they are not in the
+  // evaluator's name, so this does not see their values; the smoke test runs a warm start).
   const json f = lm::lua::runString(R"(
     local fc = lm.openfoam("film-cooling", {warm_start = false, warm_min_iterations = 150})
     return {name = fc:name()})");
