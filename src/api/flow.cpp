@@ -72,6 +72,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       fc.minIterations = int(integer(opts, op, "min_iterations", fc.minIterations, 0, 1000000));
       fc.warmMinIterations = int(integer(opts, op, "warm_min_iterations", fc.warmMinIterations, 0, 1000000));
       fc.warmStart = boolean(opts, op, "warm_start", fc.warmStart);
+      fc.simplec = boolean(opts, op, "simplec", fc.simplec);
       if (find(opts, "stop_when_converged"))
         throw Error("openfoam", "option 'stop_when_converged' belongs to the drag case");
       fc.np = int(integer(opts, op, "np", fc.np, 1, 4096));
@@ -82,7 +83,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
         fc.conditions.blowingRatio = number(opts, op, "blowing_ratio", 0);
       }
     } else {
-      for (const char* film : {"blowing_ratio", "plenum_pressure", "diameter", "inclination", "length", "pitch"})
+      for (const char* film : {"blowing_ratio", "plenum_pressure", "simplec", "diameter", "inclination", "length", "pitch"})
         if (find(opts, film))
           throw Error("openfoam", std::string("option '") + film + "' belongs to the film-cooling case");
       OpenFoamOptions& of = spec.openfoam;

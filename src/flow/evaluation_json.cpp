@@ -128,6 +128,7 @@ void filmCoolingFields(V& v, O& o) {
   v("warm_min_iterations", o.warmMinIterations);
   v("warm_start", o.warmStart);
   v("double_if_not_converged", o.doubleIfNotConverged);
+  v("simplec", o.simplec);
   v("average_window", o.averageWindow);
   v("tolerance", o.tolerance);
   v("eta_absolute_tolerance", o.etaAbsoluteTolerance);

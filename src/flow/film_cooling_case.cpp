@@ -240,26 +240,47 @@ std::string fvSchemes() {
          "wallDist\n{\n    method          meshWave;\n}\n";
 }
 
-// SIMPLE with under-relaxation (SIMPLEC with factors near 1 diverged in the first iterations, where the
-// jet meets the hot gas) and pressure bounds while the jet and the channel settle.
-std::string fvSolution() {
+// The pressure-velocity coupling. SIMPLEC (`consistent yes`, no field relaxation, 0.9 on the equations, T
+// bounded by fvOptions in the start) reaches the converged eta in about a third of SIMPLE's iterations from
+// the setFields start (docs/FLOW.md, "SIMPLEC"); 0.7 on h converged as slowly as SIMPLE, and 0.7 on all
+// equations swung the square's eta by +-20 % without converging. SIMPLE keeps the relaxation it had (p 0.3, rho 0.1, 0.7): the earlier cases' numbers. Both
+// bound the pressure while the jet and the channel settle.
+std::string fvSolution(bool simplec) {
+  const char* fields = simplec ? "        p               1;\n        rho             1;\n"
+                               : "        p               0.3;\n        rho             0.1;\n";
+  const std::string eq = simplec ? "0.9" : "0.7";
   return header("dictionary", "fvSolution", "system") +
          "solvers\n{\n    p\n    {\n        solver          GAMG;\n        smoother        GaussSeidel;\n"
          "        tolerance       1e-8;\n        relTol          0.05;\n    }\n\n"
          "    \"(U|h|k|omega)\"\n    {\n        solver          smoothSolver;\n        smoother        "
          "symGaussSeidel;\n"
          "        tolerance       1e-9;\n        relTol          0.1;\n    }\n}\n\n"
-         "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent      no;\n    transonic       no;\n"
+         "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent      " +
+         std::string(simplec ? "yes" : "no") +
+         ";\n    transonic       no;\n"
          "    pMinFactor      0.8;\n    pMaxFactor      1.2;\n}\n\n"
-         "relaxationFactors\n{\n    fields\n    {\n        p               0.3;\n        rho             0.1;\n    }\n"
-         "    equations\n    {\n        U               0.7;\n        h               0.7;\n"
-         "        \"(k|omega)\"       0.7;\n    }\n}\n";
+         "relaxationFactors\n{\n    fields\n    {\n" +
+         fields + "    }\n    equations\n    {\n        U               " + eq + ";\n        h               " + eq +
+         ";\n        \"(k|omega)\"       " + eq + ";\n    }\n}\n";
 }
 
 std::string decomposeParDict(int np) {
   return header("dictionary", "decomposeParDict", "system") + "numberOfSubdomains " + std::to_string(np) +
          ";\n\nmethod          hierarchical;\n\nhierarchicalCoeffs\n{\n    n               (" + std::to_string(np) +
          " 1 1);\n    order           xyz;\n}\n";
+}
+
+// SIMPLEC's first iterations, before the jet and the channel have settled, can drive the temperature
+// negative where the plenum's pressure step meets the hot gas (the tiny preset stopped with a floating-point
+// exception in the thermophysics at iteration 2). limitTemperature clips T to bounds no subsonic adiabatic
+// solution reaches: the static temperature lies between 0.83 of the coldest total temperature (Mach 1) and
+// the hottest one, so half the one and 1.5 times the other only ever act in that start.
+std::string fvOptions(const FilmCoolingConditions& c) {
+  return header("dictionary", "fvOptions", "constant") +
+         "limitT\n{\n    type            limitTemperature;\n    active          yes;\n"
+         "    selectionMode   all;\n    min             " +
+         num(0.5 * std::min(c.plenumTotalTemperature, c.crossflowTotalTemperature)) + ";\n    max             " +
+         num(1.5 * std::max(c.plenumTotalTemperature, c.crossflowTotalTemperature)) + ";\n}\n";
 }
 
 std::string thermophysicalProperties() {
@@ -387,9 +408,10 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
   foam::writeText(d / "system/createPatchDict", createPatchDict());
   foam::writeText(d / "system/controlDict", controlDict(opt.iterations));
   foam::writeText(d / "system/fvSchemes", fvSchemes());
-  foam::writeText(d / "system/fvSolution", fvSolution());
+  foam::writeText(d / "system/fvSolution", fvSolution(opt.simplec));
   foam::writeText(d / "system/decomposeParDict", decomposeParDict(opt.np));
   foam::writeText(d / "constant/thermophysicalProperties", thermophysicalProperties());
+  if (opt.simplec) foam::writeText(d / "constant/fvOptions", fvOptions(opt.conditions));
   foam::writeText(d / "constant/turbulenceProperties",
                   header("dictionary", "turbulenceProperties", "constant") +
                       "simulationType  RAS;\n\nRAS\n{\n    RASModel        kOmegaSST;\n    turbulence      on;\n"

@@ -110,6 +110,7 @@ EvaluatorSpec everyFieldSet() {
   f.warmMinIterations = 150;
   f.warmStart = false;
   f.doubleIfNotConverged = false;
+  f.simplec = false;
   f.averageWindow = 250;
   f.tolerance = 0.005;
   f.etaAbsoluteTolerance = 0.002;
@@ -164,6 +165,7 @@ TEST(EvaluatorSpecJson, RoundTripsEveryField) {
   EXPECT_FALSE(r.openfoam.warmStart);
   EXPECT_EQ(r.filmCooling.warmMinIterations, 150);
   EXPECT_FALSE(r.filmCooling.warmStart);
+  EXPECT_FALSE(r.filmCooling.simplec);
   EXPECT_EQ(r.openfoam.foamDir, "/opt/openfoam");
   EXPECT_EQ(j["objectives"], json({"cd:min", "cl:max"}));
 }

@@ -290,6 +290,50 @@ TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
 }
 
+// The pressure-velocity coupling as written in fvSolution: SIMPLEC (the default) without field relaxation,
+// 0.9 on the equations and T bounded in its start; SIMPLE with the relaxation its earlier cases had. The two converge to the same steady
+// state only within the window's band (docs/FLOW.md, "SIMPLEC"), so the name tells a store which one ran.
+TEST(FilmCoolingCase, SimplecOrSimpleAsChosenAndNamed) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  const FilmCoolingPlan p = planFilmCooling(o);
+  LatticeOptions lat;
+  lat.voxel = p.D / 16;
+  const TriMesh piece =
+      filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+  std::string dir;
+  auto written = [&](const std::string& name) {
+    dir = test::tempDir(name);
+    writeFilmCoolingCase(dir, piece, o, p);
+    return test::readFoamFile(dir + "/system/fvSolution");
+  };
+  ASSERT_TRUE(o.simplec);
+  const auto c = written("fc_simplec");
+  // Its start bounded in T by half the coolant's and 1.5 times the hot gas's total temperature (700, 1600 K).
+  const auto limit = test::readFoamFile(dir + "/constant/fvOptions");
+  EXPECT_EQ(test::at(limit, "limitT/type"), "limitTemperature");
+  EXPECT_EQ(test::at(limit, "limitT/selectionMode"), "all");
+  EXPECT_DOUBLE_EQ(std::stod(test::at(limit, "limitT/min")), 350);
+  EXPECT_DOUBLE_EQ(std::stod(test::at(limit, "limitT/max")), 2400);
+  EXPECT_EQ(test::at(c, "SIMPLE/consistent"), "yes");
+  EXPECT_EQ(test::at(c, "relaxationFactors/fields/p"), "1");
+  EXPECT_EQ(test::at(c, "relaxationFactors/fields/rho"), "1");
+  for (const char* eq : {"U", "h", "\"(k|omega)\""})
+    EXPECT_EQ(test::at(c, std::string("relaxationFactors/equations/") + eq), "0.9") << eq;
+  const std::string simplecName = FilmCoolingEvaluator(o).name();
+  EXPECT_NE(simplecName.find(":simplec"), std::string::npos) << simplecName;
+
+  o.simplec = false;
+  const auto s = written("fc_simple");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/constant/fvOptions"));
+  EXPECT_EQ(test::at(s, "SIMPLE/consistent"), "no");
+  EXPECT_EQ(test::at(s, "relaxationFactors/fields/p"), "0.3");
+  EXPECT_EQ(test::at(s, "relaxationFactors/fields/rho"), "0.1");
+  for (const char* eq : {"U", "h", "\"(k|omega)\""})
+    EXPECT_EQ(test::at(s, std::string("relaxationFactors/equations/") + eq), "0.7") << eq;
+  EXPECT_EQ(FilmCoolingEvaluator(o).name().find(":simplec"), std::string::npos);
+}
+
 // The window criterion decides where eta and the mass flow are read, so a store refuses to mix criteria: the
 // window and the bands are named when they are not the defaults (default names are as before they existed);
 // the drift check moves a converged result only within the band and is not named.

@@ -483,6 +483,12 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     local fc = lm.openfoam("film-cooling", {warm_start = false, warm_min_iterations = 150})
     return {name = fc:name()})");
   EXPECT_EQ(f["name"].get<std::string>().rfind("openfoam:film-cooling:", 0), 0u);
+  // The coupling is named (SIMPLEC by default, SIMPLE with simplec = false) and belongs to film cooling.
+  EXPECT_NE(f["name"].get<std::string>().find(":simplec"), std::string::npos) << f["name"];
+  const json simple = lm::lua::runString("return {name = lm.openfoam('film-cooling', {simplec = false}):name()}");
+  EXPECT_EQ(simple["name"].get<std::string>().find(":simplec"), std::string::npos) << simple["name"];
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = false})").what()).find("film-cooling case"),
+            std::string::npos);
   EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_min_iterations = -1})").what())
                 .find("warm_min_iterations"),
             std::string::npos);
