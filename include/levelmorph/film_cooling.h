@@ -105,8 +105,9 @@ struct FilmCoolingOptions {
   int warmMinIterations = 200;
   bool warmStart = true;
   bool doubleIfNotConverged = true;
-  // SIMPLEC (true) or SIMPLE with under-relaxation (false, the cases before 2026-12-24): both converge to
-  // the same eta and mass flow, SIMPLEC in about a third of the iterations (docs/FLOW.md, "SIMPLEC").
+  // SIMPLEC (true) or SIMPLE with under-relaxation (false, the cases before 2026-12-24). SIMPLEC converges
+  // where SIMPLE circles (the square parent) in 1.5-1.7x fewer iterations; the two differ by up to ~1.5 %
+  // in eta even where both converge (U's relaxation enters the face fluxes) (docs/FLOW.md, "SIMPLEC").
   bool simplec = true;
   int averageWindow = 200;  // the objectives are averaged over the last this many iterations
   // The window criterion (openfoam.h's WindowCriterion) of both objectives: converged when each one's band over

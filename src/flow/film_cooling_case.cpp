@@ -241,10 +241,11 @@ std::string fvSchemes() {
 }
 
 // The pressure-velocity coupling. SIMPLEC (`consistent yes`, no field relaxation, 0.9 on the equations, T
-// bounded by fvOptions in the start) reaches the converged eta in about a third of SIMPLE's iterations from
-// the setFields start (docs/FLOW.md, "SIMPLEC"); 0.7 on h converged as slowly as SIMPLE, and 0.7 on all
-// equations swung the square's eta by +-20 % without converging. SIMPLE keeps the relaxation it had (p 0.3, rho 0.1, 0.7): the earlier cases' numbers. Both
-// bound the pressure while the jet and the channel settle.
+// bounded by fvOptions in the start) converges from the setFields start where SIMPLE circles, in 1.5-1.7x
+// fewer iterations (docs/FLOW.md, "SIMPLEC"); 0.7 on h converged as slowly as SIMPLE, and 0.7 on all the
+// equations swung the square's eta between 0.09 and 0.13 without settling. SIMPLE keeps the relaxation it
+// had (p 0.3, rho 0.1, 0.7): the earlier cases' numbers. Both bound the pressure while the jet and the
+// channel settle.
 std::string fvSolution(bool simplec) {
   const char* fields = simplec ? "        p               1;\n        rho             1;\n"
                                : "        p               0.3;\n        rho             0.1;\n";
