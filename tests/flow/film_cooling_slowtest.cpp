@@ -123,9 +123,10 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
 TEST(FilmCoolingSlow, ThreeMeshLevelsAndTheirGci) {
   // The presets coarse, medium and fine (one refinement family: 4, 6 and 8 cells across D). The issue's
   // checks: two mesh levels within 10 % (medium and fine), and the coarse preset within 15 % of the fine
-  // one. Measured 2026-12-24: 0.0998, 0.1369, 0.1391 (112k, 385k, 926k cells): medium and fine 1.6 %
-  // apart, GCI_fine 0.3 %; the coarse preset 28 % under the fine one, which fails the second check (the
-  // jet near lift-off does not reattach on the coarse mesh; docs/FLOW.md, "Three mesh levels and the GCI").
+  // one. Measured 2026-12-24 with SIMPLEC: 0.1002, 0.1392, 0.1483 (112k, 385k, 926k cells): medium and fine
+  // 6.1 % apart, observed order 3.1, GCI_fine 5.3 %; the coarse preset 32 % under the fine one, which fails
+  // the second check (the jet near lift-off does not reattach on the coarse mesh; docs/FLOW.md, "Three mesh
+  // levels and the GCI"). With SIMPLE the same levels read 0.0998, 0.1369, 0.1391.
   std::vector<CaseRun> runs;
   for (const char* level : {"coarse", "medium", "fine"}) {
     FilmCoolingOptions o;
