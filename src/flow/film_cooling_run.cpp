@@ -354,8 +354,8 @@ std::string FilmCoolingEvaluator::name() const {
   if (opt_.averageWindow != o.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.tolerance != o.tolerance || opt_.etaAbsoluteTolerance != o.etaAbsoluteTolerance)
     n += ":tol=" + fmt(opt_.tolerance, "%g") + "/" + fmt(opt_.etaAbsoluteTolerance, "%g");
-  // SIMPLEC converges to the same numbers within the window's band, not bit for bit: named, so a store
-  // of SIMPLE runs is not resumed with it.
+  // SIMPLEC's numbers are not SIMPLE's (eta up to 1.5 % apart where both converge, 3.7 % where SIMPLE
+  // circles): named, so a store of SIMPLE runs is not resumed with it.
   if (opt_.simplec) n += ":simplec";
   // A target blowing ratio replaces the given plenum pressure.
   if (c.blowingRatio > 0) n += ":M=" + fmt(c.blowingRatio, "%g");

@@ -291,8 +291,8 @@ TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
 }
 
 // The pressure-velocity coupling as written in fvSolution: SIMPLEC (the default) without field relaxation,
-// 0.9 on the equations and T bounded in its start; SIMPLE with the relaxation its earlier cases had. The two converge to the same steady
-// state only within the window's band (docs/FLOW.md, "SIMPLEC"), so the name tells a store which one ran.
+// 0.9 on the equations and T bounded in its start; SIMPLE with the relaxation its earlier cases had. Their
+// numbers differ (docs/FLOW.md, "SIMPLEC"), so the name tells a store which one ran.
 TEST(FilmCoolingCase, SimplecOrSimpleAsChosenAndNamed) {
   FilmCoolingOptions o;
   applyFilmCoolingPreset(o.mesh, "tiny");
