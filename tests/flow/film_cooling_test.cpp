@@ -210,16 +210,20 @@ TEST(FilmCoolingPlatePiece, HolesThatDoNotCrossThePlateOrLeaveTheColumnAreRefuse
   EXPECT_THROW(filmCoolingPlatePiece(TriMesh{}, p), Error);
 }
 
+// The round hole's plate piece on a D/16 lattice: what the case-writing tests mesh.
+TriMesh roundPlatePiece(const FilmCoolingOptions& o, const FilmCoolingPlan& p) {
+  LatticeOptions lat;
+  lat.voxel = p.D / 16;
+  return filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+}
+
 // The near-field box is written only when it is finer than the jet box, over the exit to nearLength D past
 // the trailing edge and nearHeight D high, and it is part of the evaluator's name (a store must not mix it).
 TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   FilmCoolingOptions o;
   applyFilmCoolingPreset(o.mesh, "tiny");
   const FilmCoolingPlan p = planFilmCooling(o);
-  LatticeOptions lat;
-  lat.voxel = p.D / 16;
-  const TriMesh piece =
-      filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+  const TriMesh piece = roundPlatePiece(o, p);
   const std::string plain = test::tempDir("fc_near_plain"), near = test::tempDir("fc_near");
   writeFilmCoolingCase(plain, piece, o, p);
   const auto a = test::readFoamFile(plain + "/system/snappyHexMeshDict");
@@ -256,10 +260,7 @@ TEST(FilmCoolingCase, FeatureEdgeLevelOnlyWhenFinerThanTheSurface) {
   applyFilmCoolingPreset(o.mesh, "tiny");
   o.mesh.featureLevel = 0;
   const FilmCoolingPlan p = planFilmCooling(o);
-  LatticeOptions lat;
-  lat.voxel = p.D / 16;
-  const TriMesh piece =
-      filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+  const TriMesh piece = roundPlatePiece(o, p);
   auto written = [&](const std::string& name) {
     const std::string dir = test::tempDir(name);
     writeFilmCoolingCase(dir, piece, o, p);
@@ -297,10 +298,7 @@ TEST(FilmCoolingCase, SimplecOrSimpleAsChosenAndNamed) {
   FilmCoolingOptions o;
   applyFilmCoolingPreset(o.mesh, "tiny");
   const FilmCoolingPlan p = planFilmCooling(o);
-  LatticeOptions lat;
-  lat.voxel = p.D / 16;
-  const TriMesh piece =
-      filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
+  const TriMesh piece = roundPlatePiece(o, p);
   std::string dir;
   auto written = [&](const std::string& name) {
     dir = test::tempDir(name);
