@@ -240,6 +240,13 @@ std::string fvSchemes() {
          "wallDist\n{\n    method          meshWave;\n}\n";
 }
 
+// One dictionary entry at the depth of a boundary or sub-dictionary entry, its value in column 25.
+std::string line(const std::string& key, const std::string& value) {
+  std::string k = key;
+  k.resize(std::max<size_t>(16, key.size() + 1), ' ');
+  return "        " + k + value + ";\n";
+}
+
 // The pressure-velocity coupling. SIMPLEC (`consistent yes`, no field relaxation, 0.9 on the equations, T
 // bounded by fvOptions in the start) converges from the setFields start where SIMPLE circles, in 1.5-1.7x
 // fewer iterations (docs/FLOW.md, "SIMPLEC"); 0.7 on h converged as slowly as SIMPLE, and 0.7 on all the
@@ -247,9 +254,10 @@ std::string fvSchemes() {
 // had (p 0.3, rho 0.1, 0.7): the earlier cases' numbers. Both bound the pressure while the jet and the
 // channel settle.
 std::string fvSolution(bool simplec) {
-  const char* fields = simplec ? "        p               1;\n        rho             1;\n"
-                               : "        p               0.3;\n        rho             0.1;\n";
-  const std::string eq = simplec ? "0.9" : "0.7";
+  struct Coupling {
+    const char *consistent, *p, *rho, *equations;
+  };
+  const Coupling c = simplec ? Coupling{"yes", "1", "1", "0.9"} : Coupling{"no", "0.3", "0.1", "0.7"};
   return header("dictionary", "fvSolution", "system") +
          "solvers\n{\n    p\n    {\n        solver          GAMG;\n        smoother        GaussSeidel;\n"
          "        tolerance       1e-8;\n        relTol          0.05;\n    }\n\n"
@@ -257,12 +265,12 @@ std::string fvSolution(bool simplec) {
          "symGaussSeidel;\n"
          "        tolerance       1e-9;\n        relTol          0.1;\n    }\n}\n\n"
          "SIMPLE\n{\n    nNonOrthogonalCorrectors 0;\n    consistent      " +
-         std::string(simplec ? "yes" : "no") +
+         c.consistent +
          ";\n    transonic       no;\n"
          "    pMinFactor      0.8;\n    pMaxFactor      1.2;\n}\n\n"
          "relaxationFactors\n{\n    fields\n    {\n" +
-         fields + "    }\n    equations\n    {\n        U               " + eq + ";\n        h               " + eq +
-         ";\n        \"(k|omega)\"       " + eq + ";\n    }\n}\n";
+         line("p", c.p) + line("rho", c.rho) + "    }\n    equations\n    {\n" + line("U", c.equations) +
+         line("h", c.equations) + line("\"(k|omega)\"", c.equations) + "    }\n}\n";
 }
 
 std::string decomposeParDict(int np) {
@@ -303,12 +311,6 @@ std::string field(const std::string& cls, const std::string& name, const std::st
                   ";\n\nboundaryField\n{\n";
   for (const auto& [patch, body] : entries) s += "    " + patch + "\n    {\n" + body + "    }\n";
   return s + "}\n";
-}
-
-std::string line(const std::string& key, const std::string& value) {
-  std::string k = key;
-  k.resize(std::max<size_t>(16, key.size() + 1), ' ');
-  return "        " + k + value + ";\n";
 }
 
 void writeFields(const fs::path& d, const FilmCoolingOptions& opt, const FilmCoolingPlan& p) {
