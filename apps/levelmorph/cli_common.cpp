@@ -161,6 +161,9 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
       "--cold-start", [&of](int64_t) { of.warmStart = false; },
       "openfoam: start every solve from uniform fields, never from a nearby shape's solution (by default a "
       "frame starts from the previous frame's, docs/FLOW.md)");
+  cmd.add_flag_function(
+      "--simple", [&of](int64_t) { of.simplec = false; },
+      "openfoam: SIMPLE with under-relaxation instead of SIMPLEC (both cases; the cases before 2026-12-24)");
 }
 
 FlagNames evaluatorFlags(const std::string& resolutionFlag) {
@@ -262,6 +265,7 @@ FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingAr
   if (cmd.count("--min-iterations")) fc.minIterations = of.minIterations;
   if (cmd.count("--warm-min-iterations")) fc.warmMinIterations = of.warmMinIterations;
   if (cmd.count("--cold-start")) fc.warmStart = false;
+  if (cmd.count("--simple")) fc.simplec = false;
   if (cmd.count("--fixed-iterations")) throw Error("--fixed-iterations", "belongs to the drag case");
   if (cmd.count("--np")) fc.np = of.np;
   if (a.blowingRatio > 0) {

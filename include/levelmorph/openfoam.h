@@ -77,6 +77,11 @@ struct OpenFoamOptions {
   // name() names averageWindow and cdTolerance when they differ from these defaults (they define the number
   // returned); the drift check, the floors, stopping and warm starts move a converged result only within
   // cdTolerance, so a store's results stay valid across them and a run resumes with other floors.
+  // SIMPLEC (p unrelaxed; relaxP unused) or SIMPLE. On the default mesh SIMPLEC settles where SIMPLE drifts
+  // or circles, on the same Cd where both converge: the axial cylinder's window over iterations 201-300 is
+  // 0.3 % from its settled Cd against SIMPLE's 4.1 %, and a cone-to-cube frame that SIMPLE leaves swinging by
+  // 8 % settles by 300. U, k and omega stay at 0.7: at 0.8 and 0.9 Cd swung by 11 and 17 % (docs/FLOW.md).
+  bool simplec = true;
   double relaxU = 0.7, relaxP = 0.3, relaxTurbulence = 0.7;
   int np = 1;  // MPI ranks for simpleFoam (decomposePar hierarchical; 1 = serial)
 

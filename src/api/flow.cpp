@@ -84,7 +84,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       }
     } else {
       for (const char* film :
-           {"blowing_ratio", "plenum_pressure", "simplec", "diameter", "inclination", "length", "pitch"})
+           {"blowing_ratio", "plenum_pressure", "diameter", "inclination", "length", "pitch"})
         if (find(opts, film))
           throw Error("openfoam", std::string("option '") + film + "' belongs to the film-cooling case");
       OpenFoamOptions& of = spec.openfoam;
@@ -96,6 +96,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       of.minIterations = int(integer(opts, op, "min_iterations", of.minIterations, 0, 1000000));
       of.warmMinIterations = int(integer(opts, op, "warm_min_iterations", of.warmMinIterations, 0, 1000000));
       of.warmStart = boolean(opts, op, "warm_start", of.warmStart);
+      of.simplec = boolean(opts, op, "simplec", of.simplec);
       of.np = int(integer(opts, op, "np", of.np, 1, 4096));
     }
     return makeEvaluator(spec);

@@ -166,7 +166,7 @@ const OptionDoc kOptions[] = {
   {"openfoam", "warm_min_iterations", "integer", "the floor of a warm start (drag default 125, film-cooling 200)"},
   {"openfoam", "warm_start", "boolean", "start from a nearby shape's solution when given one (default true; false: always cold)"},
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
-  {"openfoam", "simplec", "boolean", "film-cooling: SIMPLEC (default true) or SIMPLE with under-relaxation (false: the cases before 2026-12-24)"},
+  {"openfoam", "simplec", "boolean", "SIMPLEC (default true) or SIMPLE with under-relaxation (false: the cases before 2026-12-24)"},
   {"openfoam", "mesh", "string", "mesh preset: drag \"coarse\", \"default\" or \"fine\"; film-cooling \"tiny\", \"coarse\" (default), \"medium\" or \"fine\""},
   {"openfoam", "timeout", "number", "seconds per evaluation (default 3600)"},
   {"openfoam", "blowing_ratio", "number", "film-cooling: run at this blowing ratio (plenum pressure corrected to it)"},

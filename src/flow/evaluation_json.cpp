@@ -52,6 +52,7 @@ void openFoamFields(V& v, O& o) {
   v("average_window", o.averageWindow);
   v("cd_tolerance", o.cdTolerance);
   v("cd_drift", o.cdDrift);
+  v("simplec", o.simplec);
   v("relax_u", o.relaxU);
   v("relax_p", o.relaxP);
   v("relax_turbulence", o.relaxTurbulence);

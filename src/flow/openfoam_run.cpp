@@ -322,6 +322,9 @@ std::string OpenFoamDragEvaluator::name() const {
   if (opt_.relaxedLayerQuality) n += ":layer_check=relaxed";
   // The window Cd is averaged over, and the criterion that decides where it is read, change the number: named
   // when not the defaults only, so default runs keep the names (and the stores keyed on them) they had.
+  // SIMPLEC moves the Cd of the frames SIMPLE leaves unconverged: named, so stores of SIMPLE runs (the
+  // names before 2026-12-24) are not resumed with it.
+  if (opt_.simplec) n += ":simplec";
   const OpenFoamOptions d;
   if (opt_.averageWindow != d.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.cdTolerance != d.cdTolerance) {

@@ -95,6 +95,7 @@ EvaluatorSpec everyFieldSet() {
   o.averageWindow = 150;
   o.cdTolerance = 0.01;
   o.cdDrift = 0.5;
+  o.simplec = false;
   o.relaxU = 0.6;
   o.relaxP = 0.2;
   o.relaxTurbulence = 0.5;
@@ -166,6 +167,7 @@ TEST(EvaluatorSpecJson, RoundTripsEveryField) {
   EXPECT_EQ(r.filmCooling.warmMinIterations, 150);
   EXPECT_FALSE(r.filmCooling.warmStart);
   EXPECT_FALSE(r.filmCooling.simplec);
+  EXPECT_FALSE(r.openfoam.simplec);
   EXPECT_EQ(r.openfoam.foamDir, "/opt/openfoam");
   EXPECT_EQ(j["objectives"], json({"cd:min", "cl:max"}));
 }

@@ -75,12 +75,15 @@ TEST(PlanCase, BadInputsAreErrors) {
 // move a converged result only within the tolerance), so a run resumes with other floors.
 TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
   const std::string base =
-      "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed";
+      "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:simplec";
   EXPECT_EQ(OpenFoamDragEvaluator().name(), base);
   OpenFoamOptions coarse;
   applyMeshPreset(coarse, "coarse");
   EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
-            "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400");  // the demo's stores
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400:simplec");
+  coarse.simplec = false;  // the demo's stores before SIMPLEC
+  EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400");
   OpenFoamOptions o;
   o.minIterations = 200;
   o.warmMinIterations = 90;
@@ -197,7 +200,7 @@ TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
   EXPECT_EQ(fs.count("divSchemes/div(phi,omega)"), 1u);
   const auto fv = readFoamFile(dir + "/system/fvSolution");
   EXPECT_EQ(test::at(fv, "solvers/p/solver"), "GAMG");
-  EXPECT_EQ(test::at(fv, "relaxationFactors/fields/p"), "0.3");
+  EXPECT_EQ(test::at(fv, "relaxationFactors/fields/p"), "1");  // SIMPLEC (the test below)
 
   // Boundary conditions: every field names all four patches.
   const auto U = readFoamFile(dir + "/0.orig/U");
@@ -221,6 +224,29 @@ TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
     EXPECT_NE(allrun.find(s), std::string::npos) << s;
   EXPECT_EQ(allrun.find("bashrc"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir + "/levelmorph_case.json"));
+}
+
+// SIMPLEC by default: p unrelaxed, U, k and omega at their factors; SIMPLE relaxes p by relaxP. Named.
+TEST(WriteCase, SimplecOrSimpleAsChosenAndNamed) {
+  const std::string dir = test::tempDir("flow_case_simplec") + "/case";
+  const TriMesh body = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  OpenFoamOptions o;
+  ASSERT_TRUE(o.simplec);
+  writeCase(dir, body, o, planCase(body, o));
+  const auto c = readFoamFile(dir + "/system/fvSolution");
+  EXPECT_EQ(test::at(c, "SIMPLE/consistent"), "yes");
+  EXPECT_EQ(test::at(c, "relaxationFactors/fields/p"), "1");
+  EXPECT_EQ(test::at(c, "relaxationFactors/equations/U"), "0.7");
+  EXPECT_EQ(test::at(c, "relaxationFactors/equations/\"(k|omega)\""), "0.7");
+  const std::string simplecName = OpenFoamDragEvaluator(o).name();
+
+  o.simplec = false;
+  o.relaxP = 0.25;
+  writeCase(dir, body, o, planCase(body, o));
+  const auto s = readFoamFile(dir + "/system/fvSolution");
+  EXPECT_EQ(test::at(s, "SIMPLE/consistent"), "no");
+  EXPECT_EQ(test::at(s, "relaxationFactors/fields/p"), "0.25");
+  EXPECT_EQ(simplecName, OpenFoamDragEvaluator(o).name() + ":simplec");
 }
 
 TEST(WriteCase, LaminarSwitchesTheModel) {

@@ -84,6 +84,7 @@ TEST(OpenFoamFailures, DivergenceIsAFailedEvaluation) {
   OpenFoamOptions o = tiny();
   o.laminar = false;
   o.re = 1e6;
+  o.simplec = false;  // SIMPLE, p and U unrelaxed
   o.relaxP = 1.0;
   o.relaxU = 1.0;
   o.relaxTurbulence = 1.0;

@@ -471,7 +471,7 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     local e = lm.evaluate(vol, lm.extract(lm.voxelise(lm.box(1, 1, 1), {res = 16})), {start_from = "/nonexistent/earlier"})
     return {name = drag:name(), ok = e.ok, from = e.started_from})");
   EXPECT_EQ(r["name"],
-            "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:avg=50");
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:simplec:avg=50");
   EXPECT_EQ(r["ok"], true);
   EXPECT_EQ(r["from"], "");
   EXPECT_NE(
@@ -483,11 +483,16 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     local fc = lm.openfoam("film-cooling", {warm_start = false, warm_min_iterations = 150})
     return {name = fc:name()})");
   EXPECT_EQ(f["name"].get<std::string>().rfind("openfoam:film-cooling:", 0), 0u);
-  // The coupling is named (SIMPLEC by default, SIMPLE with simplec = false) and belongs to film cooling.
+  // The coupling is named in both cases (SIMPLEC by default, SIMPLE with simplec = false).
   EXPECT_NE(f["name"].get<std::string>().find(":simplec"), std::string::npos) << f["name"];
-  const json simple = lm::lua::runString("return {name = lm.openfoam('film-cooling', {simplec = false}):name()}");
-  EXPECT_EQ(simple["name"].get<std::string>().find(":simplec"), std::string::npos) << simple["name"];
-  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = false})").what()).find("film-cooling case"),
+  for (const char* c : {"film-cooling", "drag"}) {
+    const json def = lm::lua::runString(std::string("return {name = lm.openfoam('") + c + "'):name()}");
+    EXPECT_NE(def["name"].get<std::string>().find(":simplec"), std::string::npos) << def["name"];
+    const json simple =
+        lm::lua::runString(std::string("return {name = lm.openfoam('") + c + "', {simplec = false}):name()}");
+    EXPECT_EQ(simple["name"].get<std::string>().find(":simplec"), std::string::npos) << simple["name"];
+  }
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = 1})").what()).find("simplec"),
             std::string::npos);
   EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_min_iterations = -1})").what())
                 .find("warm_min_iterations"),
