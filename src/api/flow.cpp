@@ -83,8 +83,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
         fc.conditions.blowingRatio = number(opts, op, "blowing_ratio", 0);
       }
     } else {
-      for (const char* film :
-           {"blowing_ratio", "plenum_pressure", "diameter", "inclination", "length", "pitch"})
+      for (const char* film : {"blowing_ratio", "plenum_pressure", "diameter", "inclination", "length", "pitch"})
         if (find(opts, film))
           throw Error("openfoam", std::string("option '") + film + "' belongs to the film-cooling case");
       OpenFoamOptions& of = spec.openfoam;

@@ -276,9 +276,8 @@ std::string fvSolution(const OpenFoamOptions& opt) {
   s += std::string(opt.simplec ? "yes" : "no") +
        ";\n}\n\n"
        "relaxationFactors\n{\n    fields\n    {\n        p               " +
-       (opt.simplec ? std::string("1") : num(opt.relaxP)) +
-       ";\n    }\n    equations\n    {\n        U               " + num(opt.relaxU) +
-       ";\n        \"(k|omega)\"       " + num(opt.relaxTurbulence) + ";\n    }\n}\n";
+       (opt.simplec ? std::string("1") : num(opt.relaxP)) + ";\n    }\n    equations\n    {\n        U               " +
+       num(opt.relaxU) + ";\n        \"(k|omega)\"       " + num(opt.relaxTurbulence) + ";\n    }\n}\n";
   return s;
 }
 

@@ -35,7 +35,8 @@ TEST(OpenFoamSmoke, TinySphereEndToEnd) {
   const std::string stl = test::levelmorphStl("sphere:r=0.5", 32, dir + "/sphere.stl");
   fs::create_directories(dir + "/case");
   OpenFoamDragEvaluator ev(tiny());
-  EXPECT_EQ(ev.name(), "openfoam:drag:re=50:laminar:mesh=2/2/1/1:domain=2/4/1.5:it=60:layer_check=relaxed:simplec:avg=20");
+  EXPECT_EQ(ev.name(),
+            "openfoam:drag:re=50:laminar:mesh=2/2/1/1:domain=2/4/1.5:it=60:layer_check=relaxed:simplec:avg=20");
   const Evaluation e = ev.evaluate(stl, dir + "/case", 0);
   ASSERT_TRUE(e.ok()) << e.reason;
   const double cd = e.objectives.at("cd");

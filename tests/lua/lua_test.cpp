@@ -470,8 +470,9 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     local vol = lm.geometric("volume")
     local e = lm.evaluate(vol, lm.extract(lm.voxelise(lm.box(1, 1, 1), {res = 16})), {start_from = "/nonexistent/earlier"})
     return {name = drag:name(), ok = e.ok, from = e.started_from})");
-  EXPECT_EQ(r["name"],
-            "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:simplec:avg=50");
+  EXPECT_EQ(
+      r["name"],
+      "openfoam:drag:re=10000:kOmegaSST:mesh=2/3/2/3:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:simplec:avg=50");
   EXPECT_EQ(r["ok"], true);
   EXPECT_EQ(r["from"], "");
   EXPECT_NE(
@@ -492,8 +493,7 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
         lm::lua::runString(std::string("return {name = lm.openfoam('") + c + "', {simplec = false}):name()}");
     EXPECT_EQ(simple["name"].get<std::string>().find(":simplec"), std::string::npos) << simple["name"];
   }
-  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = 1})").what()).find("simplec"),
-            std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = 1})").what()).find("simplec"), std::string::npos);
   EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_min_iterations = -1})").what())
                 .find("warm_min_iterations"),
             std::string::npos);
