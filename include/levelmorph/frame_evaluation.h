@@ -55,10 +55,13 @@ struct MorphFolderEvaluation {
 };
 
 // @brief Evaluates the STL `stl` in the work folder `workDir`, emptied (or created) first, and writes the
-// evaluation there as result.json. What `levelmorph evaluate` does for one shape and for each frame.
+// evaluation there as result.json. What `levelmorph evaluate` does for one shape and for each frame. Only
+// an absent or empty folder or an evaluation's own (its `.levelmorph-evaluation` marker, or from before the
+// marker its levelmorph_case.json, evaluation.json or an evaluation's result.json) is emptied; any other
+// is refused, untouched.
 // @param start  a nearby solution to start from (Evaluator::evaluateFrom); empty: evaluate() as before
-// @throw lm::Error(workDir, ...) when the folder cannot be made, or when it is the hinted folder itself; a
-// failed evaluation is returned.
+// @throw lm::Error(workDir, ...) when the folder cannot be made, is not an evaluation's, or is the hinted
+// folder itself; a failed evaluation is returned.
 Evaluation evaluateInFreshFolder(Evaluator& ev, const std::string& stl, const std::string& workDir, uint64_t seed,
                                  const StartHint& start = {});
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "levelmorph/atomic_file.h"
@@ -26,12 +27,35 @@ std::string num(double v) {
   return b;
 }
 
-// A fresh, empty work folder for one evaluation.
+// Marks a work folder as an evaluation's, written as soon as the folder is made: such a folder (or an empty
+// one) may be emptied for the next evaluation; any other is refused, so a user's folder given as `-o` is
+// never emptied. Folders evaluated before the marker existed are known by what only an evaluation writes:
+// a case's levelmorph_case.json or evaluation.json, or a result.json that names its evaluator.
+constexpr const char* kEvaluationMarker = ".levelmorph-evaluation";
+
+bool isEvaluationFolder(const fs::path& d) {
+  std::error_code ec;
+  for (const char* f : {kEvaluationMarker, "levelmorph_case.json", "evaluation.json"})
+    if (fs::is_regular_file(d / f, ec)) return true;
+  std::ifstream in(d / "result.json");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  return j.is_object() && j.contains("evaluator") && j.contains("status");
+}
+
+// A fresh, empty work folder for one evaluation: made, or emptied when it is an evaluation's (above).
 void freshDir(const fs::path& d) {
   std::error_code ec;
+  if (fs::exists(fs::symlink_status(d, ec))) {
+    if (!fs::is_directory(fs::symlink_status(d, ec)))
+      throw Error(d.string(), "exists and is not a folder; choose another work folder");
+    if (!fs::is_empty(d, ec) && !isEvaluationFolder(d))
+      throw Error(d.string(), std::string("exists and is not a levelmorph evaluation folder (it has no ") +
+                                  kEvaluationMarker + "); move it away or choose another work folder");
+  }
   fs::remove_all(d, ec);
   fs::create_directories(d, ec);
   if (ec) throw Error(d.string(), "cannot create the work folder: " + ec.message());
+  writeText(d / kEvaluationMarker, "{\"written_by\": \"levelmorph evaluate\", \"version\": 1}\n");
 }
 
 // A free-text field of evaluation.csv: commas and newlines become ';'.

@@ -275,6 +275,20 @@ std::string frameFiles(const std::string& dir, int count) {
   return found;
 }
 
+// `evaluate STL -o DIR` empties DIR only when it is an evaluation's own folder.
+TEST_F(Cli, EvaluateRefusesAFolderOfTheUsers) {
+  writeStl(p("box.stl"), test::boxMesh({0, 0, 0}, {1, 1, 1}));
+  fs::create_directory(p("notes"));
+  writeBytes(p("notes/thesis.tex"), "months of work");
+  expectOneLineError("evaluate " + p("box.stl") + " --solver geometric -o " + p("notes"), p("notes"),
+                     "not a levelmorph evaluation folder");
+  std::ifstream in(p("notes/thesis.tex"), std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "months of work");
+  std::string out;
+  EXPECT_EQ(test::runCli("evaluate " + p("box.stl") + " --solver geometric -q -o " + p("ev"), &out), 0) << out;
+  EXPECT_EQ(test::runCli("evaluate " + p("box.stl") + " --solver geometric -q -o " + p("ev"), &out), 0) << out;
+}
+
 TEST_F(Cli, MorphFormatsChooseTheFrameFiles) {
   const std::string morph = "morph sphere:r=0.5 box:size=0.8 --res 24 --frames 3 -q ";
   std::string out;

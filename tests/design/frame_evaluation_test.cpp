@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "levelmorph/error.h"
+#include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
 #include "morph_folder.h"
 #include "test_support.h"
@@ -129,6 +130,44 @@ TEST(FrameEvaluation, RefusesAFolderWithoutFrames) {
   } catch (const Error& e) {
     EXPECT_EQ(e.source(), dir);
   }
+}
+
+// `levelmorph evaluate STL -o DIR` empties DIR first: only when it is absent, empty or an evaluation's own
+// folder (its marker, or what an evaluation writes). A folder of the user's is refused and left untouched.
+TEST(FrameEvaluation, EmptiesOnlyEvaluationFolders) {
+  const std::string root = test::tempDir("fresh_folder");
+  const std::string stl = root + "/box.stl";
+  writeStl(stl, test::boxMesh({0, 0, 0}, {1, 1, 1}));
+  auto ev = makeEvaluator(volumeSpec());
+
+  const std::string user = root + "/user";
+  fs::create_directories(user);
+  std::ofstream(user + "/thesis.tex") << "precious";
+  try {
+    evaluateInFreshFolder(*ev, stl, user, 0);
+    FAIL() << "a folder that is not an evaluation's was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.source(), user);
+    EXPECT_NE(std::string(e.what()).find("not a levelmorph evaluation folder"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(readText(user + "/thesis.tex"), "precious");
+  EXPECT_FALSE(fs::exists(user + "/result.json"));
+
+  // An evaluation's folder is emptied and used again, with or without the marker (folders from before it).
+  const std::string mine = root + "/mine";
+  ASSERT_TRUE(evaluateInFreshFolder(*ev, stl, mine, 0).ok());
+  EXPECT_TRUE(fs::exists(mine + "/.levelmorph-evaluation"));
+  std::ofstream(mine + "/stale.txt") << "from the last run";
+  ASSERT_TRUE(evaluateInFreshFolder(*ev, stl, mine, 0).ok());
+  EXPECT_FALSE(fs::exists(mine + "/stale.txt"));
+  fs::remove(mine + "/.levelmorph-evaluation");
+  ASSERT_TRUE(evaluateInFreshFolder(*ev, stl, mine, 0).ok());  // known by its result.json
+  EXPECT_TRUE(fs::exists(mine + "/result.json"));
+
+  // A file where the folder should be is refused too.
+  std::ofstream(root + "/file") << "x";
+  EXPECT_THROW(evaluateInFreshFolder(*ev, stl, root + "/file", 0), Error);
+  EXPECT_EQ(readText(root + "/file"), "x");
 }
 
 }  // namespace
