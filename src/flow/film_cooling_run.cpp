@@ -64,6 +64,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   TriMesh platePiece;
   try {
     platePiece = filmCoolingPlatePiece(readMesh(holePath), plan);
+    foam::removePreviousRun(workDir);
     writeFilmCoolingCase(workDir, platePiece, opt, plan);
   } catch (const Error& e) {
     ev.reason = std::string("case set-up: ") + e.what();

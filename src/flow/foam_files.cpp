@@ -154,6 +154,22 @@ std::string allcleanScript(const std::string& extra) {
          extra + " processor* postProcessing log.* [1-9]* 0\n";
 }
 
+void removePreviousRun(const fs::path& caseDir) {
+  std::error_code ec;
+  if (!fs::is_regular_file(caseDir / "levelmorph_case.json", ec)) return;
+  for (const char* d : {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing"})
+    fs::remove_all(caseDir / d, ec);
+  std::vector<fs::path> old;
+  for (const auto& e : fs::directory_iterator(caseDir, ec)) {
+    const std::string n = e.path().filename().string();
+    char* end = nullptr;
+    std::strtod(n.c_str(), &end);
+    const bool time = end != n.c_str() && *end == '\0';
+    if (e.is_directory(ec) ? time || n.rfind("processor", 0) == 0 : n.rfind("log.", 0) == 0) old.push_back(e.path());
+  }
+  for (const fs::path& p : old) fs::remove_all(p, ec);
+}
+
 void writeEvaluationFile(const std::string& workDir, const Evaluation& ev) {
   std::error_code ec;
   if (!fs::is_directory(workDir, ec)) return;

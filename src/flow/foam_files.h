@@ -47,6 +47,12 @@ std::string allrunScript(const std::string& title, const std::string& historyGlo
                          const std::string& solver);
 // The Allclean script: removes the mesh, results and logs (and `extra` files), keeps the set-up.
 std::string allcleanScript(const std::string& extra);
+// A case folder run before (it has a levelmorph_case.json) holds that run's mesh and results. A run in it
+// again (a requeued Slurm job, a script's work_dir used twice) must not meet them: the solvers start from
+// the latest time folder, and createPatch writes the new mesh into it. Removes what the Allclean script
+// removes of them (the mesh, processor* and postProcessing, the logs, the time folders, 0 too: 0.orig is
+// copied in again); in any other folder removes nothing.
+void removePreviousRun(const std::filesystem::path& caseDir);
 
 // Writes WORKDIR/evaluation.json (the evaluation as evaluation_json.h spells it); a failure to write is
 // ignored (the evaluation itself is the result).

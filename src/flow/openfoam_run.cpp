@@ -153,6 +153,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     if (!st.watertight())
       ev.note = "the shape is not watertight (" + std::to_string(st.boundaryEdges) + " open edges); meshed anyway";
     plan = planCase(body, opt);
+    foam::removePreviousRun(workDir);
     writeCase(workDir, body, opt, plan);
     writeTextFile(fs::path(workDir) / "case.foam", "");  // ParaView opens the case through this file
   } catch (const Error& e) {

@@ -51,6 +51,17 @@ TEST(OpenFoamSmoke, TinySphereEndToEnd) {
                         "constant/polyMesh/boundary", "60/U", "postProcessing/forceCoeffs/0/coefficient.dat"})
     EXPECT_TRUE(fs::exists(dir + "/case/" + f)) << f;
   EXPECT_GE(e.diagnostics.at("wall_disturbance"), -0.5);
+
+  // Run again in the same folder (a requeued Slurm job, a script's work_dir used twice), with a later
+  // solution of the first run left in it: the second run does not start from it, and the same shape gives
+  // the same Cd (bit for bit: the same case from the same fields).
+  fs::copy(dir + "/case/60", dir + "/case/1000", fs::copy_options::recursive);
+  fs::create_directories(dir + "/case/processor0");
+  const Evaluation again = ev.evaluate(stl, dir + "/case", 0);
+  ASSERT_TRUE(again.ok()) << again.reason;
+  EXPECT_EQ(again.objectives.at("cd"), cd);
+  EXPECT_EQ(again.diagnostics.at("iterations"), 60);
+  for (const char* f : {"1000", "processor0"}) EXPECT_FALSE(fs::exists(dir + "/case/" + f)) << f;
 }
 
 // Issue 15 on the tiny laminar case (seconds per run): a run told to stop once Cd's window criterion holds
