@@ -263,14 +263,15 @@ class OpenFoamDragEvaluator : public Evaluator {
   bool takesStartHints() const override { return opt_.warmStart; }
   // Measured on the default mesh (docs/FLOW.md, "Repeatability", bench/drag_repeatability.py): the same shape
   // moved by 0, 1/3 and 1/2 of a surface cell against the morph lattice and the flow mesh, re-rasterised,
-  // spread (max - min) / mean of Cd per shape; this is the largest, the axial cylinder's 6.2 % (its sharp
-  // front edge snapped on or between cells; the sphere, the cube and the demo's best shape spread less).
-  // Two shapes closer than that are not told apart by this mesh. (Before: 1.4 %, the triad's cube reached by
-  // a path against its parent, a comparison that moves the shape against neither lattice.)
+  // spread (max - min) / mean of Cd per shape; this is the largest, the axial cylinder's (its sharp front
+  // edge snapped on or between cells; the sphere, the cube and the demo's best shape spread less): 5.2 %
+  // with SIMPLEC, 6.2 % with SIMPLE, which reads it where it still drifts. Two shapes closer than that are
+  // not told apart by this mesh. (Before: 1.4 %, the triad's cube reached by a path against its parent, a
+  // comparison that moves the shape against neither lattice.)
   double repeatability(const std::string& objective) const override {
-    return objective == "cd" ? kDragRepeatability : 0;
+    return objective == "cd" ? (opt_.simplec ? kDragRepeatability : kDragRepeatabilitySimple) : 0;
   }
-  static constexpr double kDragRepeatability = 0.062;
+  static constexpr double kDragRepeatability = 0.052, kDragRepeatabilitySimple = 0.062;
   const OpenFoamOptions& options() const { return opt_; }
 
  private:
