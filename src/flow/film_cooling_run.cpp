@@ -240,7 +240,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       for (const auto& e : fs::directory_iterator(pl.dir, ec)) entries.push_back(e.path());
       for (const fs::path& e : entries) {
         const std::string n = e.filename().string();
-        const bool time = n.find_first_not_of("0123456789") == std::string::npos && n != "0";
+        const bool time = foam::folderTime(n) > 0;
         if (time || n == "postProcessing" || n.rfind("processor", 0) == 0) fs::remove_all(e, ec);
         if (n.rfind("log.rhoSimpleFoam", 0) == 0)
           fs::rename(e, pl.dir / ("log.try" + std::to_string(corrections - 1) + n.substr(3)), ec);

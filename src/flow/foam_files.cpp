@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -162,9 +163,7 @@ void removePreviousRun(const fs::path& caseDir) {
   std::vector<fs::path> old;
   for (const auto& e : fs::directory_iterator(caseDir, ec)) {
     const std::string n = e.path().filename().string();
-    char* end = nullptr;
-    std::strtod(n.c_str(), &end);
-    const bool time = end != n.c_str() && *end == '\0';
+    const bool time = !std::isnan(folderTime(n));
     if (e.is_directory(ec) ? time || n.rfind("processor", 0) == 0 : n.rfind("log.", 0) == 0) old.push_back(e.path());
   }
   for (const fs::path& p : old) fs::remove_all(p, ec);
@@ -258,6 +257,12 @@ bool Pipeline::requestWriteNow() const {
   }
 }
 
+double folderTime(const std::string& name) {
+  char* end = nullptr;
+  const double t = std::strtod(name.c_str(), &end);
+  return end == name.c_str() || *end != '\0' ? std::nan("") : t;
+}
+
 std::string latestSolution(const fs::path& caseDir) {
   std::error_code ec;
   double best = 0;
@@ -265,9 +270,8 @@ std::string latestSolution(const fs::path& caseDir) {
   for (const auto& e : fs::directory_iterator(caseDir, ec)) {
     if (!e.is_directory()) continue;
     const std::string n = e.path().filename().string();
-    char* end = nullptr;
-    const double t = std::strtod(n.c_str(), &end);
-    if (end == n.c_str() || *end != '\0' || !(t > best) || !fs::exists(e.path() / "U", ec)) continue;
+    const double t = folderTime(n);
+    if (!(t > best) || !fs::exists(e.path() / "U", ec)) continue;
     best = t;
     name = n;
   }

@@ -91,6 +91,9 @@ struct Pipeline {
   bool mapSolutionFrom(const std::string& source, const std::string& method = "");
 };
 
+// The time a folder's name stands for (OpenFOAM's time folders are named by their time: 0, 302, 1e-05), or
+// NaN when the name is not a number (0.orig, constant, processor0).
+double folderTime(const std::string& name);
 // The latest solution time of a case folder (a numeric folder above 0 holding U), or empty when none.
 std::string latestSolution(const std::filesystem::path& caseDir);
 

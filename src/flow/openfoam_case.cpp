@@ -267,17 +267,18 @@ std::string fvSchemes(const OpenFoamOptions& opt) {
 // SIMPLEC (`consistent yes`, p unrelaxed) or SIMPLE (p relaxed by relaxP); U, k and omega keep their factors
 // either way, so where both converge they settle on the same Cd (docs/FLOW.md, "SIMPLEC on the drag case").
 std::string fvSolution(const OpenFoamOptions& opt) {
+  const std::string consistent = opt.simplec ? "yes" : "no", pRelax = opt.simplec ? "1" : num(opt.relaxP);
   std::string s = header("dictionary", "fvSolution", "system");
   s += "solvers\n{\n    p\n    {\n        solver          GAMG;\n        smoother        GaussSeidel;\n"
        "        tolerance       1e-7;\n        relTol          0.1;\n    }\n\n"
        "    \"(U|k|omega)\"\n    {\n        solver          smoothSolver;\n        smoother        symGaussSeidel;\n"
        "        tolerance       1e-8;\n        relTol          0.1;\n    }\n}\n\n"
-       "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n    consistent      ";
-  s += std::string(opt.simplec ? "yes" : "no") +
+       "SIMPLE\n{\n    nNonOrthogonalCorrectors 1;\n    consistent      " +
+       consistent +
        ";\n}\n\n"
        "relaxationFactors\n{\n    fields\n    {\n        p               " +
-       (opt.simplec ? std::string("1") : num(opt.relaxP)) + ";\n    }\n    equations\n    {\n        U               " +
-       num(opt.relaxU) + ";\n        \"(k|omega)\"       " + num(opt.relaxTurbulence) + ";\n    }\n}\n";
+       pRelax + ";\n    }\n    equations\n    {\n        U               " + num(opt.relaxU) +
+       ";\n        \"(k|omega)\"       " + num(opt.relaxTurbulence) + ";\n    }\n}\n";
   return s;
 }
 
