@@ -467,6 +467,7 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
   j["solver"] = {{"iterations", opt.iterations},
                  {"average_window", opt.averageWindow},
                  {"tolerance", opt.tolerance},
+                 {"simplec", opt.simplec},
                  {"np", opt.np}};
   foam::writeText(d / "levelmorph_case.json", j.dump(2) + "\n");
 }

@@ -382,6 +382,7 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
   j["stop_when_converged"] = opt.stopWhenConverged;
   j["min_iterations"] = opt.minIterations;
   j["warm_min_iterations"] = opt.warmMinIterations;
+  j["simplec"] = opt.simplec;
   j["np"] = opt.np;
   j["blockage"] = p.blockage;
   j["location_in_mesh"] = {p.locationInMesh.x, p.locationInMesh.y, p.locationInMesh.z};

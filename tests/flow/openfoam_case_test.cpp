@@ -238,6 +238,8 @@ TEST(WriteCase, SimplecOrSimpleAsChosenAndNamed) {
   EXPECT_EQ(test::at(c, "relaxationFactors/fields/p"), "1");
   EXPECT_EQ(test::at(c, "relaxationFactors/equations/U"), "0.7");
   EXPECT_EQ(test::at(c, "relaxationFactors/equations/\"(k|omega)\""), "0.7");
+  // The case says which coupling it was written for (a rerun or a reader of the folder needs it).
+  EXPECT_NE(test::slurp(dir + "/levelmorph_case.json").find("\"simplec\": true"), std::string::npos);
   const std::string simplecName = OpenFoamDragEvaluator(o).name();
 
   o.simplec = false;
@@ -246,6 +248,7 @@ TEST(WriteCase, SimplecOrSimpleAsChosenAndNamed) {
   const auto s = readFoamFile(dir + "/system/fvSolution");
   EXPECT_EQ(test::at(s, "SIMPLE/consistent"), "no");
   EXPECT_EQ(test::at(s, "relaxationFactors/fields/p"), "0.25");
+  EXPECT_NE(test::slurp(dir + "/levelmorph_case.json").find("\"simplec\": false"), std::string::npos);
   EXPECT_EQ(simplecName, OpenFoamDragEvaluator(o).name() + ":simplec");
 }
 
