@@ -149,17 +149,23 @@ std::string allrunScript(const std::string& title, const std::string& historyGlo
   return s;
 }
 
+namespace {
+// What a run writes besides the time folders, processor* and the logs: removed by Allclean and before a
+// rerun in place alike.
+constexpr const char* kRunOutputFolders[] = {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing"};
+}  // namespace
+
 std::string allcleanScript(const std::string& extra) {
-  return "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\n"
-         "rm -rf constant/polyMesh constant/extendedFeatureEdgeMesh " +
-         extra + " processor* postProcessing log.* [1-9]* 0\n";
+  std::string s =
+      "#!/bin/sh\n# Removes the mesh, results and logs; keeps the case set-up.\ncd \"${0%/*}\" || exit 1\nrm -rf";
+  for (const char* d : kRunOutputFolders) s += std::string(" ") + d;
+  return s + " " + extra + " processor* log.* [1-9]* 0\n";
 }
 
 void removePreviousRun(const fs::path& caseDir) {
   std::error_code ec;
   if (!fs::is_regular_file(caseDir / "levelmorph_case.json", ec)) return;
-  for (const char* d : {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing"})
-    fs::remove_all(caseDir / d, ec);
+  for (const char* d : kRunOutputFolders) fs::remove_all(caseDir / d, ec);
   std::vector<fs::path> old;
   for (const auto& e : fs::directory_iterator(caseDir, ec)) {
     const std::string n = e.path().filename().string();

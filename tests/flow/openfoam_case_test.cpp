@@ -3,6 +3,8 @@
 #include <sys/stat.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <numbers>
 
 #include "flow_test_util.h"
@@ -250,6 +252,28 @@ TEST(WriteCase, SimplecOrSimpleAsChosenAndNamed) {
   EXPECT_EQ(test::at(s, "relaxationFactors/fields/p"), "0.25");
   EXPECT_NE(test::slurp(dir + "/levelmorph_case.json").find("\"simplec\": false"), std::string::npos);
   EXPECT_EQ(simplecName, OpenFoamDragEvaluator(o).name() + ":simplec");
+}
+
+// Allclean removes what a run writes (the same folders a rerun in place removes first, foam_files.cpp) and
+// keeps what the case was written with.
+TEST(WriteCase, AllcleanRemovesTheRunAndKeepsTheSetUp) {
+  namespace fs = std::filesystem;
+  const std::string dir = test::tempDir("flow_case_allclean") + "/case";
+  const TriMesh body = test::boxMesh({0, 0, 0}, {1, 1, 1});
+  OpenFoamOptions o;
+  writeCase(dir, body, o, planCase(body, o));
+  for (const char* d : {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing/forceCoeffs/0", "0",
+                        "300", "processor0/300"})
+    fs::create_directories(dir + "/" + d);
+  for (const char* f : {"log.simpleFoam", "constant/triSurface/body.eMesh", "constant/polyMesh/points"})
+    std::ofstream(dir + "/" + f) << "x\n";
+  ASSERT_EQ(std::system(("sh " + dir + "/Allclean").c_str()), 0);
+  for (const char* gone : {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing", "0", "300",
+                           "processor0", "log.simpleFoam", "constant/triSurface/body.eMesh"})
+    EXPECT_FALSE(fs::exists(dir + "/" + gone)) << gone;
+  for (const char* kept :
+       {"system/controlDict", "0.orig/U", "constant/triSurface/body.stl", "levelmorph_case.json", "Allrun", "Allclean"})
+    EXPECT_TRUE(fs::exists(dir + "/" + kept)) << kept;
 }
 
 TEST(WriteCase, LaminarSwitchesTheModel) {
