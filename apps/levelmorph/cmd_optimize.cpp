@@ -189,11 +189,15 @@ void addOptimize(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--refine-rounds", x->opt.refineRounds, "times a path may be refined (1)")->check(CLI::Range(1, 10));
   cmd->add_flag("--retry-failed", x->opt.retryFailed, "evaluate failed shapes again when resuming");
-  cmd->add_option("--tie-tolerance", x->opt.tieTolerance,
-                  "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, "
-                  "and the run says so (default: objective 1's measured repeatability: 0.052 for drag's cd (0.062 with "
-                  "--simple), 0.04 for film cooling's eta, 0.005 for its mdot, 0 for geometric)")
-      ->check(CLI::Range(0.0, 0.999));
+  // The defaults' figures come from the evaluators' measured repeatabilities, so the help cannot fall behind.
+  char tieHelp[400];
+  std::snprintf(tieHelp, sizeof tieHelp,
+                "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, and "
+                "the run says so (default: objective 1's measured repeatability: %g for drag's cd (%g with --simple), "
+                "%g for film cooling's eta, %g for its mdot, 0 for geometric)",
+                OpenFoamDragEvaluator::kDragRepeatability, OpenFoamDragEvaluator::kDragRepeatabilitySimple,
+                FilmCoolingEvaluator::kEtaRepeatability, FilmCoolingEvaluator::kMassFlowRepeatability);
+  cmd->add_option("--tie-tolerance", x->opt.tieTolerance, tieHelp)->check(CLI::Range(0.0, 0.999));
 
   cmd->add_option("--executor", x->executor, "local (threads, default) or slurm (one sbatch per evaluation)")
       ->check(CLI::IsMember({"local", "slurm"}));
