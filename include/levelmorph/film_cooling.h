@@ -79,6 +79,16 @@ struct FilmCoolingMesh {
   int nearLevel = 2;
   double nearLength = 5;
   double nearHeight = 0.5;
+  // The exit's near field split lateralSplits more times across the row (z only: snappyHexMesh's directional
+  // refinement of the cells at the near-field box's level, the jet box's where that is off): from 1.5 D
+  // upstream of the exit centre (past the triangle's vertex, 1.36 D) to lateralLength D past the trailing
+  // edge, lateralHeight D high. One split raised the round hole's eta at table 2 by 39 % on the coarse
+  // preset, 23 % on medium and 14 % on fine (a split in y: nothing), so every level is short of lateral
+  // resolution over the exit; but with it the square parent and the medium and fine levels no longer settle
+  // within the window's band, so no preset has it yet (docs/FLOW.md, "The exit's lateral resolution"). 0: off.
+  int lateralSplits = 0;
+  double lateralLength = 3;
+  double lateralHeight = 0.25;
 };
 
 /// @brief Applies named settings: "tiny" (a few thousand cells, for the quick tests), "coarse" (this

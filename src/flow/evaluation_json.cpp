@@ -116,6 +116,9 @@ void filmCoolingMeshFields(V& v, O& m) {
   v("near_level", m.nearLevel);
   v("near_length", m.nearLength);
   v("near_height", m.nearHeight);
+  v("lateral_splits", m.lateralSplits);
+  v("lateral_length", m.lateralLength);
+  v("lateral_height", m.lateralHeight);
   v("hole_layers", m.holeLayers);
 }
 

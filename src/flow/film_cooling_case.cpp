@@ -109,6 +109,18 @@ std::string blockMeshDict(const FilmCoolingPlan& p) {
   return o.str();
 }
 
+// How far upstream of the exit's centre the lateral split starts, in D: past the triangle parent's leading
+// vertex (1.36 D), the exit that reaches farthest upstream.
+constexpr double kLateralUpstream = 1.5;
+
+// The lateral box's refinementRegions entry: the cells at `level` split `splits` more times in z only.
+std::string lateralRegion(int level, int splits) {
+  const std::string l = std::to_string(level);
+  return "        lateral\n        {\n            mode inside;\n            levels ((1e15 0));\n"
+         "            levelIncrement (" +
+         l + " " + l + " (0 0 " + std::to_string(splits) + "));\n        }\n";
+}
+
 std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPlan& p) {
   const FilmCoolingMesh& m = opt.mesh;
   const std::string lvl = std::to_string(m.surfaceLevel);
@@ -129,6 +141,14 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
     o << "    near\n    {\n        type searchableBox;\n        min " << vec(jetLo) << ";\n        max " << vec(nearHi)
       << ";\n    }\n";
   }
+  // The exit's near field split across the row (FilmCoolingMesh::lateralSplits): snappyHexMesh's directional
+  // refinement, after all other refinement, of the cells at the near-field box's level.
+  if (m.lateralSplits > 0) {
+    const Vec3 latLo{-kLateralUpstream * p.D, 0, -p.D},
+        latHi{p.xTrailing + m.lateralLength * p.D, m.lateralHeight * p.D, p.halfPitch + p.D};
+    o << "    lateral\n    {\n        type searchableBox;\n        min " << vec(latLo) << ";\n        max "
+      << vec(latHi) << ";\n    }\n";
+  }
   o << "}\n\n";
   o << "castellatedMeshControls\n{\n    maxLocalCells 4000000;\n    maxGlobalCells 20000000;\n"
        "    minRefinementCells 0;\n    maxLoadUnbalance 0.10;\n    nCellsBetweenLevels 2;\n\n"
@@ -141,6 +161,7 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
     << (near ? "        near\n        {\n            mode inside;\n            levels ((1e15 " +
                    std::to_string(m.nearLevel) + "));\n        }\n"
              : std::string())
+    << (m.lateralSplits > 0 ? lateralRegion(near ? m.nearLevel : m.jetLevel, m.lateralSplits) : std::string())
     << "    }\n\n"
     << "    locationInMesh " << vec(inside) << ";\n    allowFreeStandingZoneFaces true;\n}\n\n";
   o << "snapControls\n{\n    nSmoothPatch 3;\n    tolerance 2.0;\n    nSolveIter 50;\n    nRelaxIter 5;\n"
@@ -461,6 +482,9 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
                {"feature_level", std::max(m.surfaceLevel, m.featureLevel)},
                {"jet_level", m.jetLevel},
                {"near_level", m.nearLevel},
+               {"lateral_splits", m.lateralSplits},
+               {"lateral_length", m.lateralLength},
+               {"lateral_height", m.lateralHeight},
                {"hole_layers", m.holeLayers},
                {"background_cells_x", {p.cellsX[0], p.cellsX[1], p.cellsX[2], p.cellsX[3]}},
                {"background_cells_z", p.cellsZ}};

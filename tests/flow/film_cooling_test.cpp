@@ -119,6 +119,8 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.mesh.nearLevel = 7; }, "near_level");
   fails([](FilmCoolingOptions& o) { o.mesh.featureLevel = -1; }, "feature_level");
   fails([](FilmCoolingOptions& o) { o.mesh.nearHeight = 0; }, "near_height");
+  fails([](FilmCoolingOptions& o) { o.mesh.lateralSplits = 3; }, "lateral_splits");
+  fails([](FilmCoolingOptions& o) { o.mesh.lateralHeight = 0; }, "lateral_height");
   fails([](FilmCoolingOptions& o) { o.iterations = 0; }, "iterations");
   fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = NAN; }, "blowing_ratio");
   fails([](FilmCoolingOptions& o) { o.conditions.blowingRatio = -1; }, "blowing_ratio");
@@ -217,6 +219,20 @@ TriMesh roundPlatePiece(const FilmCoolingOptions& o, const FilmCoolingPlan& p) {
   return filmCoolingPlatePiece(extractSurface(rasterise(filmCoolingHole(o.geometry, "circle"), lat)), p, 16);
 }
 
+// The snappyHexMeshDict of the case written for `o` into `dir`, parsed.
+auto writtenSnappyDict(const std::string& dir, const TriMesh& piece, const FilmCoolingOptions& o) {
+  writeFilmCoolingCase(dir, piece, o, planFilmCooling(o));
+  return test::readFoamFile(dir + "/system/snappyHexMeshDict");
+}
+
+// x and y of a snappyHexMeshDict vector such as a box's min or max: "(x y z)".
+std::pair<double, double> xyOf(const std::string& vector) {
+  std::istringstream in(vector.substr(1));
+  double x = 0, y = 0;
+  in >> x >> y;
+  return {x, y};
+}
+
 // The near-field box is written only when it is finer than the jet box, over the exit to nearLength D past
 // the trailing edge and nearHeight D high, and it is part of the evaluator's name (a store must not mix it).
 TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
@@ -224,9 +240,7 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   applyFilmCoolingPreset(o.mesh, "tiny");
   const FilmCoolingPlan p = planFilmCooling(o);
   const TriMesh piece = roundPlatePiece(o, p);
-  const std::string plain = test::tempDir("fc_near_plain"), near = test::tempDir("fc_near");
-  writeFilmCoolingCase(plain, piece, o, p);
-  const auto a = test::readFoamFile(plain + "/system/snappyHexMeshDict");
+  const auto a = writtenSnappyDict(test::tempDir("fc_near_plain"), piece, o);
   EXPECT_EQ(a.count("geometry/near/type"), 0u);
   EXPECT_EQ(a.count("castellatedMeshControls/refinementRegions/near/levels"), 0u);
   const std::string plainName = FilmCoolingEvaluator(o).name();
@@ -234,14 +248,11 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   o.mesh.nearLevel = o.mesh.jetLevel + 1;
   o.mesh.nearLength = 4;
   o.mesh.nearHeight = 0.5;
-  writeFilmCoolingCase(near, piece, o, planFilmCooling(o));
-  const auto b = test::readFoamFile(near + "/system/snappyHexMeshDict");
+  const auto b = writtenSnappyDict(test::tempDir("fc_near"), piece, o);
   EXPECT_EQ(test::at(b, "geometry/near/type"), "searchableBox");
   EXPECT_EQ(test::at(b, "castellatedMeshControls/refinementRegions/near/levels"),
             "((1e15 " + std::to_string(o.mesh.nearLevel) + "))");
-  std::istringstream hi(test::at(b, "geometry/near/max").substr(1));
-  double x = 0, y = 0;
-  hi >> x >> y;
+  const auto [x, y] = xyOf(test::at(b, "geometry/near/max"));
   EXPECT_NEAR(x, p.xTrailing + 4 * p.D, 1e-9 * p.D);
   EXPECT_NEAR(y, 0.5 * p.D, 1e-9 * p.D);
   const std::string nearName = FilmCoolingEvaluator(o).name();
@@ -250,6 +261,39 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   // At the jet box's level it refines nothing more: neither written nor named.
   o.mesh.nearLevel = o.mesh.jetLevel;
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plainName);
+}
+
+// The exit's near field split across the row: a directional refinement (z only) of the cells at the
+// near-field box's level, from 1.5 D upstream of the exit centre to lateralLength D past the trailing edge,
+// lateralHeight D high; named in the evaluator, and absent with lateralSplits 0 (every preset).
+TEST(FilmCoolingCase, LateralSplitOfTheNearFieldOnlyAcrossTheRow) {
+  FilmCoolingOptions o;
+  applyFilmCoolingPreset(o.mesh, "tiny");
+  EXPECT_EQ(o.mesh.lateralSplits, 0);
+  const FilmCoolingPlan p = planFilmCooling(o);
+  const TriMesh piece = roundPlatePiece(o, p);
+  const auto a = writtenSnappyDict(test::tempDir("fc_lateral_plain"), piece, o);
+  EXPECT_EQ(a.count("geometry/lateral/type"), 0u);
+  const std::string plainName = FilmCoolingEvaluator(o).name();
+  EXPECT_EQ(plainName.find(":lateral="), std::string::npos) << plainName;
+
+  o.mesh.nearLevel = o.mesh.jetLevel + 1;
+  o.mesh.lateralSplits = 1;
+  o.mesh.lateralLength = 3;
+  o.mesh.lateralHeight = 0.25;
+  const auto b = writtenSnappyDict(test::tempDir("fc_lateral"), piece, o);
+  EXPECT_EQ(test::at(b, "geometry/lateral/type"), "searchableBox");
+  const std::string lvl = std::to_string(o.mesh.nearLevel);
+  EXPECT_EQ(test::at(b, "castellatedMeshControls/refinementRegions/lateral/levelIncrement"),
+            "(" + lvl + " " + lvl + " (0 0 1))");
+  const auto [x0, y0] = xyOf(test::at(b, "geometry/lateral/min"));
+  const auto [x1, y1] = xyOf(test::at(b, "geometry/lateral/max"));
+  EXPECT_NEAR(x0, -1.5 * p.D, 1e-9 * p.D);
+  EXPECT_NEAR(y0, 0, 1e-9 * p.D);
+  EXPECT_NEAR(x1, p.xTrailing + 3 * p.D, 1e-9 * p.D);
+  EXPECT_NEAR(y1, 0.25 * p.D, 1e-9 * p.D);
+  const std::string name = FilmCoolingEvaluator(o).name();
+  EXPECT_NE(name.find(":lateral=1/3/0.25"), std::string::npos) << name;
 }
 
 // The plate piece's feature edges (the exit rim) get featureLevel when it is finer than the surface level,
@@ -360,6 +404,7 @@ TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
     const bool tiny = name == "tiny";
     EXPECT_EQ(std::max(m.surfaceLevel, m.featureLevel), m.surfaceLevel + (tiny ? 0 : 1)) << name;
     EXPECT_EQ(m.nearLevel > m.jetLevel, !tiny) << name;
+    EXPECT_EQ(m.lateralSplits, 0) << name;  // measured, not adopted (docs/FLOW.md)
   }
   FilmCoolingMesh defaults, coarse;
   applyFilmCoolingPreset(coarse, "coarse");
@@ -382,6 +427,7 @@ TEST(FilmCoolingCase, StudyPresetsAreOneRefinementFamily) {
     EXPECT_EQ(x->featureLevel, c.featureLevel);
     EXPECT_EQ(x->jetLevel, c.jetLevel);
     EXPECT_EQ(x->nearLevel, c.nearLevel);
+    EXPECT_EQ(x->lateralSplits, c.lateralSplits);
     EXPECT_EQ(x->holeLayers, c.holeLayers);
   }
   // First row of a geometric grading of n cells, last/first = g, across the channel height.
