@@ -89,6 +89,11 @@ struct FilmCoolingMesh {
   int lateralSplits = 0;
   double lateralLength = 3;
   double lateralHeight = 0.25;
+  // The box's reach across the row from the centre plane, in D (to the half-pitch plane where that is
+  // nearer): past the widest parent's exit (the triangle's half-width 0.67 D). Split twice up to the
+  // half-pitch plane, snapping left faces of skewness 14 along it on the plate (checkMesh fails); stopped
+  // at 1 D they pass and eta moved by 0.2 % (docs/FLOW.md, "The exit's lateral resolution").
+  double lateralWidth = 1;
 };
 
 /// @brief Applies named settings: "tiny" (a few thousand cells, for the quick tests), "coarse" (this

@@ -119,6 +119,7 @@ void filmCoolingMeshFields(V& v, O& m) {
   v("lateral_splits", m.lateralSplits);
   v("lateral_length", m.lateralLength);
   v("lateral_height", m.lateralHeight);
+  v("lateral_width", m.lateralWidth);
   v("hole_layers", m.holeLayers);
 }
 

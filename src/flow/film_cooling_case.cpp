@@ -144,8 +144,10 @@ std::string snappyHexMeshDict(const FilmCoolingOptions& opt, const FilmCoolingPl
   // The exit's near field split across the row (FilmCoolingMesh::lateralSplits): snappyHexMesh's directional
   // refinement, after all other refinement, of the cells at the near-field box's level.
   if (m.lateralSplits > 0) {
+    // Past the half-pitch plane where the width reaches it, so that no cell there is left out by round-off.
+    const double zHi = m.lateralWidth * p.D < p.halfPitch ? m.lateralWidth * p.D : p.halfPitch + p.D;
     const Vec3 latLo{-kLateralUpstream * p.D, 0, -p.D},
-        latHi{p.xTrailing + m.lateralLength * p.D, m.lateralHeight * p.D, p.halfPitch + p.D};
+        latHi{p.xTrailing + m.lateralLength * p.D, m.lateralHeight * p.D, zHi};
     o << "    lateral\n    {\n        type searchableBox;\n        min " << vec(latLo) << ";\n        max "
       << vec(latHi) << ";\n    }\n";
   }
@@ -485,6 +487,7 @@ void writeFilmCoolingCase(const std::string& dir, const TriMesh& platePiece, con
                {"lateral_splits", m.lateralSplits},
                {"lateral_length", m.lateralLength},
                {"lateral_height", m.lateralHeight},
+               {"lateral_width", m.lateralWidth},
                {"hole_layers", m.holeLayers},
                {"background_cells_x", {p.cellsX[0], p.cellsX[1], p.cellsX[2], p.cellsX[3]}},
                {"background_cells_z", p.cellsZ}};

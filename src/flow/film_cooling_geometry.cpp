@@ -181,6 +181,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (m.lateralSplits < 0 || m.lateralSplits > 2) throw Error("lateral_splits", "must be 0, 1 or 2");
   requirePositive("lateral_length", m.lateralLength);
   requirePositive("lateral_height", m.lateralHeight);
+  requirePositive("lateral_width", m.lateralWidth);
   if (m.holeLayers < 0 || m.holeLayers > 20) throw Error("hole_layers", "must be between 0 and 20");
   if (opt.iterations < 1) throw Error("iterations", "must be at least 1");
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");

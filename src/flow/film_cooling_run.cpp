@@ -352,7 +352,7 @@ std::string FilmCoolingEvaluator::name() const {
     n += ":near=" + std::to_string(m.nearLevel) + "/" + fmt(m.nearLength, "%g") + "/" + fmt(m.nearHeight, "%g");
   if (m.lateralSplits > 0)
     n += ":lateral=" + std::to_string(m.lateralSplits) + "/" + fmt(m.lateralLength, "%g") + "/" +
-         fmt(m.lateralHeight, "%g");
+         fmt(m.lateralHeight, "%g") + "/" + fmt(m.lateralWidth, "%g");
   // The window criterion decides where the objectives are read: named when not the defaults.
   const FilmCoolingOptions o;
   if (opt_.averageWindow != o.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);

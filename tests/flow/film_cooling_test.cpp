@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -225,12 +226,12 @@ auto writtenSnappyDict(const std::string& dir, const TriMesh& piece, const FilmC
   return test::readFoamFile(dir + "/system/snappyHexMeshDict");
 }
 
-// x and y of a snappyHexMeshDict vector such as a box's min or max: "(x y z)".
-std::pair<double, double> xyOf(const std::string& vector) {
+// A snappyHexMeshDict vector such as a box's min or max: "(x y z)".
+std::array<double, 3> xyzOf(const std::string& vector) {
   std::istringstream in(vector.substr(1));
-  double x = 0, y = 0;
-  in >> x >> y;
-  return {x, y};
+  std::array<double, 3> v{0, 0, 0};
+  in >> v[0] >> v[1] >> v[2];
+  return v;
 }
 
 // The near-field box is written only when it is finer than the jet box, over the exit to nearLength D past
@@ -252,7 +253,8 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
   EXPECT_EQ(test::at(b, "geometry/near/type"), "searchableBox");
   EXPECT_EQ(test::at(b, "castellatedMeshControls/refinementRegions/near/levels"),
             "((1e15 " + std::to_string(o.mesh.nearLevel) + "))");
-  const auto [x, y] = xyOf(test::at(b, "geometry/near/max"));
+  const auto [x, y, z] = xyzOf(test::at(b, "geometry/near/max"));
+  EXPECT_GT(z, p.halfPitch);
   EXPECT_NEAR(x, p.xTrailing + 4 * p.D, 1e-9 * p.D);
   EXPECT_NEAR(y, 0.5 * p.D, 1e-9 * p.D);
   const std::string nearName = FilmCoolingEvaluator(o).name();
@@ -281,19 +283,26 @@ TEST(FilmCoolingCase, LateralSplitOfTheNearFieldOnlyAcrossTheRow) {
   o.mesh.lateralSplits = 1;
   o.mesh.lateralLength = 3;
   o.mesh.lateralHeight = 0.25;
+  o.mesh.lateralWidth = 1;
   const auto b = writtenSnappyDict(test::tempDir("fc_lateral"), piece, o);
   EXPECT_EQ(test::at(b, "geometry/lateral/type"), "searchableBox");
   const std::string lvl = std::to_string(o.mesh.nearLevel);
   EXPECT_EQ(test::at(b, "castellatedMeshControls/refinementRegions/lateral/levelIncrement"),
             "(" + lvl + " " + lvl + " (0 0 1))");
-  const auto [x0, y0] = xyOf(test::at(b, "geometry/lateral/min"));
-  const auto [x1, y1] = xyOf(test::at(b, "geometry/lateral/max"));
+  const auto [x0, y0, z0] = xyzOf(test::at(b, "geometry/lateral/min"));
+  const auto [x1, y1, z1] = xyzOf(test::at(b, "geometry/lateral/max"));
   EXPECT_NEAR(x0, -1.5 * p.D, 1e-9 * p.D);
   EXPECT_NEAR(y0, 0, 1e-9 * p.D);
+  EXPECT_LT(z0, 0);  // across the centre plane
   EXPECT_NEAR(x1, p.xTrailing + 3 * p.D, 1e-9 * p.D);
   EXPECT_NEAR(y1, 0.25 * p.D, 1e-9 * p.D);
+  EXPECT_NEAR(z1, p.D, 1e-9 * p.D);  // 1 D from the centre plane, short of the half pitch's 1.5 D
   const std::string name = FilmCoolingEvaluator(o).name();
-  EXPECT_NE(name.find(":lateral=1/3/0.25"), std::string::npos) << name;
+  EXPECT_NE(name.find(":lateral=1/3/0.25/1"), std::string::npos) << name;
+  // As wide as the half pitch or wider: the box goes past the half-pitch plane.
+  o.mesh.lateralWidth = 1.5;
+  const auto c = writtenSnappyDict(test::tempDir("fc_lateral_wide"), piece, o);
+  EXPECT_GT(xyzOf(test::at(c, "geometry/lateral/max"))[2], p.halfPitch);
 }
 
 // The plate piece's feature edges (the exit rim) get featureLevel when it is finer than the surface level,
