@@ -82,11 +82,11 @@ struct FilmCoolingMesh {
   // The exit's near field split lateralSplits more times across the row (z only: snappyHexMesh's directional
   // refinement of the cells at the near-field box's level, the jet box's where that is off): from 1.5 D
   // upstream of the exit centre (past the triangle's vertex, 1.36 D) to lateralLength D past the trailing
-  // edge, lateralHeight D high. One split raised the round hole's eta at table 2 by 39 % on the coarse
-  // preset, 23 % on medium and 14 % on fine (a split in y: nothing), so every level is short of lateral
-  // resolution over the exit; but with it the square parent and the medium and fine levels no longer settle
-  // within the window's band, so no preset has it yet (docs/FLOW.md, "The exit's lateral resolution"). 0: off.
-  int lateralSplits = 0;
+  // edge, lateralHeight D high. Every level was short of lateral resolution over the exit: one split raised
+  // the round hole's eta at table 2 by 39 % on the coarse preset, 23 % on medium and 14 % on fine (a split
+  // in y: nothing), two on the coarse preset by 58 %, to 0.158 (docs/FLOW.md, "The exit's lateral
+  // resolution"). 2 (D/64 across the row at 4/D); 0: off.
+  int lateralSplits = 2;
   double lateralLength = 3;
   double lateralHeight = 0.25;
   // The box's reach across the row from the centre plane, in D (to the half-pitch plane where that is
@@ -134,6 +134,12 @@ struct FilmCoolingOptions {
   double tolerance = 0.01;
   double etaAbsoluteTolerance = 0.005;  // 4.5 K of the 900 K between the hot gas and the coolant
   double drift = 0.25;
+  // The window's band accepted as a multiple of the allowance where its half means agree within drift x
+  // allowance (WindowCriterion::swing). With the exit split across the row the coarse square swings by
+  // 0.009-0.011 with a period of 60-80 iterations while its window mean stays within 0.2227-0.2238 from
+  // iteration 300 to 580; by the band alone it ran to the ceiling unconverged (docs/FLOW.md, "The exit's
+  // lateral resolution"). 2.5: a band of up to 0.0125 in eta, the mean settled within 0.00125.
+  double swing = 2.5;
   double blowingRatioTolerance = 0.03;  // |M / target - 1| accepted for a target blowing ratio
   int maxPressureCorrections = 3;       // plenum-pressure corrections (restarts) towards a target M
   int np = 1;                           // MPI ranks (decomposePar hierarchical; 1 = serial)
@@ -306,15 +312,15 @@ class FilmCoolingEvaluator : public Evaluator {
   Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
                           const StartHint& start) override;
   bool takesStartHints() const override { return opt_.warmStart; }
-  /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Mesh levels and
-  /// repeatability"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored
-  /// eta +1.4 % and -4.0 % and mdot -0.4 % and -0.3 % with the preset's near-field box and the exit rim at
-  /// feature level 3; with the rim at the surface's level 2 and no box, eta -13 % and +11 %. At table 2's
-  /// conditions (the jet near lift-off).
+  /// @brief The objectives' measured spread on the coarse preset (docs/FLOW.md, "Two splits across the
+  /// row"): the round hole moved by a third of a surface cell (-0.023 D and +0.037 D in x) scored eta
+  /// +4.2 % and -7.1 % and mdot -0.5 % and -0.3 % with the exit split twice across the row; +1.4 % and
+  /// -4.0 % without the split (but 41 % under the converged level), -13 % and +11 % with the rim at the
+  /// surface's level 2 and no near-field box. At table 2's conditions (the jet near lift-off).
   double repeatability(const std::string& objective) const override {
     return objective == "eta" ? kEtaRepeatability : objective == "mdot" ? kMassFlowRepeatability : 0;
   }
-  static constexpr double kEtaRepeatability = 0.04, kMassFlowRepeatability = 0.005;
+  static constexpr double kEtaRepeatability = 0.071, kMassFlowRepeatability = 0.005;
   const FilmCoolingOptions& options() const { return opt_; }
 
  private:

@@ -193,6 +193,11 @@ struct WindowCriterion {
   double relative = 0.02;
   double absolute = 0;
   double drift = 0.25;
+  // The band accepted, as a multiple of the allowance, while the half means stay within drift x allowance:
+  // an iterate that swings steadily about a settled mean (a limit cycle of the SIMPLE iteration) is read
+  // at that mean. A trend cannot pass this way: a line's half means are half its span apart. 1: the band
+  // must be within the allowance itself.
+  double swing = 1;
   double allowance(double mean) const;
 };
 

@@ -138,6 +138,7 @@ void filmCoolingFields(V& v, O& o) {
   v("tolerance", o.tolerance);
   v("eta_absolute_tolerance", o.etaAbsoluteTolerance);
   v("drift", o.drift);
+  v("swing", o.swing);
   v("blowing_ratio_tolerance", o.blowingRatioTolerance);
   v("max_pressure_corrections", o.maxPressureCorrections);
   v("np", o.np);

@@ -122,13 +122,15 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     m.featureLevel = 0;  // the rim at the surface's level and no near-field box: the quick tests' cells
     m.jetLevel = 0;      // and times as measured
     m.nearLevel = 0;
+    m.lateralSplits = 0;
   } else if (name == "medium" || name == "fine") {
     // The coarse preset one step finer everywhere (the grid study's family): 1.5x and 2x the cells across D,
     // so the rim (feature level 3) is D/48 and D/64 and the near-field box (level 2) D/24 and D/32. The
     // channel's background rows (before the boxes refine them) are 0.103 D at the plate and 0.83 D at the top
     // on coarse, 0.055 and 0.66 D on medium, 0.041 and 0.49 D on fine: fine's rows chosen so both shrink by
-    // medium's 4/3. Round hole at table 2: 385,425 and 925,639 cells (docs/FLOW.md, "Mesh levels and
-    // repeatability"). The fine preset is meant for Slurm + MPI; the paper's mesh had 1.2 M cells.
+    // medium's 4/3. The exit's cells split twice across the row as on coarse (D/96 and D/128). Round hole at
+    // table 2: 531,537 cells on medium (385,425 without the split; docs/FLOW.md, "Two splits across the
+    // row"). The fine preset is meant for Slurm + MPI; the paper's mesh had 1.2 M cells.
     const bool fine = name == "fine";
     m.cellsPerD = fine ? 8 : 6;
     m.channelCellsY = fine ? 27 : 20;
@@ -192,6 +194,7 @@ FilmCoolingPlan planFilmCooling(const FilmCoolingOptions& opt) {
   if (!(opt.etaAbsoluteTolerance >= 0)) throw Error("eta_absolute_tolerance", "must not be negative");
   // 1 switches the drift check off: the half means never differ by more than the band.
   if (!(opt.drift > 0) || !(opt.drift <= 1)) throw Error("drift", "must be in (0, 1]");
+  if (!(opt.swing >= 1) || !(opt.swing <= 10)) throw Error("swing", "must be between 1 and 10");
   if (!(c.blowingRatio >= 0) || !std::isfinite(c.blowingRatio))
     throw Error("blowing_ratio", "must be a positive number (or 0: the plenum pressure as given)");
   if (!(opt.blowingRatioTolerance > 0) || !(opt.blowingRatioTolerance < 1))

@@ -126,6 +126,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   etaCriterion.window = mdotCriterion.window = opt.averageWindow;
   etaCriterion.relative = mdotCriterion.relative = opt.tolerance;
   etaCriterion.drift = mdotCriterion.drift = opt.drift;
+  etaCriterion.swing = mdotCriterion.swing = opt.swing;
   etaCriterion.absolute = opt.etaAbsoluteTolerance;
   auto readHistories = [&] {
     eta.clear();
@@ -358,6 +359,8 @@ std::string FilmCoolingEvaluator::name() const {
   if (opt_.averageWindow != o.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.tolerance != o.tolerance || opt_.etaAbsoluteTolerance != o.etaAbsoluteTolerance)
     n += ":tol=" + fmt(opt_.tolerance, "%g") + "/" + fmt(opt_.etaAbsoluteTolerance, "%g");
+  // Named whenever on (the default), so that stores of runs read by the band alone are not resumed with it.
+  if (opt_.swing != 1) n += ":swing=" + fmt(opt_.swing, "%g");
   // SIMPLEC's numbers are not SIMPLE's (eta up to 1.5 % apart where both converge, 3.7 % where SIMPLE
   // circles): named, so a store of SIMPLE runs is not resumed with it.
   if (opt_.simplec) n += ":simplec";

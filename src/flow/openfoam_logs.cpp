@@ -298,8 +298,8 @@ WindowStatistics windowStatistics(const std::vector<double>& history, const Wind
   for (size_t i = first; i < history.size(); ++i) var += (history[i] - s.mean) * (history[i] - s.mean);
   s.stddev = std::sqrt(var / double(n));
   const double allowance = c.allowance(s.mean);
-  s.converged =
-      s.finite && n >= window && allowance > 0 && s.max - s.min <= allowance && s.drift <= c.drift * allowance;
+  s.converged = s.finite && n >= window && allowance > 0 && s.max - s.min <= c.swing * allowance &&
+                s.drift <= c.drift * allowance;
   return s;
 }
 

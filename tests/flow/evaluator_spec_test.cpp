@@ -105,7 +105,7 @@ EvaluatorSpec everyFieldSet() {
   FilmCoolingOptions& f = s.filmCooling;
   f.geometry = {2e-3, 30, 4, 3.5, 12, 30, 6, 4, 1.5, 3, 0.4, 12};
   f.conditions = {1500, 12e5, 650, 12.5e5, 2e4, 0.02, 20, 0.8};
-  f.mesh = {5, 16, 10, 3, 4, 2, 12, 1.25, 2, 3, 4, 0.75, 2, 2, 0.5, 0.8};
+  f.mesh = {5, 16, 10, 3, 4, 2, 12, 1.25, 2, 3, 4, 0.75, 1, 2, 0.5, 0.8};
   f.iterations = 1500;
   f.minIterations = 400;
   f.warmMinIterations = 150;
@@ -116,6 +116,7 @@ EvaluatorSpec everyFieldSet() {
   f.tolerance = 0.005;
   f.etaAbsoluteTolerance = 0.002;
   f.drift = 0.4;
+  f.swing = 1.5;
   f.blowingRatioTolerance = 0.05;
   f.maxPressureCorrections = 5;
   f.np = 8;

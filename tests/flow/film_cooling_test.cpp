@@ -131,6 +131,7 @@ TEST(FilmCoolingPlan, BadSettingsNameTheField) {
   fails([](FilmCoolingOptions& o) { o.etaAbsoluteTolerance = -0.1; }, "eta_absolute_tolerance");
   fails([](FilmCoolingOptions& o) { o.warmMinIterations = -1; }, "warm_min_iterations");
   fails([](FilmCoolingOptions& o) { o.drift = 0; }, "drift");
+  fails([](FilmCoolingOptions& o) { o.swing = 0.5; }, "swing");
   FilmCoolingMesh m;
   EXPECT_THROW(applyFilmCoolingPreset(m, "huge"), Error);
 }
@@ -387,7 +388,7 @@ TEST(FilmCoolingCase, SimplecOrSimpleAsChosenAndNamed) {
 
 // The window criterion decides where eta and the mass flow are read, so a store refuses to mix criteria: the
 // window and the bands are named when they are not the defaults (default names are as before they existed);
-// the drift check moves a converged result only within the band and is not named.
+// the drift check moves a converged result only within the band and is not named; the swing is named when on.
 TEST(FilmCoolingEvaluator, WindowCriterionIsNamedWhenNotTheDefault) {
   FilmCoolingOptions o;
   const std::string plain = FilmCoolingEvaluator(o).name();
@@ -401,11 +402,17 @@ TEST(FilmCoolingEvaluator, WindowCriterionIsNamedWhenNotTheDefault) {
   o = {};
   o.drift = 1;
   EXPECT_EQ(FilmCoolingEvaluator(o).name(), plain);
+  // The swing is named whenever it is on, as it is by default: stores read by the band alone do not resume.
+  EXPECT_NE(plain.find(":swing=2.5"), std::string::npos) << plain;
+  o = {};
+  o.swing = 1;
+  EXPECT_EQ(FilmCoolingEvaluator(o).name().find(":swing"), std::string::npos);
 }
 
-// The presets' measured rim and near-field settings (docs/FLOW.md, "Mesh levels and repeatability"): coarse,
-// medium and fine refine the exit rim one level past their surface and have the near-field box; tiny, meshed
-// and timed without them, has neither.
+// The presets' measured rim, near-field and lateral settings (docs/FLOW.md, "Mesh levels and repeatability",
+// "The exit's lateral resolution"): coarse, medium and fine refine the exit rim one level past their surface,
+// have the near-field box and split the exit's cells twice across the row; tiny, meshed and timed without
+// them, has none.
 TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
   for (const std::string& name : filmCoolingPresetNames()) {
     FilmCoolingMesh m;
@@ -413,7 +420,7 @@ TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
     const bool tiny = name == "tiny";
     EXPECT_EQ(std::max(m.surfaceLevel, m.featureLevel), m.surfaceLevel + (tiny ? 0 : 1)) << name;
     EXPECT_EQ(m.nearLevel > m.jetLevel, !tiny) << name;
-    EXPECT_EQ(m.lateralSplits, 0) << name;  // measured, not adopted (docs/FLOW.md)
+    EXPECT_EQ(m.lateralSplits, tiny ? 0 : 2) << name;  // the exit split twice across the row (docs/FLOW.md)
   }
   FilmCoolingMesh defaults, coarse;
   applyFilmCoolingPreset(coarse, "coarse");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 
 #include "levelmorph/openfoam.h"
 #include "test_support.h"
@@ -266,6 +267,30 @@ TEST(WindowStatistics, AbsoluteBandForAnObjectiveWhoseNoiseDoesNotScale) {
   EXPECT_TRUE(windowStatistics(high, c).converged);  // band 0.007 < 0.008
   c.relative = 0.001;
   EXPECT_FALSE(windowStatistics(high, c).converged);  // band 0.007 > 0.005
+}
+
+// The swing: eta swinging by 0.009 about 0.223 with a period of 50 samples (the coarse square with its exit
+// split across the row: 60-80 iterations) fails the band of 0.005 alone, passes with the band widened 2.5x
+// as long as its half means agree within 0.25 of 0.005; the same band as a trend (a line) or as a swing
+// about a mean that steps by 0.002 half-way does not pass.
+TEST(WindowStatistics, SteadySwingAboutASettledMeanPassesWithTheSwing) {
+  std::vector<double> swinging(200), trend(200), stepped(200);
+  for (int i = 0; i < 200; ++i) {
+    swinging[size_t(i)] = 0.223 + 0.0045 * std::sin(2 * std::numbers::pi * i / 50.0);
+    trend[size_t(i)] = 0.223 + 0.009 * (i / 199.0 - 0.5);
+    stepped[size_t(i)] = swinging[size_t(i)] + (i < 100 ? 0 : 0.002);
+  }
+  WindowCriterion c = band(200, 0.01);
+  c.absolute = 0.005;
+  EXPECT_FALSE(windowStatistics(swinging, c).converged);
+  c.swing = 2.5;
+  const WindowStatistics s = windowStatistics(swinging, c);
+  EXPECT_TRUE(s.converged) << s.drift;
+  EXPECT_NEAR(s.mean, 0.223, 1e-9);                      // read at the swing's mean (whole periods)
+  EXPECT_FALSE(windowStatistics(trend, c).converged);    // half means 0.0045 apart
+  EXPECT_FALSE(windowStatistics(stepped, c).converged);  // half means about 0.002 apart
+  c.swing = 1.5;
+  EXPECT_FALSE(windowStatistics(swinging, c).converged);  // band 0.009 over 1.5 x 0.005
 }
 
 TEST(WindowStatistics, FirstConvergedCountIsWhereEveryHistoryFirstSettles) {
