@@ -129,8 +129,8 @@ void applyFilmCoolingPreset(FilmCoolingMesh& m, const std::string& name) {
     // channel's background rows (before the boxes refine them) are 0.103 D at the plate and 0.83 D at the top
     // on coarse, 0.055 and 0.66 D on medium, 0.041 and 0.49 D on fine: fine's rows chosen so both shrink by
     // medium's 4/3. The exit's cells split twice across the row as on coarse (D/96 and D/128). Round hole at
-    // table 2: 531,537 cells on medium (385,425 without the split; docs/FLOW.md, "Two splits across the
-    // row"). The fine preset is meant for Slurm + MPI; the paper's mesh had 1.2 M cells.
+    // table 2: 531,537 and 1,266,182 cells (385,425 and 925,639 without the split; docs/FLOW.md, "Two
+    // splits across the row"). The fine preset is meant for Slurm + MPI; the paper's mesh had 1.2 M cells.
     const bool fine = name == "fine";
     m.cellsPerD = fine ? 8 : 6;
     m.channelCellsY = fine ? 27 : 20;

@@ -124,15 +124,16 @@ TEST(FilmCoolingSlow, RoundHoleAttachedAndLiftedOff) {
 TEST(FilmCoolingSlow, ThreeMeshLevelsAndTheirGci) {
   // The presets coarse, medium and fine (one refinement family: 4, 6 and 8 cells across D, the exit split
   // twice across the row on each). The checks: two mesh levels within 10 % (medium and fine), and
-  // the coarse preset within 15 % of the fine one. Measured 2026-12-24: coarse 0.1580 (151k cells), medium
-  // 0.1777 (532k), coarse 11 % under medium (docs/FLOW.md, "Two splits across the row"). Without the split
-  // the levels read 0.1002, 0.1392, 0.1483 (112k, 385k, 926k): coarse 32 % under fine, which failed.
+  // the coarse preset within 15 % of the fine one. Measured 2026-12-24: coarse 0.1580, medium 0.1777, fine
+  // 0.1720 (151k, 532k, 1.27M cells): medium 3.3 % from fine, coarse 8.1 % under it; not monotone, so no
+  // GCI (docs/FLOW.md, "Two splits across the row"). Without the split the levels read 0.1002, 0.1392,
+  // 0.1483 (112k, 385k, 926k): coarse 32 % under fine, which failed.
   std::vector<CaseRun> runs;
   for (const char* level : {"coarse", "medium", "fine"}) {
     FilmCoolingOptions o;
     applyFilmCoolingPreset(o.mesh, level);
-    // The fine level is 38 min here serial; the limit guards against hangs only (60 min of wall was not
-    // enough for the medium level beside two other solves, 2026-12-18).
+    // The fine level is about 60-80 min here serial (55 min of CPU solving, 2026-12-24); the limit guards against hangs
+    // only (60 min of wall was not enough for the medium level beside two other solves, 2026-12-18).
     o.timeoutSeconds = 6 * 3600;
     runs.push_back(run(std::string("fc_mesh_") + level, "circle", o));
     ASSERT_NO_FATAL_FAILURE(expectPhysical(runs.back()));
