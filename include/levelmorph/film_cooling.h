@@ -92,7 +92,7 @@ struct FilmCoolingMesh {
   // The box's reach across the row from the centre plane, in D (to the half-pitch plane where that is
   // nearer): past the widest parent's exit (the triangle's half-width 0.67 D). Split twice up to the
   // half-pitch plane, snapping left faces of skewness 14 along it on the plate (checkMesh fails); stopped
-  // at 1 D they pass and eta moved by 0.2 % (docs/FLOW.md, "The exit's lateral resolution").
+  // at 1 D they pass and eta moved by 0.2 % (docs/FLOW.md, "Two splits across the row").
   double lateralWidth = 1;
 };
 
@@ -137,8 +137,9 @@ struct FilmCoolingOptions {
   // The window's band accepted as a multiple of the allowance where its half means agree within drift x
   // allowance (WindowCriterion::swing). With the exit split across the row the coarse square swings by
   // 0.009-0.011 with a period of 60-80 iterations while its window mean stays within 0.2227-0.2238 from
-  // iteration 300 to 580; by the band alone it ran to the ceiling unconverged (docs/FLOW.md, "The exit's
-  // lateral resolution"). 2.5: a band of up to 0.0125 in eta, the mean settled within 0.00125.
+  // iteration 300 to 580; by the band alone it did not converge (with one split it ran to the ceiling of
+  // 2,000) (docs/FLOW.md, "Objectives and what is recorded with them"). 2.5: a band of up to 0.0125 in eta,
+  // the mean settled within 0.00125.
   double swing = 2.5;
   double blowingRatioTolerance = 0.03;  // |M / target - 1| accepted for a target blowing ratio
   int maxPressureCorrections = 3;       // plenum-pressure corrections (restarts) towards a target M
