@@ -268,7 +268,7 @@ TEST(FilmCoolingCase, NearFieldBoxOnlyWhenFinerThanTheJetBox) {
 
 // The exit's near field split across the row: a directional refinement (z only) of the cells at the
 // near-field box's level, from 1.5 D upstream of the exit centre to lateralLength D past the trailing edge,
-// lateralHeight D high; named in the evaluator, and absent with lateralSplits 0 (every preset).
+// lateralHeight D high, lateralWidth D across; named in the evaluator, and absent with lateralSplits 0 (tiny).
 TEST(FilmCoolingCase, LateralSplitOfTheNearFieldOnlyAcrossTheRow) {
   FilmCoolingOptions o;
   applyFilmCoolingPreset(o.mesh, "tiny");
@@ -410,7 +410,7 @@ TEST(FilmCoolingEvaluator, WindowCriterionIsNamedWhenNotTheDefault) {
 }
 
 // The presets' measured rim, near-field and lateral settings (docs/FLOW.md, "Mesh levels and repeatability",
-// "The exit's lateral resolution"): coarse, medium and fine refine the exit rim one level past their surface,
+// "Two splits across the row"): coarse, medium and fine refine the exit rim one level past their surface,
 // have the near-field box and split the exit's cells twice across the row; tiny, meshed and timed without
 // them, has none.
 TEST(FilmCoolingCase, PresetsRimAndNearFieldAsMeasured) {
