@@ -97,8 +97,8 @@ struct FilmCoolingMesh {
 };
 
 /// @brief Applies named settings: "tiny" (a few thousand cells, for the quick tests), "coarse" (this
-/// machine, 2 cores), "medium" and "fine" (the coarse preset at 1.5x and 2x the cells across D: 0.4 M and
-/// 0.9 M cells on the round hole, the paper's 1.2 M; for Slurm + MPI, and the grid study's levels).
+/// machine, 2 cores), "medium" and "fine" (the coarse preset at 1.5x and 2x the cells across D: 0.53 M and
+/// 1.27 M cells on the round hole, the paper's 1.2 M; for Slurm + MPI, and the grid study's levels).
 /// @param mesh  the settings to change
 /// @param name  the preset
 /// @throw lm::Error ("mesh") for an unknown name, naming the known presets
