@@ -207,7 +207,9 @@ std::string surfaceFeatureExtractDict() {
 }
 
 // The objectives' histories come from these, one line per iteration: the area-averaged wall temperature
-// of the test surface, and per inlet and outlet the mass flux and the flux of cp T + |U|^2 / 2.
+// of the test surface, and per inlet and outlet the mass flux and the flux of cp T + |U|^2 / 2. The plate
+// upstream of the hole gives the wall's reading where no coolant reaches (docs/FLOW.md, "The adiabatic
+// wall's temperature and the eta bound").
 std::string controlDict(int endTime) {
   std::ostringstream o;
   o << header("dictionary", "controlDict", "system");
@@ -222,6 +224,10 @@ std::string controlDict(int endTime) {
   o << "    wallTemperature\n    {\n"
     << common
     << "        name            testSurface;\n        operation       areaAverage;\n        fields          (T);\n"
+       "    }\n";
+  o << "    upstreamWallTemperature\n    {\n"
+    << common
+    << "        name            plateUpstream;\n        operation       areaAverage;\n        fields          (T);\n"
        "    }\n";
   o << "    kineticEnergy\n    {\n        type            magSqr;\n        libs            "
        "(\"libfieldFunctionObjects.so\");\n"

@@ -270,6 +270,18 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   ev.diagnostics["mdot_spread"] = mdotStats.max - mdotStats.min;
   ev.diagnostics["eta_drift"] = etaStats.drift;
   ev.diagnostics["mdot_drift"] = mdotStats.drift;
+  // eq. 6 on the plate upstream of the hole, over the objectives' window: an adiabatic wall under the hot
+  // gas alone, at its recovery temperature, would read about 0.002; the solver's reads about 0.016, the
+  // offset every shape's eta carries where no coolant reaches (docs/FLOW.md, "The adiabatic wall's
+  // temperature and the eta bound").
+  if (std::vector<double> up = readFieldValues(workDir, "upstreamWallTemperature").column("areaAverage(T)");
+      up.size() >= eta.size() && !eta.empty()) {
+    up.resize(eta.size());
+    const size_t n = std::min(up.size(), size_t(opt.averageWindow));
+    double sum = 0;
+    for (size_t i = up.size() - n; i < up.size(); ++i) sum += (tHot - up[i]) / (tHot - tCold);
+    ev.diagnostics["eta_upstream_plate"] = sum / double(n);
+  }
 
   // --- The side figures ---
   const double mIn = crossflowInletFlow();

@@ -66,7 +66,11 @@ CaseRun run(const std::string& tag, const std::string& shape, FilmCoolingOptions
 }
 
 // Every converged case: an adiabatic wall's eta within -0.01..1.01 (the wall sits at the recovery
-// temperature, eta uses total temperatures) and the balance bounds.
+// temperature, eta uses total temperatures) and the balance bounds. The solver's walls sit lower
+// than that: rhoSimpleFoam has no viscous work and diffuses static enthalpy (the plate upstream of the hole
+// recovers 0.18-0.27 of its dynamic temperature, not 0.89), so under the fast lifted jet (M 2) five faces
+// past the trailing edge read up to 1.0138 and this bound fails there as measured (2026-12-25; docs/FLOW.md,
+// "The adiabatic wall's temperature and the eta bound").
 void expectPhysical(const CaseRun& r) {
   ASSERT_TRUE(r.e.ok()) << r.e.reason;
   EXPECT_EQ(r.d("converged"), 1) << r.e.note;
