@@ -43,13 +43,13 @@ TEST(FilmCoolingSmoke, TinyRoundHoleEndToEnd) {
   EXPECT_LT(eta, 1.0);
   EXPECT_GE(e.diagnostics.at("eta_min"), -0.01);
   EXPECT_LE(e.diagnostics.at("eta_max"), 1.01);
-  // The coolant passes less than the ideal isentropic jet and more than a tenth of it.
   const FilmCoolingPlan p = planFilmCooling(o);
   // The plate upstream of the hole, under the hot gas alone: an adiabatic wall there lies between the gas's
   // total temperature (eta 0, a recovery factor of 1) and its static one (a recovery factor of 0).
   const double tHot = o.conditions.crossflowTotalTemperature, tCold = o.conditions.plenumTotalTemperature;
   EXPECT_GT(e.diagnostics.at("eta_upstream_plate"), 0.0);
   EXPECT_LT(e.diagnostics.at("eta_upstream_plate"), (tHot - p.tInf) / (tHot - tCold));
+  // The coolant passes less than the ideal isentropic jet and more than a tenth of it.
   EXPECT_GT(mdot, 0.1 * p.massFlowIdeal);
   EXPECT_LT(mdot, p.massFlowIdeal);
   EXPECT_NEAR(e.diagnostics.at("discharge_coefficient"), mdot / p.massFlowIdeal, 0.05);
