@@ -8,7 +8,8 @@
 # the square parent and the best shape (figure 19) and the eta(x/D) curves.
 #   examples/film_cooling_optimize.sh [RUN_DIR]     (LEVELMORPH=path/to/levelmorph to pick the binary)
 # Each evaluation is a few minutes on the coarse mesh (docs/FLOW.md); the defaults below (5 frames per
-# path, at most 2 generations, one exploration) make it a run of about an hour on 2 cores. Raise FRAMES to
+# path, at most 2 generations, one exploration) make it a run of one to two hours on 2 cores (FRAMES=4
+# JOBS=2: 25 evaluations in 78 min on 2 shared cores, 2026-12-25). Raise FRAMES to
 # 25 and MESH to fine (with EXECUTOR=slurm) for the paper's size. The run resumes where it stopped.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
