@@ -271,7 +271,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   ev.diagnostics["eta_drift"] = etaStats.drift;
   ev.diagnostics["mdot_drift"] = mdotStats.drift;
   // eq. 6 on the plate upstream of the hole, over the objectives' window: an adiabatic wall under the hot
-  // gas alone, at its recovery temperature, would read about 0.002; the solver's reads about 0.016 (coarse
+  // gas alone, at its recovery temperature, would read about 0.002; the solver's reads 0.0169 (coarse
   // preset, table 2), the offset every shape's eta carries where no coolant reaches (docs/FLOW.md, "The
   // adiabatic wall's temperature and the eta bound").
   if (std::vector<double> up = readFieldValues(workDir, "upstreamWallTemperature").column("areaAverage(T)");
