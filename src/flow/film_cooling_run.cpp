@@ -128,10 +128,15 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   etaCriterion.drift = mdotCriterion.drift = opt.drift;
   etaCriterion.swing = mdotCriterion.swing = opt.swing;
   etaCriterion.absolute = opt.etaAbsoluteTolerance;
+  // eq. 6 of an area-averaged wall temperature's history.
+  auto etaHistory = [&](const std::string& functionObject) {
+    std::vector<double> h;
+    for (double T : readFieldValues(workDir, functionObject).column("areaAverage(T)"))
+      h.push_back((tHot - T) / (tHot - tCold));
+    return h;
+  };
   auto readHistories = [&] {
-    eta.clear();
-    for (double T : readFieldValues(workDir, "wallTemperature").column("areaAverage(T)"))
-      eta.push_back((tHot - T) / (tHot - tCold));
+    eta = etaHistory("wallTemperature");
     mdot.clear();
     for (double f : readFieldValues(workDir, "massFlux_plenumInlet").column("sum(phi)")) mdot.push_back(-f);
   };
@@ -274,13 +279,9 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   // gas alone, at its recovery temperature, would read about 0.002; the solver's reads 0.0169 (coarse
   // preset, table 2), the offset every shape's eta carries where no coolant reaches (docs/FLOW.md, "The
   // adiabatic wall's temperature and the eta bound").
-  if (std::vector<double> up = readFieldValues(workDir, "upstreamWallTemperature").column("areaAverage(T)");
-      up.size() >= eta.size() && !eta.empty()) {
+  if (std::vector<double> up = etaHistory("upstreamWallTemperature"); up.size() >= eta.size() && !eta.empty()) {
     up.resize(eta.size());
-    const size_t n = std::min(up.size(), size_t(opt.averageWindow));
-    double sum = 0;
-    for (size_t i = up.size() - n; i < up.size(); ++i) sum += (tHot - up[i]) / (tHot - tCold);
-    ev.diagnostics["eta_upstream_plate"] = sum / double(n);
+    ev.diagnostics["eta_upstream_plate"] = windowStatistics(up, etaCriterion).mean;
   }
 
   // --- The side figures ---
