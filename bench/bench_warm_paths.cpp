@@ -5,7 +5,8 @@
 // k, warm k, ...), so both see the same load on a shared machine.
 //
 //   bench_warm_paths [--mesh default|coarse] [--paths AB,BC,CA] [--frames 7] [--re 1e4] [--iterations 400]
-//                    [--warm-min N] [--np N] [--out DIR] [--no-chain] [--reuse-cold]
+//                    [--warm-min N] [--np N] [--out DIR] [--no-chain] [--reuse-cold] [--floor-study]
+//                    [--cold-only] [--start-from CASE]
 //
 // A is the cylinder (axis along the flow, l/d = 1), B the cone (apex upstream), C the cube, all of bounding
 // size 1 at the origin; the paths are A->B, B->C, C->A with `frames` shapes each (morph at the default
@@ -19,7 +20,10 @@
 // --floor-study measures which warm floor is safe: each frame also runs warm from the same solution without
 // stopping (to the ceiling), and for each candidate floor F its Cd history says where the stop would have
 // come (the first iteration n >= F at which the window criterion holds) and the Cd it would have
-// returned; printed per F: the largest |Cd(F) - Cd cold| and the mean n over the frames.
+// returned; printed per F: the largest |Cd(F) - Cd cold| and the mean n over the frames. It reads the cold
+// floor (min_iterations) the same way off the cold runs' own histories (no extra solve), against their Cd at
+// the end of the fixed run; --cold-only skips the warm runs (with --reuse-cold: the cold study of an earlier
+// --out, nothing solved).
 //
 // Prints per frame: cells, iterations, converged, Cd cold and warm, their difference; per path: total
 // solver iterations, wall seconds (mesh + map + solve) and the CPU seconds of the OpenFOAM programs of each
@@ -62,6 +66,7 @@ struct Args {
   bool chain = true;
   bool reuseCold = false;
   bool floorStudy = false;
+  bool coldOnly = false;
   std::string startFrom;  // the first path's first warm frame starts from this case (e.g. an earlier run's)
 };
 
@@ -69,7 +74,7 @@ struct Args {
   std::fprintf(stderr,
                "bench_warm_paths: %s\nusage: bench_warm_paths [--mesh default|coarse] [--paths AB,BC,CA] "
                "[--frames 7] [--re 1e4] [--iterations 400] [--warm-min N] [--np N] [--out DIR] [--no-chain] "
-               "[--reuse-cold] [--floor-study] [--start-from CASE]\n",
+               "[--reuse-cold] [--floor-study] [--cold-only] [--start-from CASE]\n",
                why);
   std::exit(2);
 }
@@ -108,6 +113,8 @@ Args parse(int argc, char** argv) {
       a.reuseCold = true;
     else if (f == "--floor-study")
       a.floorStudy = true;
+    else if (f == "--cold-only")
+      a.coldOnly = true;
     else if (f == "--start-from")
       a.startFrom = value();
     else
@@ -161,6 +168,47 @@ const char* frame(int k) {
   std::snprintf(frameName, sizeof frameName, "frame_%03d", k);
   return frameName;
 }
+
+// Where a stop past each candidate floor F would have come on one Cd history (the first iteration n >= F at
+// which the window criterion holds, the runner's own rule; the whole run if never) and the Cd it would have
+// returned, against a reference Cd; accumulated over a path's frames.
+struct FloorStudy {
+  std::vector<int> floors;
+  std::vector<double> worst, iterations;
+  int frames = 0;
+
+  explicit FloorStudy(std::vector<int> f)
+      : floors(std::move(f)), worst(floors.size(), 0), iterations(floors.size(), 0) {}
+
+  void add(const std::vector<double>& h, const lm::WindowCriterion& criterion, double cdRef) {
+    ++frames;
+    for (size_t f = 0; f < floors.size(); ++f) {
+      size_t n = lm::firstConvergedCount({{&h, criterion}}, floors[f]);
+      if (n == 0) n = h.size();
+      const double cdF = lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), criterion).mean;
+      const double dF = 100 * (cdF - cdRef) / cdRef;
+      worst[f] = std::max(worst[f], std::fabs(dF));
+      iterations[f] += double(n);
+      std::printf(" F%d: n %zu %+.3f%%", floors[f], n, dF);
+    }
+    std::printf("\n");
+  }
+
+  // Prints the path's line and returns it as JSON (null when no frame was studied).
+  nlohmann::json summary(const char* what, const std::string& path) const {
+    if (frames == 0) return nullptr;
+    nlohmann::json j = nlohmann::json::array();
+    std::printf("%s floor study, path %s (%d frames):", what, path.c_str(), frames);
+    for (size_t f = 0; f < floors.size(); ++f) {
+      std::printf(" F%d: largest |dCd| %.3f%%, mean stop %.0f;", floors[f], worst[f], iterations[f] / frames);
+      j.push_back({{"floor", floors[f]},
+                   {"largest_cd_difference_percent", worst[f]},
+                   {"mean_iterations", iterations[f] / frames}});
+    }
+    std::printf("\n");
+    return j;
+  }
+};
 
 }  // namespace
 
@@ -219,10 +267,10 @@ int main(int argc, char** argv) {
       pj["path"] = path;
       pj["frames"] = nlohmann::json::array();
       long itCold = 0, itWarm = 0;
-      const std::vector<int> floors = {warm.averageWindow, warm.averageWindow * 5 / 4, warm.averageWindow * 3 / 2,
-                                       warm.averageWindow * 2, warm.averageWindow * 3};
-      std::vector<double> floorWorst(floors.size(), 0), floorIters(floors.size(), 0);
-      int floorFrames = 0;
+      const int w = warm.averageWindow;
+      FloorStudy warmFloors({w, w * 5 / 4, w * 3 / 2, w * 2, w * 3});
+      // The cold floor (min_iterations) read off the cold runs' own histories: uniform fields, no mapping.
+      FloorStudy coldFloors({w, w * 3 / 2, w * 2, w * 5 / 2, w * 3});
       double secCold = 0, secWarm = 0, cpuCold = 0, cpuWarm = 0;
       std::string prev = a.chain ? lastWarm : "";
       for (int k = 0; k < a.frames; ++k) {
@@ -248,6 +296,21 @@ int main(int argc, char** argv) {
           ec = withCpu(cdir, [&] { return evc.evaluate(stl, cdir.string(), 0); });
           std::ofstream(cdir / "evaluator_name") << evc.name() << "\n";
         }
+        if (a.floorStudy && ec.ok()) {
+          const std::vector<double> h = lm::readForceCoeffs(cdir.string()).column("Cd");
+          if (!h.empty()) {
+            std::printf("      cold floor study (cold to %zu, Cd %.5f):", h.size(), cdOf(ec));
+            coldFloors.add(h, lm::dragCriterion(warm), cdOf(ec));
+          }
+        }
+        if (a.coldOnly) {
+          itCold += long(diag(ec, "iterations"));
+          secCold += ec.seconds;
+          cpuCold += diag(ec, "cpu_seconds");
+          std::printf("%5d %7.0f | %5.0f %4.0f %9.5f %7.1f | (cold only)\n", k, diag(ec, "cells"),
+                      diag(ec, "iterations"), diag(ec, "converged"), cdOf(ec), ec.seconds);
+          continue;
+        }
         fs::remove_all(wdir);
         fs::create_directories(wdir);
         lm::OpenFoamDragEvaluator evw(warm);
@@ -263,22 +326,9 @@ int main(int argc, char** argv) {
           const lm::Evaluation ef = lm::runDragCase(stl, fdir.string(), full, prev);
           const std::vector<double> h = lm::readForceCoeffs(fdir.string()).column("Cd");
           if (ef.ok() && !h.empty()) {
-            ++floorFrames;
-            std::printf("      floor study (warm to %zu, Cd %.5f, %+.3f%%):", h.size(), cdOf(ef),
+            std::printf("      warm floor study (warm to %zu, Cd %.5f, %+.3f%%):", h.size(), cdOf(ef),
                         100 * (cdOf(ef) - cdOf(ec)) / cdOf(ec));
-            for (size_t f = 0; f < floors.size(); ++f) {
-              // Where a stop past this floor would have read Cd (the runner's own rule); the whole run if never.
-              const lm::WindowCriterion criterion = lm::dragCriterion(warm);
-              size_t n = lm::firstConvergedCount({{&h, criterion}}, floors[f]);
-              if (n == 0) n = h.size();
-              const double cdF =
-                  lm::windowStatistics(std::vector<double>(h.begin(), h.begin() + long(n)), criterion).mean;
-              const double dF = 100 * (cdF - cdOf(ec)) / cdOf(ec);
-              floorWorst[f] = std::max(floorWorst[f], std::fabs(dF));
-              floorIters[f] += double(n);
-              std::printf(" F%d: n %zu %+.3f%%", floors[f], n, dF);
-            }
-            std::printf("\n");
+            warmFloors.add(h, lm::dragCriterion(warm), cdOf(ec));
           }
         }
         const double d = 100 * (cdOf(ew) - cdOf(ec)) / cdOf(ec);
@@ -305,18 +355,9 @@ int main(int argc, char** argv) {
         prev = ew.ok() ? wdir.string() : "";
       }
       lastWarm = prev;
-      if (floorFrames > 0) {
-        nlohmann::json fs_ = nlohmann::json::array();
-        std::printf("floor study, path %s (%d warm frames):", path.c_str(), floorFrames);
-        for (size_t f = 0; f < floors.size(); ++f) {
-          std::printf(" F%d: largest |dCd| %.3f%%, mean stop %.0f;", floors[f], floorWorst[f],
-                      floorIters[f] / floorFrames);
-          fs_.push_back({{"floor", floors[f]},
-                         {"largest_cd_difference_percent", floorWorst[f]},
-                         {"mean_iterations", floorIters[f] / floorFrames}});
-        }
-        std::printf("\n");
-        pj["floor_study"] = fs_;
+      if (a.floorStudy) {
+        pj["floor_study"] = warmFloors.summary("warm", path);
+        pj["cold_floor_study"] = coldFloors.summary("cold", path);
       }
       allCold += itCold;
       allWarm += itWarm;
@@ -329,19 +370,21 @@ int main(int argc, char** argv) {
       pj["cpu_seconds_cold"] = cpuCold;
       pj["cpu_seconds_warm"] = cpuWarm;
       report["paths"].push_back(pj);
-      std::printf(
-          "path %s: iterations cold %ld, warm %ld (%.2fx fewer); wall cold %.0f s, warm %.0f s (%.2fx less); CPU "
-          "cold %.0f s, warm %.0f s (%.2fx less)\n",
-          path.c_str(), itCold, itWarm, double(itCold) / double(itWarm), secCold, secWarm, secCold / secWarm, cpuCold,
-          cpuWarm, cpuCold / cpuWarm);
+      if (!a.coldOnly)
+        std::printf(
+            "path %s: iterations cold %ld, warm %ld (%.2fx fewer); wall cold %.0f s, warm %.0f s (%.2fx less); CPU "
+            "cold %.0f s, warm %.0f s (%.2fx less)\n",
+            path.c_str(), itCold, itWarm, double(itCold) / double(itWarm), secCold, secWarm, secCold / secWarm, cpuCold,
+            cpuWarm, cpuCold / cpuWarm);
       allColdCpu += cpuCold;
       allWarmCpu += cpuWarm;
     }
-    std::printf(
-        "\nall paths: iterations cold %ld, warm %ld (%.2fx); wall cold %.0f s, warm %.0f s (%.2fx); CPU cold %.0f s, "
-        "warm %.0f s (%.2fx); largest |dCd| %.3f%%\n",
-        allCold, allWarm, double(allCold) / double(allWarm), allColdSec, allWarmSec, allColdSec / allWarmSec,
-        allColdCpu, allWarmCpu, allColdCpu / allWarmCpu, worstDiff);
+    if (!a.coldOnly)
+      std::printf(
+          "\nall paths: iterations cold %ld, warm %ld (%.2fx); wall cold %.0f s, warm %.0f s (%.2fx); CPU cold %.0f s, "
+          "warm %.0f s (%.2fx); largest |dCd| %.3f%%\n",
+          allCold, allWarm, double(allCold) / double(allWarm), allColdSec, allWarmSec, allColdSec / allWarmSec,
+          allColdCpu, allWarmCpu, allColdCpu / allWarmCpu, worstDiff);
     report["iterations_cold"] = allCold;
     report["iterations_warm"] = allWarm;
     report["seconds_cold"] = allColdSec;
