@@ -181,6 +181,12 @@ struct FloorStudy {
       : floors(std::move(f)), worst(floors.size(), 0), iterations(floors.size(), 0) {}
 
   void add(const std::vector<double>& h, const lm::WindowCriterion& criterion, double cdRef) {
+    // A history that never settles (an unsteady wake) says nothing about a floor: it runs to the ceiling
+    // whatever the floor is, and its Cd at the ceiling is one point of its swing.
+    if (lm::firstConvergedCount({{&h, criterion}}, 0) == 0) {
+      std::printf(" never converged in %zu iterations: not counted\n", h.size());
+      return;
+    }
     ++frames;
     for (size_t f = 0; f < floors.size(); ++f) {
       size_t n = lm::firstConvergedCount({{&h, criterion}}, floors[f]);
