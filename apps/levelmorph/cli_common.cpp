@@ -129,7 +129,7 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
   cmd.add_option("--mesh", preset,
                  "openfoam: mesh preset; drag (" + names +
                      "): default: surface level 3, wake 2, 3 layers; coarse: level 2, wake 1, 2 layers (6-8k cells); "
-                     "film-cooling: tiny, coarse (default, ~110k cells), medium (~0.4M), fine (~0.9M, for a cluster)")
+                     "film-cooling: tiny, coarse (default, ~150k cells), medium (~0.53M), fine (~1.27M, for a cluster)")
       ->check(CLI::IsMember(presets));
   cmd.add_option("--background-cells", of.backgroundCells, "openfoam: blockMesh cells across the body (default 2)")
       ->check(numberIn(2.0, 1000.0));
@@ -150,7 +150,7 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
                  "uniform fields; film-cooling: its own floor)")
       ->check(CLI::Range(0, 1000000));
   cmd.add_option("--warm-min-iterations", of.warmMinIterations,
-                 "openfoam: the floor of a warm start (fields mapped from a nearby solution; drag default 125, "
+                 "openfoam: the floor of a warm start (fields mapped from a nearby solution; drag default 100, "
                  "film-cooling 200)")
       ->check(CLI::Range(0, 1000000));
   cmd.add_flag_function(

@@ -59,15 +59,18 @@ struct OpenFoamOptions {
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
 
   // Solver.
-  int iterations = 400;              // simpleFoam iterations: the ceiling (the paper: at least 300)
+  int iterations = 400;              // simpleFoam iterations: the ceiling
   bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
   // Stop on convergence: while simpleFoam runs, the Cd history is checked (about once a second) and the
   // solver is told to write and stop as soon as the window criterion below holds, once at least the floor
   // of iterations has run. Off: every run goes to `iterations` (and the doubling round), as before.
   bool stopWhenConverged = true;
-  int minIterations = 300;      // the floor of a cold start (uniform fields; the paper: at least 300)
-  int warmMinIterations = 125;  // the floor of a warm start (mapped fields): outlasts the mapping transient
-                                // (docs/FLOW.md's floor study: within 0.17 % of cold on the coarse mesh)
+  // The floors, from docs/FLOW.md's floor studies (default mesh, the triad's 21 frames): from uniform fields
+  // the window criterion first holds at 174-352 iterations, and read there Cd is up to 0.53 % off the
+  // 400-iteration value (at 300: 0.38 %); from mapped fields a stop past the window alone is as close to
+  // the cold Cd as one past 125 or 150 iterations (0.31 % at most), so a warm start needs only the window.
+  int minIterations = 300;      // the floor of a cold start (uniform fields)
+  int warmMinIterations = 100;  // the floor of a warm start (mapped fields): the window (averageWindow)
   // Warm start: an evaluation given a StartHint (evaluate.h) maps that case's converged fields onto its own
   // mesh (mapFields -consistent) and starts from them. Off: hints are ignored, every run starts cold.
   bool warmStart = true;

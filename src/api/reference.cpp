@@ -163,7 +163,7 @@ const OptionDoc kOptions[] = {
   {"openfoam", "average", "integer", "objectives averaged over the last N iterations"},
   {"openfoam", "stop_when_converged", "boolean", "drag: stop once Cd has converged, past the floor (default true; false: run to iterations)"},
   {"openfoam", "min_iterations", "integer", "the floor before a run may stop on convergence (drag 300 from uniform fields; film-cooling 300)"},
-  {"openfoam", "warm_min_iterations", "integer", "the floor of a warm start (drag default 125, film-cooling 200)"},
+  {"openfoam", "warm_min_iterations", "integer", "the floor of a warm start (drag default 100, film-cooling 200)"},
   {"openfoam", "warm_start", "boolean", "start from a nearby shape's solution when given one (default true; false: always cold)"},
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
   {"openfoam", "simplec", "boolean", "SIMPLEC (default true) or SIMPLE with under-relaxation (false: the cases before 2026-12-24)"},

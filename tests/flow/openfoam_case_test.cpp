@@ -96,7 +96,7 @@ TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":avg=50");
   o.cdTolerance = 0.01;
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":avg=50:tol=0.01");
-  EXPECT_EQ(OpenFoamOptions().warmMinIterations, 125);  // the floor study (docs/FLOW.md)
+  EXPECT_EQ(OpenFoamOptions().warmMinIterations, 100);  // the floor study (docs/FLOW.md): the window
 }
 
 TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
