@@ -213,10 +213,7 @@ std::string surfaceFeatureExtractDict() {
 std::string controlDict(int endTime) {
   std::ostringstream o;
   o << header("dictionary", "controlDict", "system");
-  o << "application     rhoSimpleFoam;\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n"
-    << "endTime         " << endTime << ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   " << endTime
-    << ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
-    << "timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\nfunctions\n{\n";
+  o << foam::controlDictTimes("rhoSimpleFoam", endTime, foam::solutionWriteInterval(endTime)) << "functions\n{\n";
   const std::string common =
       "        type            surfaceFieldValue;\n        libs            (\"libfieldFunctionObjects.so\");\n"
       "        writeControl    timeStep;\n        writeInterval   1;\n        log             false;\n"

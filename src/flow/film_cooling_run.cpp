@@ -146,17 +146,19 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
   const int coldFloor = std::min(opt.minIterations, opt.iterations);
   int floor = warm ? std::min(opt.warmMinIterations, opt.iterations) : coldFloor;
   ev.diagnostics["min_iterations"] = floor;
-  size_t ran = 0;  // iterations the solver ran (the histories may end earlier)
+  size_t ran = 0;                // iterations the solver ran (the histories may end earlier)
+  int endTime = opt.iterations;  // of the running round
   auto watch = [&] {
     if (stopped) return;
     readHistories();
     if (int(eta.size()) < floor) return;
     if (!windowStatistics(eta, etaCriterion).converged || !windowStatistics(mdot, mdotCriterion).converged) return;
-    stopped = pl.requestWriteNow();
+    stopped = pl.requestStop(foam::solutionWriteInterval(endTime) < endTime);
   };
   // One leg: from iteration `start` to start + iterations, continued once to start + 2 iterations when the
   // objectives have not settled. False (ev.reason filled) on a failed step or a diverged solution.
   auto solveLeg = [&](int start, const std::string& name) -> bool {
+    endTime = start + opt.iterations;
     for (int round = 0; round < 2; ++round) {
       const std::string logName = round == 0 ? name : name + ".continued";
       stopped = false;
@@ -180,16 +182,23 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       ran = eta.size();
       // Read where both criteria first held, whenever the watcher stopped the solver (it polls once a
       // second, so that depends on the load; the objectives must not).
+      // The solution kept: the end of the round, or the write at or past where the criteria first held
+      // (foam_files.h, solutionWriteInterval), whenever the solver stopped.
+      int keep = endTime;
       if (const size_t n = firstConvergedCount({{&eta, etaCriterion}, {&mdot, mdotCriterion}}, floor)) {
         eta.resize(n);
         mdot.resize(n);
         etaStats = windowStatistics(eta, etaCriterion);
         mdotStats = windowStatistics(mdot, mdotCriterion);
+        const int k = foam::solutionWriteInterval(endTime);
+        keep = std::min(endTime, (int(n) + k - 1) / k * k);
       }
+      if (pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
       const bool settled = etaStats.converged && mdotStats.converged;
       if (settled || !opt.doubleIfNotConverged || round == 1) return true;
+      endTime = start + 2 * opt.iterations;
       try {
-        foam::writeText(pl.dir / "system/controlDict", filmCoolingControlDict(start + 2 * opt.iterations));
+        foam::writeText(pl.dir / "system/controlDict", filmCoolingControlDict(endTime));
       } catch (const Error& e) {
         ev.reason = e.what();
         return false;

@@ -239,10 +239,50 @@ void Pipeline::copyInitialFields() const {
     fs::copy_file(e.path(), dir / "0" / e.path().filename(), fs::copy_options::overwrite_existing, ec);
 }
 
-bool Pipeline::requestWriteNow() const {
+int solutionWriteInterval(int endTime) {
+  for (int k = 20; k >= 10; --k)
+    if (endTime > k && endTime % k == 0) return k;
+  return endTime;
+}
+
+std::string controlDictTimes(const std::string& application, int endTime, int writeInterval) {
+  std::ostringstream o;
+  o << "application     " << application << ";\nstartFrom       latestTime;\nstartTime       0;\n"
+    << "stopAt          endTime;\nendTime         " << endTime << ";\ndeltaT          1;\n"
+    << "writeControl    timeStep;\nwriteInterval   " << writeInterval << ";\npurgeWrite      "
+    << (writeInterval < endTime ? 10 : 0) << ";\nwriteFormat     ascii;\nwritePrecision  8;\n"
+    << "writeCompression off;\ntimeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\n";
+  return o.str();
+}
+
+bool Pipeline::keepSolutionAt(int keep) const {
+  std::error_code ec;
+  const std::string name = std::to_string(keep);
+  std::vector<fs::path> cases{dir};
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory() && e.path().filename().string().rfind("processor", 0) == 0) cases.push_back(e.path());
+  std::sort(cases.begin(), cases.end());  // dir first, then processor0, ...
+  const fs::path witness = cases.size() > 1 ? cases[1] : cases[0];
+  if (!fs::is_directory(witness / name, ec)) return false;
+  auto prune = [&](const fs::path& folder, bool earlierToo) {
+    std::vector<fs::path> gone;
+    for (const auto& e : fs::directory_iterator(folder, ec)) {
+      const double t = folderTime(e.path().filename().string());
+      if (e.is_directory() && t > 0 && t != keep && (earlierToo || t > keep)) gone.push_back(e.path());
+    }
+    for (const fs::path& g : gone) fs::remove_all(g, ec);
+  };
+  for (const fs::path& c : cases) prune(c, true);
+  for (const auto& e : fs::directory_iterator(dir / "postProcessing", ec))
+    if (e.is_directory()) prune(e.path(), false);
+  return true;
+}
+
+bool Pipeline::requestStop(bool atNextWrite) const {
   const fs::path cd = dir / "system/controlDict";
   std::string text = readFile(cd);
-  const std::string from = "stopAt          endTime;", to = "stopAt          writeNow;";
+  const std::string from = "stopAt          endTime;",
+                    to = atNextWrite ? "stopAt          nextWrite;" : "stopAt          writeNow;";
   const size_t at = text.find(from);
   if (at == std::string::npos) return false;
   try {

@@ -209,13 +209,11 @@ std::string snappyHexMeshDict(const OpenFoamOptions& opt, const CasePlan& p) {
 }  // namespace
 
 // Also used by the runner to continue a run to a later end time.
-std::string openfoamControlDict(const OpenFoamOptions& /*opt*/, const CasePlan& p, int endTime) {
+std::string openfoamControlDict(const OpenFoamOptions& opt, const CasePlan& p, int endTime) {
   std::ostringstream o;
   o << header("dictionary", "controlDict", "system");
-  o << "application     simpleFoam;\nstartFrom       latestTime;\nstartTime       0;\nstopAt          endTime;\n"
-    << "endTime         " << endTime << ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   " << endTime
-    << ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
-    << "timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\n";
+  o << foam::controlDictTimes("simpleFoam", endTime,
+                              opt.stopWhenConverged ? foam::solutionWriteInterval(endTime) : endTime);
   // Lines along the four side walls, a quarter of a background cell inside, from the body to the outlet:
   // the velocity deficit there tells whether the wake reaches the walls (sizeDomain).
   const double in = 0.25 * p.backgroundCell;

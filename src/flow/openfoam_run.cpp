@@ -212,24 +212,21 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   const bool parallel = opt.np > 1;
   if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
   // Stop on convergence: past the floor, as soon as Cd's window criterion (the one that judges the result
-  // below) holds, the solver is told to write and stop (controlDict is re-read at run time).
+  // below) holds, the solver is told to stop at its next write (controlDict is re-read at run time), and
+  // the write kept is the one at or past the iteration where the criterion first held, whenever the
+  // solver stopped (foam_files.h, solutionWriteInterval).
   const int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
   ev.diagnostics["min_iterations"] = floor;
   const WindowCriterion criterion = dragCriterion(opt);
+  int endTime = opt.iterations;
+  auto writeInterval = [&] { return opt.stopWhenConverged ? foam::solutionWriteInterval(endTime) : endTime; };
   bool stopped = false;
   auto watch = [&] {
     if (stopped || !opt.stopWhenConverged) return;
     const std::vector<double> now = readForceCoeffs(workDir).column("Cd");
     if (int(now.size()) < floor || !windowStatistics(now, criterion).converged) return;
-    stopped = pl.requestWriteNow();
+    stopped = pl.requestStop(writeInterval() < endTime);
   };
-  auto solve = [&](const std::string& logName) {
-    const std::vector<std::string> argv = foam::Pipeline::solverCommand("simpleFoam", opt.np);
-    if (!pl.step(logName, argv, nullptr, watch)) return false;
-    if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return false;
-    return true;
-  };
-  int endTime = opt.iterations;
   WindowStatistics stats;
   std::vector<double> cd;
   size_t ran = 0;  // iterations the solver ran (cd may end earlier: where the criterion first held)
@@ -237,7 +234,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   for (int round = 0; round < 2; ++round) {
     const std::string logName = round == 0 ? "simpleFoam" : "simpleFoam.continued";
     stopped = false;
-    if (!solve(logName)) return finish();
+    if (!pl.step(logName, foam::Pipeline::solverCommand("simpleFoam", opt.np), nullptr, watch)) return finish();
     const SolverReport s = parseSolverLog(readFile(pl.dir / ("log." + logName)));
     table = readForceCoeffs(workDir);
     cd = table.column("Cd");
@@ -257,11 +254,15 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     }
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
     ran = cd.size();
+    int keep = endTime;  // the solution kept: the end of the round, or the write past the converged window
     if (opt.stopWhenConverged)
       if (const size_t n = firstConvergedCount({{&cd, criterion}}, floor)) {
         cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
         stats = windowStatistics(cd, criterion);
+        const int k = writeInterval();
+        keep = std::min(endTime, (int(n) + k - 1) / k * k);
       }
+    if (pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
     if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
     endTime = 2 * opt.iterations;
     try {
@@ -271,6 +272,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
       return finish();
     }
   }
+  if (parallel && !pl.step("reconstructPar", {"reconstructPar", "-latestTime"})) return finish();
   ev.diagnostics["seconds_solve"] = std::chrono::duration<double>(Clock::now() - ts).count();
   ev.diagnostics["iterations"] = double(cd.size());
   ev.diagnostics["iterations_run"] = double(ran);

@@ -111,10 +111,18 @@ TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
   ASSERT_TRUE(w.ok()) << w.reason;
   EXPECT_EQ(w.diagnostics.at("warm_start"), 1);
   EXPECT_EQ(w.diagnostics.at("min_iterations"), 20);
-  // The fields mapped are the last ones the solver wrote (it ran past the iteration Cd is read at).
-  EXPECT_GE(b.diagnostics.at("iterations_run"), it(b));
-  EXPECT_EQ(w.startedFrom,
-            fs::absolute(dir + "/stop1").string() + "/" + std::to_string(int(b.diagnostics.at("iterations_run"))));
+  // The fields mapped are those of the write at or past the iteration Cd is read at (every 20 iterations
+  // below a ceiling of 1000), whenever the solver stopped past it: the case keeps that one time folder.
+  const int kept = (int(it(b)) + 19) / 20 * 20;
+  EXPECT_GE(b.diagnostics.at("iterations_run"), kept);
+  EXPECT_EQ(b.diagnostics.at("solution_time"), kept);
+  std::vector<std::string> times;  // the case's solution folders: numbers above 0
+  for (const auto& e : fs::directory_iterator(dir + "/stop1")) {
+    const std::string n = e.path().filename().string();
+    if (n.find_first_not_of("0123456789") == std::string::npos && n != "0") times.push_back(n);
+  }
+  EXPECT_EQ(times, std::vector<std::string>{std::to_string(kept)});
+  EXPECT_EQ(w.startedFrom, fs::absolute(dir + "/stop1").string() + "/" + std::to_string(kept));
   EXPECT_TRUE(fs::exists(dir + "/warm2/log.mapFields"));
   EXPECT_EQ(w.diagnostics.at("converged"), 1);
   EXPECT_LT(it(w), it(c));
