@@ -61,8 +61,8 @@ struct OpenFoamOptions {
   // Solver.
   int iterations = 400;              // simpleFoam iterations: the ceiling
   bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
-  // Stop on convergence: while simpleFoam runs, the Cd history is checked (about once a second) and the
-  // solver is told to write and stop as soon as the window criterion below holds, once at least the floor
+  // Stop on convergence: while simpleFoam runs, the Cd history is checked (four times a second) and the
+  // solver is told to stop at its next write once the window criterion below holds and the floor
   // of iterations has run. Off: every run goes to `iterations` (and the doubling round), as before.
   bool stopWhenConverged = true;
   // The floors, from docs/FLOW.md's floor studies (default mesh, the triad's 21 frames): from uniform fields
@@ -221,7 +221,7 @@ struct JudgedHistory {
 };
 // The smallest n >= floor for which every history's criterion holds on its first n samples (0 when it never
 // does). A run stopped on convergence is read at n, not where the solver happened to stop: the watcher polls
-// once a second, so where it stops depends on the machine's load, and the result must not.
+// four times a second, so where it stops depends on the machine's load, and the result must not.
 size_t firstConvergedCount(const std::vector<JudgedHistory>& histories, int floor);
 
 // Number of faces of each patch in constant/polyMesh/boundary text.
@@ -243,7 +243,7 @@ struct ProcessResult {
 };
 // Runs argv in `cwd` in its own process group, stdout+stderr to `logPath`, killing the group past
 // `timeoutSeconds` (SIGTERM, then SIGKILL). `env` adds NAME=value entries. `watch`, when given, is called
-// about once a second while the process runs (e.g. to stop a solver whose objectives have converged).
+// four times a second while the process runs (e.g. to stop a solver whose objectives have converged).
 ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
                          double timeoutSeconds, const std::vector<std::string>& env = {},
                          const std::function<void()>& watch = {});

@@ -33,6 +33,11 @@ std::string openfoamControlDict(const OpenFoamOptions& opt, const CasePlan& p, i
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+// How often `watch` runs while a process runs. Every iteration the solver makes between the objectives
+// converging and its seeing the stop is wasted: a warm drag frame makes 20-50 a second (2-5 of a 100-
+// iteration run per tenth of a second), and reading the histories costs far less than that.
+constexpr double kWatchSeconds = 0.25;
+
 ProcessResult runProcess(const std::vector<std::string>& argv, const std::string& cwd, const std::string& logPath,
                          double timeoutSeconds, const std::vector<std::string>& env,
                          const std::function<void()>& watch) {
@@ -104,7 +109,7 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
       done = true;
       break;
     }
-    if (watch && elapsed - lastWatch >= 1) {
+    if (watch && elapsed - lastWatch >= kWatchSeconds) {
       lastWatch = elapsed;
       watch();
     }
