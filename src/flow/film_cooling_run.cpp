@@ -153,7 +153,7 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
     readHistories();
     if (int(eta.size()) < floor) return;
     if (!windowStatistics(eta, etaCriterion).converged || !windowStatistics(mdot, mdotCriterion).converged) return;
-    stopped = pl.requestStop(foam::solutionWriteInterval(endTime) < endTime);
+    stopped = pl.requestWriteNow();
   };
   // One leg: from iteration `start` to start + iterations, continued once to start + 2 iterations when the
   // objectives have not settled. False (ev.reason filled) on a failed step or a diverged solution.
@@ -182,8 +182,8 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       ran = eta.size();
       // Read where both criteria first held, whenever the watcher stopped the solver (it polls once a
       // second, so that depends on the load; the objectives must not).
-      // The solution kept: the end of the round, or the write at or past where the criteria first held
-      // (foam_files.h, solutionWriteInterval), whenever the solver stopped.
+      // The solution kept: the end of the round, or the last write at or before where the criteria first
+      // held (foam_files.h, solutionWriteInterval), wherever the solver stopped.
       int keep = endTime;
       if (const size_t n = firstConvergedCount({{&eta, etaCriterion}, {&mdot, mdotCriterion}}, floor)) {
         eta.resize(n);
@@ -191,9 +191,9 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
         etaStats = windowStatistics(eta, etaCriterion);
         mdotStats = windowStatistics(mdot, mdotCriterion);
         const int k = foam::solutionWriteInterval(endTime);
-        keep = std::min(endTime, (int(n) + k - 1) / k * k);
+        keep = int(n) / k * k;
       }
-      if (pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
+      if (keep > 0 && pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
       const bool settled = etaStats.converged && mdotStats.converged;
       if (settled || !opt.doubleIfNotConverged || round == 1) return true;
       endTime = start + 2 * opt.iterations;

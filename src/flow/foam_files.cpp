@@ -278,11 +278,10 @@ bool Pipeline::keepSolutionAt(int keep) const {
   return true;
 }
 
-bool Pipeline::requestStop(bool atNextWrite) const {
+bool Pipeline::requestWriteNow() const {
   const fs::path cd = dir / "system/controlDict";
   std::string text = readFile(cd);
-  const std::string from = "stopAt          endTime;",
-                    to = atNextWrite ? "stopAt          nextWrite;" : "stopAt          writeNow;";
+  const std::string from = "stopAt          endTime;", to = "stopAt          writeNow;";
   const size_t at = text.find(from);
   if (at == std::string::npos) return false;
   try {

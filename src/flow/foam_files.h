@@ -26,17 +26,17 @@ std::string snappyQualityControls(double minVol, const std::string& relaxedExtra
 // The FoamFile header of a dictionary or field file.
 std::string header(const std::string& cls, const std::string& object, const std::string& location = "");
 // A run stopped on convergence must leave the same solution whatever the load: the watcher sees the
-// criterion hold up to a second late and the solver runs on until it re-reads controlDict, so the
-// iteration it stops at varies, and with it the fields a warm start maps and the case folder a user opens.
-// Such a run therefore writes every `solutionWriteInterval(endTime)` iterations, is stopped at its next
-// write (Pipeline::requestStop), and keeps only the write at the first multiple of that interval at or past
-// the iteration where the criterion first held (Pipeline::keepSolutionAt), which it always passed. The
-// interval is the largest one from 20 down to 10 that divides endTime (OpenFOAM writes endTime only when
-// it is a write time; the ceiling and its doubling then are), or endTime itself when none does: no
-// intermediate writes, and the stop comes where the solver sees it, as before.
+// criterion hold up to a quarter of a second late and the solver runs on until it re-reads controlDict, so
+// the iteration it stops at varies, and with it the fields a warm start maps and the case folder a user
+// opens. Such a run therefore writes every `solutionWriteInterval(endTime)` iterations and keeps only the
+// write at the last multiple of that interval at or before the iteration where the criterion first held
+// (Pipeline::keepSolutionAt), which the solver has always passed when it is told to stop. The interval is
+// the largest one from 20 down to 10 that divides endTime (OpenFOAM writes endTime only when it is a
+// write time; the ceiling and its doubling then are), or endTime itself when none does: no intermediate
+// writes, and the case keeps where the solver stopped, as before.
 int solutionWriteInterval(int endTime);
 // The controlDict lines that set a run's times and writes, shared by the drag and film-cooling cases.
-// `purgeWrite` keeps the last 10 intermediate writes (a stop lands within a few of the one kept).
+// `purgeWrite` keeps the last 10 intermediate writes (the one kept is a few writes before the stop).
 std::string controlDictTimes(const std::string& application, int endTime, int writeInterval);
 // Case files are written to a temporary name and renamed (lm::Error naming the file on failure).
 void writeText(const std::filesystem::path& path, const std::string& text);
@@ -91,11 +91,10 @@ struct Pipeline {
   bool checkMesh();
   // Copies 0.orig/* into 0/ (the fields a solve starts from).
   void copyInitialFields() const;
-  // Tells a running solver to stop: system/controlDict's `stopAt endTime;` becomes `nextWrite;` when the
-  // case writes more often than at its end (`atNextWrite`), else `writeNow;` (OpenFOAM re-reads controlDict
-  // while it runs). False when the file has no such line or cannot be written. Used by the
-  // stop-on-convergence watchers of the drag and film-cooling runs.
-  bool requestStop(bool atNextWrite) const;
+  // Tells a running solver to write its fields and stop: system/controlDict's `stopAt endTime;` becomes
+  // `writeNow;` (OpenFOAM re-reads controlDict while it runs). False when the file has no such line or
+  // cannot be written. Used by the stop-on-convergence watchers of the drag and film-cooling runs.
+  bool requestWriteNow() const;
   // After a run: keeps the solution of time `keep` as the case's latest and only one (solutionWriteInterval
   // above): removes the other time folders above 0, in the case and in its processor folders, and in
   // postProcessing/*/ the folders of later times (surfaces and samples written there). False, removing

@@ -217,8 +217,8 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   const bool parallel = opt.np > 1;
   if (parallel && !pl.step("decomposePar", {"decomposePar", "-force"})) return finish();
   // Stop on convergence: past the floor, as soon as Cd's window criterion (the one that judges the result
-  // below) holds, the solver is told to stop at its next write (controlDict is re-read at run time), and
-  // the write kept is the one at or past the iteration where the criterion first held, whenever the
+  // below) holds, the solver is told to write and stop (controlDict is re-read at run time), and the
+  // write kept is the last one at or before the iteration where the criterion first held, wherever the
   // solver stopped (foam_files.h, solutionWriteInterval).
   const int floor = std::min(warm ? opt.warmMinIterations : opt.minIterations, opt.iterations);
   ev.diagnostics["min_iterations"] = floor;
@@ -230,7 +230,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     if (stopped || !opt.stopWhenConverged) return;
     const std::vector<double> now = readForceCoeffs(workDir).column("Cd");
     if (int(now.size()) < floor || !windowStatistics(now, criterion).converged) return;
-    stopped = pl.requestStop(writeInterval() < endTime);
+    stopped = pl.requestWriteNow();
   };
   WindowStatistics stats;
   std::vector<double> cd;
@@ -259,15 +259,14 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     }
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
     ran = cd.size();
-    int keep = endTime;  // the solution kept: the end of the round, or the write past the converged window
+    int keep = endTime;  // the solution kept: the end of the round, or the write where the window converged
     if (opt.stopWhenConverged)
       if (const size_t n = firstConvergedCount({{&cd, criterion}}, floor)) {
         cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
         stats = windowStatistics(cd, criterion);
-        const int k = writeInterval();
-        keep = std::min(endTime, (int(n) + k - 1) / k * k);
+        keep = int(n) / writeInterval() * writeInterval();
       }
-    if (pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
+    if (keep > 0 && pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
     if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
     endTime = 2 * opt.iterations;
     try {

@@ -111,9 +111,9 @@ TEST(OpenFoamSmoke, StopsOnConvergenceAndWarmStartsAgreeWithCold) {
   ASSERT_TRUE(w.ok()) << w.reason;
   EXPECT_EQ(w.diagnostics.at("warm_start"), 1);
   EXPECT_EQ(w.diagnostics.at("min_iterations"), 20);
-  // The fields mapped are those of the write at or past the iteration Cd is read at (every 20 iterations
-  // below a ceiling of 1000), whenever the solver stopped past it: the case keeps that one time folder.
-  const int kept = (int(it(b)) + 19) / 20 * 20;
+  // The fields mapped are those of the last write at or before the iteration Cd is read at (every 20
+  // iterations below a ceiling of 1000), wherever the solver stopped past it: the case keeps that one.
+  const int kept = int(it(b)) / 20 * 20;
   EXPECT_GE(b.diagnostics.at("iterations_run"), kept);
   EXPECT_EQ(b.diagnostics.at("solution_time"), kept);
   std::vector<std::string> times;  // the case's solution folders: numbers above 0
