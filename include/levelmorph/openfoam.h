@@ -62,8 +62,8 @@ struct OpenFoamOptions {
   int iterations = 400;              // simpleFoam iterations: the ceiling
   bool doubleIfNotConverged = true;  // a non-converged run continues to twice the iterations, once
   // Stop on convergence: while simpleFoam runs, the Cd history is checked (four times a second) and the
-  // solver is told to stop at its next write once the window criterion below holds and the floor
-  // of iterations has run. Off: every run goes to `iterations` (and the doubling round), as before.
+  // solver is told to write and stop once the window criterion below holds and the floor of iterations
+  // has run. Off: every run goes to `iterations` (and the doubling round), as before.
   bool stopWhenConverged = true;
   // The floors, from docs/FLOW.md's floor studies (default mesh, the triad's 21 frames): from uniform fields
   // the window criterion first holds at 174-352 iterations, and read there Cd is up to 0.53 % off the

@@ -180,20 +180,16 @@ Evaluation runFilmCoolingCase(const std::string& holePath, const std::string& wo
       }
       for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
       ran = eta.size();
-      // Read where both criteria first held, whenever the watcher stopped the solver (it polls once a
-      // second, so that depends on the load; the objectives must not).
-      // The solution kept: the end of the round, or the last write at or before where the criteria first
-      // held (foam_files.h, solutionWriteInterval), wherever the solver stopped.
-      int keep = endTime;
-      if (const size_t n = firstConvergedCount({{&eta, etaCriterion}, {&mdot, mdotCriterion}}, floor)) {
+      // Read where both criteria first held, whenever the watcher stopped the solver (where it stops
+      // depends on the load; the objectives and the solution kept must not).
+      const size_t n = firstConvergedCount({{&eta, etaCriterion}, {&mdot, mdotCriterion}}, floor);
+      if (n > 0) {
         eta.resize(n);
         mdot.resize(n);
         etaStats = windowStatistics(eta, etaCriterion);
         mdotStats = windowStatistics(mdot, mdotCriterion);
-        const int k = foam::solutionWriteInterval(endTime);
-        keep = int(n) / k * k;
       }
-      if (keep > 0 && pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
+      pl.keepSolutionFor(n, endTime);
       const bool settled = etaStats.converged && mdotStats.converged;
       if (settled || !opt.doubleIfNotConverged || round == 1) return true;
       endTime = start + 2 * opt.iterations;

@@ -278,6 +278,12 @@ bool Pipeline::keepSolutionAt(int keep) const {
   return true;
 }
 
+void Pipeline::keepSolutionFor(size_t convergedAt, int endTime) {
+  const int k = solutionWriteInterval(endTime);
+  const int keep = convergedAt > 0 ? int(convergedAt) / k * k : endTime;
+  if (keep > 0 && keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
+}
+
 bool Pipeline::requestWriteNow() const {
   const fs::path cd = dir / "system/controlDict";
   std::string text = readFile(cd);

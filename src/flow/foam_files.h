@@ -100,6 +100,10 @@ struct Pipeline {
   // postProcessing/*/ the folders of later times (surfaces and samples written there). False, removing
   // nothing, when `keep` was not written (the serial case's or processor0's folder is missing).
   bool keepSolutionAt(int keep) const;
+  // After a round ending at `endTime`: keeps the last write at or before `convergedAt` (the iteration where
+  // the objectives' criterion first held; 0 when it never did: the round's end) and records it as the
+  // diagnostic solution_time. The one rule of both runners.
+  void keepSolutionFor(size_t convergedAt, int endTime);
   // Warm start: maps the latest solution of the case folder `source` (only read) onto this case's mesh, into
   // 0/ (mapFields -consistent: both cases have the same patches; cells the source does not cover keep what
   // 0/ held; only the fields 0.orig has are kept). True when it did: ev.startedFrom names the solution. False when the

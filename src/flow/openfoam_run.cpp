@@ -224,7 +224,6 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
   ev.diagnostics["min_iterations"] = floor;
   const WindowCriterion criterion = dragCriterion(opt);
   int endTime = opt.iterations;
-  auto writeInterval = [&] { return opt.stopWhenConverged ? foam::solutionWriteInterval(endTime) : endTime; };
   bool stopped = false;
   auto watch = [&] {
     if (stopped || !opt.stopWhenConverged) return;
@@ -259,14 +258,12 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
     }
     for (const auto& [f, v] : s.lastResiduals) ev.diagnostics["residual_" + f] = v;
     ran = cd.size();
-    int keep = endTime;  // the solution kept: the end of the round, or the write where the window converged
-    if (opt.stopWhenConverged)
-      if (const size_t n = firstConvergedCount({{&cd, criterion}}, floor)) {
-        cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
-        stats = windowStatistics(cd, criterion);
-        keep = int(n) / writeInterval() * writeInterval();
-      }
-    if (keep > 0 && pl.keepSolutionAt(keep)) ev.diagnostics["solution_time"] = keep;
+    const size_t n = opt.stopWhenConverged ? firstConvergedCount({{&cd, criterion}}, floor) : 0;
+    if (n > 0) {
+      cd.resize(n);  // read where the criterion first held, whenever the watcher stopped the solver
+      stats = windowStatistics(cd, criterion);
+    }
+    pl.keepSolutionFor(n, endTime);
     if (stats.converged || !opt.doubleIfNotConverged || round == 1) break;
     endTime = 2 * opt.iterations;
     try {
