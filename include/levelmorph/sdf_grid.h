@@ -109,7 +109,8 @@ class SdfGrid {
   SdfGrid(const Vec3& origin, double h, const Coord& blocks, float bandwidth = kDefaultBandwidth);
 
   /// @brief A grid whose domain covers `box` padded by (bandwidth + 1) voxels on every side, the sample
-  /// lattice centred on the box, or, given an anchor, holding the anchor as a sample.
+  /// lattice centred on the box (moved half a voxel on an axis where the box's faces would lie within a
+  /// quarter voxel of samples), or, given an anchor, holding the anchor as a sample.
   /// @param box        the world box to cover
   /// @param h          voxel size (> 0)
   /// @param bandwidth  narrow-band half-width in voxels

@@ -122,9 +122,21 @@ SdfGrid SdfGrid::covering(const BBox& box, double h, float bandwidth, const std:
     nb[a] = int32_t(blocks);
   }
   if (anchor) return SdfGrid(first, h, nb, bandwidth);
-  // Unanchored, the sample lattice is centred on the box so the padding is symmetric.
-  const Vec3 span{(nb.i * kBlockDim - 1) * h, (nb.j * kBlockDim - 1) * h, (nb.k * kBlockDim - 1) * h};
-  return SdfGrid(b.center() - span * 0.5, h, nb, bandwidth);
+  // Unanchored, the sample lattice is centred on the box so the padding is symmetric, and then moved half a
+  // voxel on any axis where that would put the box's faces within a quarter voxel of samples. A face on the
+  // samples has phi exactly 0 there, which marching cubes counts as outside, so every convex edge along it
+  // loses a voxel-wide chamfer: a unit cube at an odd --res had area 5.929 against 5.965 at an even one, and
+  // read Cd 3 % lower on the default drag mesh (docs/FLOW.md, "Repeatability").
+  Vec3 origin =
+      b.center() - Vec3{(nb.i * kBlockDim - 1) * h, (nb.j * kBlockDim - 1) * h, (nb.k * kBlockDim - 1) * h} * 0.5;
+  for (int a = 0; a < 3; ++a) {
+    const double t = (box.lo[a] - origin[a]) / h;
+    if (std::fabs(t - std::round(t)) >= 0.25) continue;
+    origin[a] -= 0.5 * h;
+    // The far side lost half a voxel of its margin: one more block where it no longer covers the padding.
+    if (origin[a] + (nb[a] * kBlockDim - 1) * h < b.hi[a]) nb[a] += 1;
+  }
+  return SdfGrid(origin, h, nb, bandwidth);
 }
 
 BBox SdfGrid::worldBounds() const {

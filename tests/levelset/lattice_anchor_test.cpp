@@ -7,6 +7,8 @@
 #include <limits>
 
 #include "levelmorph/error.h"
+#include "levelmorph/marching_cubes.h"
+#include "levelmorph/mesh_check.h"
 #include "levelmorph/rasterise.h"
 
 namespace lm {
@@ -65,6 +67,38 @@ TEST(LatticeAnchor, AnchoredLatticeStaysInWorldSpace) {
   ASSERT_EQ(a.voxelDims().k, b.voxelDims().k);
   const double length = std::sqrt(kMove.x * kMove.x + kMove.y * kMove.y + kMove.z * kMove.z);
   EXPECT_GT(largestDifference(a, b), 0.1 * length);
+}
+
+// A box whose faces fall on samples has phi exactly 0 there, and marching cubes cuts a voxel-wide chamfer
+// along every convex edge. Centred on a unit box, the lattice of an odd --res put every face on samples (area
+// 5.929 at res 99 against 5.965 at res 100): the centred lattice is moved half a voxel on such an axis.
+TEST(LatticeAnchor, CentredLatticeKeepsABoxsFacesOffItsSamples) {
+  for (const Vec3 size : {Vec3{1, 1, 1}, Vec3{1, 0.37, 0.5}}) {
+    for (int res : {99, 100, 101}) {
+      const Solid box = Solid::box(size);
+      const BBox b = box.bounds();
+      LatticeOptions opt;
+      opt.resolution = res;
+      SdfGrid g = makeLattice(b, opt);
+      const double h = g.voxelSize();
+      const BBox need = b.padded((opt.bandwidth + 1.0) * h);
+      for (int ax = 0; ax < 3; ++ax) {
+        EXPECT_GE(offLattice(b.lo[ax] - g.origin()[ax], h), 0.25 - 1e-9) << "res " << res << " axis " << ax;
+        EXPECT_GE(offLattice(b.hi[ax] - g.origin()[ax], h), 0.25 - 1e-9) << "res " << res << " axis " << ax;
+        EXPECT_LE(g.origin()[ax], need.lo[ax] + 1e-12);
+        EXPECT_GE(g.worldBounds().hi[ax], need.hi[ax] - 1e-12);
+      }
+      rasteriseSolid(box, g);
+      const MeshStats s = analyse(extractSurface(g));
+      // Rounded within a voxel, the 12 edges lose about 0.3 h of area per unit length (measured: 0.035 for
+      // the unit cube at h = 0.01); with the faces on samples, chamfered, about 0.6 h (0.071). The bound is
+      // halfway; the volume within 1 %.
+      const double edges = 4 * (size.x + size.y + size.z);
+      const double area = 2 * (size.x * size.y + size.y * size.z + size.z * size.x);
+      EXPECT_GT(s.area, area - 0.45 * edges * h) << "res " << res;
+      EXPECT_NEAR(s.volume, size.x * size.y * size.z, 0.01 * size.x * size.y * size.z) << "res " << res;
+    }
+  }
 }
 
 TEST(LatticeAnchor, RefusesANonFiniteAnchor) {
