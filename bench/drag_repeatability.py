@@ -5,8 +5,10 @@ Each shape is rasterised and extracted again at its position and moved by fracti
 mesh's surface cell (L/16), and evaluated on the default mesh (Re 1e4, k-omega SST). A plain move changes
 nothing: the morph lattice is centred on the shape (SdfGrid::covering) and the drag case's background mesh
 starts from the body's bounds (planCase), so both would move with it. So the move is made relative to both:
-  - the morph lattice is anchored in world space (extract --anchor), with the shape at f of a voxel from
-    its samples on every axis;
+  - the morph lattice stays in world space where a workflow's lattice lies for the unmoved shape
+    (extract --anchor on SdfGrid::covering's samples), so f = 0 is the workflow's own STL and a moved shape
+    is sampled anew along x. (Until 2026-12-25 the lattice moved f voxels against the shape on every axis,
+    and f = 0 put a box's faces exactly on samples: an STL no workflow makes, docs/FLOW.md.)
   - the flow mesh stays where the unmoved shape's was: --upstream is set so the inlet (and with it every
     background cell face in x) is where it was, and the shape sits f surface cells further along x.
   - planCase puts the body's front on a cell face (whole background cells from the inlet); --shift D moves
@@ -15,7 +17,7 @@ starts from the body's bounds (planCase), so both would move with it. So the mov
 Prints one row per shape and offset and each shape's spread (max - min) / mean of Cd. Written for
 docs/FLOW.md ("Repeatability"); results land in OUT/<shape>_<f>/ (the STL, the case, evaluation.json).
 
-  bench/drag_repeatability.py                      # 4 shapes x 3 offsets, default mesh: ~15-30 min on 2 cores
+  bench/drag_repeatability.py                      # 4 shapes x 8 offsets, default mesh: ~12 min unloaded
   bench/drag_repeatability.py --shapes sphere,cube --offsets 0,0.5
   bench/drag_repeatability.py --mesh-only          # snappyHexMesh only: cells and layer coverage (seconds)
   bench/drag_repeatability.py --shapes demo --demo-run out/demo/run   # the best shape of a demo run
@@ -76,6 +78,19 @@ def stl_bounds(path):
     return lo, hi
 
 
+def lattice_sample(path, h):
+    """A sample of the lattice an STL was extracted on: marching cubes puts each vertex on a lattice line,
+    so on each axis most vertices' coordinates are samples (the mode of coordinate mod h)."""
+    from collections import Counter
+    data, n = read_stl(path)
+    counts = [Counter(), Counter(), Counter()]
+    for t in range(n):
+        v = struct.unpack_from("<9f", data, 84 + 50 * t + 12)
+        for c in range(9):
+            counts[c % 3][round((v[c] / h) % 1.0, 3) % 1.0] += 1
+    return [counts[a].most_common(1)[0][0] * h for a in range(3)]
+
+
 def translate_stl(src, dst, d):
     data, n = read_stl(src)
     out = bytearray(data)
@@ -99,19 +114,24 @@ def surface_cell(level):
 
 
 def make_stl(name, f, out, spec, h, cell):
-    """The shape moved by f surface cells in x, on a world-anchored lattice f voxels off the shape."""
+    """The shape moved by f surface cells in x and rasterised again on the unmoved shape's lattice."""
     os.makedirs(out, exist_ok=True)
     stl = os.path.join(out, "shape.stl")
     # f surface cells for a unit body; the body size of each STL is within a voxel of 1.
     dx = f * cell
-    anchor = [dx - f * h, -f * h, -f * h]  # the shape's reference point sits at f voxels from a sample
-    a = ",".join(f"{c:.9g}" for c in anchor)
     if spec.endswith(".stl"):
+        anchor = lattice_sample(spec, h)
         moved = os.path.join(out, "moved_input.stl")
         translate_stl(spec, moved, [dx, 0, 0])
         src = moved
     else:
+        anchor = [h / 2] * 3  # every primitive in SHAPES is centred on the origin
         src = f"{spec},at={dx:.9g},0,0"
+    # The lattice stays in the world where a workflow puts it for the unmoved shape: SdfGrid::covering
+    # centres it on the shape's box, its samples half a voxel either side of the centre; an STL made by
+    # marching cubes has its vertices on its lattice's lines. So f = 0 is the workflow's own STL, and a
+    # moved shape is sampled anew, dx / h voxels along x.
+    a = ",".join(f"{c:.9g}" for c in anchor)
     if run([LM, "extract", src, "--voxel", f"{h:.9g}", "--anchor", a, "-q", "-o", stl],
            os.path.join(out, "extract.log")) != 0:
         sys.exit(f"extract failed: see {out}/extract.log")
@@ -121,7 +141,10 @@ def make_stl(name, f, out, spec, h, cell):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--shapes", default="sphere,cube,cylinder,demo")
-    ap.add_argument("--offsets", default="0,0.3333333333,0.5", help="fractions of the surface cell")
+    # Eight offsets: the three the study began with (0, 1/3, 1/2) missed the demo's shape's largest spread,
+    # which lies between them (docs/FLOW.md, "Repeatability").
+    ap.add_argument("--offsets", default="0,0.125,0.25,0.375,0.5,0.625,0.75,0.875",
+                    help="fractions of the surface cell")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "drag_repeatability"))
     ap.add_argument("--demo-run", default=os.path.join(ROOT, "out", "demo", "run"),
                     help="the run whose best shape is 'demo' (default: scripts/demo's)")

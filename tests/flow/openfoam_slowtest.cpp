@@ -105,24 +105,25 @@ TEST(OpenFoamFailures, MeshOfTheWrongRegion) {
 }
 
 // Issue 15, deliverable 3: the axial cylinder moved by half a default surface cell (L/32) along the flow,
-// re-rasterised on a world-anchored lattice (the triad's voxel, 0.01, the shape half a voxel off it) and
-// meshed on the same background cells (the inlet kept where it was), against the unmoved one. The issue's
-// goals: Cd within 2 % and layer coverage above 90 % on both. bench/drag_repeatability.py runs all shapes
-// and offsets; docs/FLOW.md, "Repeatability", has the table (before the relaxed layer quality: 6.5 %).
+// re-rasterised on the lattice the unmoved one has in a workflow (the triad's voxel, 0.01, its samples half a
+// voxel off the centre, as SdfGrid::covering puts them) and meshed on the same background cells (the inlet
+// kept where it was), against the unmoved one. The issue's goals: Cd within 2 % and layer coverage above 90 %
+// on both. bench/drag_repeatability.py runs all shapes and offsets; docs/FLOW.md, "Repeatability", has the
+// table: this offset puts the flat front through the surface cells' centres, the cylinder's worst.
 TEST(OpenFoamRepeatability, AxialCylinderMovedHalfASurfaceCell) {
   requireFoam();
   const std::string dir = test::tempDir("of_repeat");
   const double h = 0.01, dx = 1.0 / 32;
-  auto stl = [&](double move, double f, const std::string& name) {
+  auto stl = [&](double move, const std::string& name) {
     LatticeOptions lo;
     lo.voxel = h;
-    lo.anchor = Vec3{move - f * h, -f * h, -f * h};
+    lo.anchor = Vec3{h / 2, h / 2, h / 2};
     const Solid s = parseSolidSpec("cylinder:r=0.5,h=1,rot=0,90,0").translated({move, 0, 0});
     const std::string path = dir + "/" + name + ".stl";
     writeStl(path, extractSurface(rasterise(s, lo)));
     return path;
   };
-  const std::string a = stl(0, 0, "at0"), b = stl(dx, 0.5, "moved");
+  const std::string a = stl(0, "at0"), b = stl(dx, "moved");
   const BBox ba = readMesh(a).bounds(), bb = readMesh(b).bounds();
   OpenFoamOptions o;
   o.re = 1e4;
