@@ -269,17 +269,20 @@ class OpenFoamDragEvaluator : public Evaluator {
   Evaluation evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t seed,
                           const StartHint& start) override;
   bool takesStartHints() const override { return opt_.warmStart; }
-  // Measured on the default mesh (docs/FLOW.md, "Repeatability", bench/drag_repeatability.py): the same shape
-  // moved by 0, 1/3 and 1/2 of a surface cell against the morph lattice and the flow mesh, re-rasterised,
-  // spread (max - min) / mean of Cd per shape; this is the largest, the axial cylinder's (its sharp front
-  // edge snapped on or between cells; the sphere, the cube and the demo's best shape spread less): 5.2 %
-  // with SIMPLEC, 6.2 % with SIMPLE, which reads it where it still drifts. Two shapes closer than that are
-  // not told apart by this mesh. (Before: 1.4 %, the triad's cube reached by a path against its parent, a
-  // comparison that moves the shape against neither lattice.)
+  // Measured (docs/FLOW.md, "Repeatability", bench/drag_repeatability.py): the same shape moved by 0, 1/8,
+  // ..., 7/8 of a surface cell against the flow mesh and rasterised again, the spread (max - min) / mean of Cd,
+  // the largest over the sphere, the cube, the axial cylinder and the demo's best shape (the fine mesh: the
+  // cylinder and the demo's). Two shapes closer than that are not told apart by the mesh they were meshed on.
   double repeatability(const std::string& objective) const override {
-    return objective == "cd" ? (opt_.simplec ? kDragRepeatability : kDragRepeatabilitySimple) : 0;
+    return objective == "cd" ? dragRepeatability(opt_) : 0;
   }
-  static constexpr double kDragRepeatability = 0.052, kDragRepeatabilitySimple = 0.062;
+  // By the mesh: surface level 2 (coarse; 20.7 % with the strict layer check, where the demo's shape
+  // loses 5-25 % of its layers by position; 7.2 % with the relaxed one), 3 (default; 5.7 %, the axial
+  // cylinder with its flat front through the surface cells' centres, the demo's shape 5.7 %), 4 and finer
+  // (fine; 6.5 %). SIMPLE on the default mesh: 6.2 % (three offsets, 2026-12-18: not measured since).
+  static double dragRepeatability(const OpenFoamOptions& o);
+  static constexpr double kDragRepeatabilityCoarse = 0.207, kDragRepeatabilityCoarseRelaxed = 0.072,
+                          kDragRepeatability = 0.057, kDragRepeatabilityFine = 0.065, kDragRepeatabilitySimple = 0.062;
   const OpenFoamOptions& options() const { return opt_; }
 
  private:

@@ -195,7 +195,7 @@ const OptionDoc kOptions[] = {
   {"optimize", "max_generations", "integer", "generations per phase (default 10)"},
   {"optimize", "explore", "integer", "exploration rounds after convergence (default 5)"},
   {"optimize", "seed", "integer", "run seed (default 1)"},
-  {"optimize", "tie_tolerance", "number", "objective differences below this fraction are ties (default: objective 1's measured repeatability: 5.2 % for drag's cd (6.2 % with SIMPLE), 4 % for film cooling's eta, 0.5 % for its mdot, 0 otherwise)"},
+  {"optimize", "tie_tolerance", "number", "objective differences below this fraction are ties (default: objective 1's measured repeatability: for drag's cd 5.7 % on the default mesh, 20.7 % on the coarse, 6.5 % on the fine (6.2 % with SIMPLE), 7.1 % for film cooling's eta, 0.5 % for its mdot, 0 otherwise)"},
   {"optimize", "workers", "integer", "evaluations at once (default 1; script objectives run one at a time)"},
   {"optimize", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
   {"optimize", "region", "Solid | string", "morph only inside this solid (e.g. lm.film_cooling_region())"},

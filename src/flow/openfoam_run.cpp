@@ -339,6 +339,12 @@ std::string OpenFoamDragEvaluator::name() const {
   return n;
 }
 
+double OpenFoamDragEvaluator::dragRepeatability(const OpenFoamOptions& o) {
+  if (o.surfaceLevel <= 2) return o.relaxedLayerQuality ? kDragRepeatabilityCoarseRelaxed : kDragRepeatabilityCoarse;
+  if (o.surfaceLevel >= 4) return kDragRepeatabilityFine;
+  return o.simplec ? kDragRepeatability : kDragRepeatabilitySimple;
+}
+
 std::vector<std::string> meshPresetNames() { return {"default", "coarse", "fine"}; }
 
 void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {

@@ -137,6 +137,30 @@ TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
   EXPECT_TRUE(o.relaxedLayerQuality);
 }
 
+// The GA's default tie tolerance is the repeatability measured on the mesh the evaluator meshes on
+// (docs/FLOW.md, "Repeatability"): each preset gets its own, and a hand-set level the nearest preset's.
+TEST(MeshPreset, RepeatabilityIsTheMeshsOwn) {
+  OpenFoamOptions o;
+  const double coarse = OpenFoamDragEvaluator::kDragRepeatabilityCoarse;
+  const double byDefault = OpenFoamDragEvaluator::kDragRepeatability;
+  const double fine = OpenFoamDragEvaluator::kDragRepeatabilityFine;
+  const auto tol = [](const OpenFoamOptions& x) { return OpenFoamDragEvaluator(x).repeatability("cd"); };
+  EXPECT_EQ(tol(o), byDefault);
+  applyMeshPreset(o, "coarse");
+  EXPECT_EQ(tol(o), coarse);
+  o.relaxedLayerQuality = true;
+  EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilityCoarseRelaxed);
+  applyMeshPreset(o, "fine");
+  EXPECT_EQ(tol(o), fine);
+  applyMeshPreset(o, "default");
+  o.simplec = false;
+  EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilitySimple);
+  EXPECT_EQ(OpenFoamDragEvaluator(o).repeatability("cl"), 0);
+  // The coarse mesh's layers come and go with a sub-cell move: its spread is the largest.
+  EXPECT_GT(coarse, fine);
+  EXPECT_GT(coarse, byDefault);
+}
+
 TEST(WriteCase, EveryFileReadsBackWithTheRightContent) {
   const std::string dir = test::tempDir("flow_case") + "/case";
   const TriMesh body = test::uvSphere(0.5, {0, 0, 0}, 4000);
