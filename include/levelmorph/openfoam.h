@@ -276,8 +276,8 @@ class OpenFoamDragEvaluator : public Evaluator {
   double repeatability(const std::string& objective) const override {
     return objective == "cd" ? dragRepeatability(opt_) : 0;
   }
-  // By the mesh: surface level 2 (coarse; 20.7 % with the strict layer check, where the demo's shape
-  // loses 5-25 % of its layers by position; 7.2 % with the relaxed one), 3 (default; 5.7 %, the axial
+  // By the mesh: surface level 2 (coarse; 20.7 % with the strict layer check, which gives the demo's shape
+  // 74-96 % of its layers depending on its position; 7.2 % with the relaxed one), 3 (default; 5.7 %, the axial
   // cylinder with its flat front through the surface cells' centres, the demo's shape 5.7 %), 4 and finer
   // (fine; 6.5 %). SIMPLE on the default mesh: 6.2 % (three offsets, 2026-12-18: not measured since).
   static double dragRepeatability(const OpenFoamOptions& o);
