@@ -113,24 +113,31 @@ def surface_cell(level):
     return 1.0 / (BACKGROUND_CELLS * 2**level)
 
 
-def make_stl(name, f, out, spec, h, cell):
-    """The shape moved by f surface cells in x and rasterised again on the unmoved shape's lattice."""
+def workflow_anchor(spec, h, out):
+    """A sample of the lattice a workflow rasterises the unmoved shape on: an STL's own (marching cubes put
+    its vertices on it), or for a primitive the lattice `extract` centres on it (SdfGrid::covering)."""
+    if spec.endswith(".stl"):
+        return lattice_sample(spec, h)
+    os.makedirs(out, exist_ok=True)
+    ref = os.path.join(out, "unmoved.stl")
+    if run([LM, "extract", spec, "--voxel", f"{h:.9g}", "-q", "-o", ref], os.path.join(out, "extract.log")) != 0:
+        sys.exit(f"extract failed: see {out}/extract.log")
+    return lattice_sample(ref, h)
+
+
+def make_stl(f, out, spec, h, cell, anchor):
+    """The shape moved by f surface cells in x and rasterised again on the unmoved shape's lattice (`anchor`
+    one of its samples): f = 0 is the workflow's own STL, a moved shape is sampled anew, dx / h voxels along x."""
     os.makedirs(out, exist_ok=True)
     stl = os.path.join(out, "shape.stl")
     # f surface cells for a unit body; the body size of each STL is within a voxel of 1.
     dx = f * cell
     if spec.endswith(".stl"):
-        anchor = lattice_sample(spec, h)
         moved = os.path.join(out, "moved_input.stl")
         translate_stl(spec, moved, [dx, 0, 0])
         src = moved
     else:
-        anchor = [h / 2] * 3  # every primitive in SHAPES is centred on the origin
         src = f"{spec},at={dx:.9g},0,0"
-    # The lattice stays in the world where a workflow puts it for the unmoved shape: SdfGrid::covering
-    # centres it on the shape's box, its samples half a voxel either side of the centre; an STL made by
-    # marching cubes has its vertices on its lattice's lines. So f = 0 is the workflow's own STL, and a
-    # moved shape is sampled anew, dx / h voxels along x.
     a = ",".join(f"{c:.9g}" for c in anchor)
     if run([LM, "extract", src, "--voxel", f"{h:.9g}", "--anchor", a, "-q", "-o", stl],
            os.path.join(out, "extract.log")) != 0:
@@ -168,9 +175,10 @@ def main():
         if spec is None:
             spec = best_of_run(args.demo_run)
         inlet = None
+        anchor = workflow_anchor(spec, h, os.path.join(args.out, f"{name}_lattice"))
         for f in offsets:
             out = os.path.join(args.out, f"{name}_{f:.3f}")
-            stl, dx = make_stl(name, f, out, spec, h, cell)
+            stl, dx = make_stl(f, out, spec, h, cell, anchor)
             lo, hi = stl_bounds(stl)
             size = max(hi[c] - lo[c] for c in range(3))
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)

@@ -114,11 +114,12 @@ TEST(OpenFoamRepeatability, AxialCylinderMovedHalfASurfaceCell) {
   requireFoam();
   const std::string dir = test::tempDir("of_repeat");
   const double h = 0.01, dx = 1.0 / 32;
+  const Solid cylinder = parseSolidSpec("cylinder:r=0.5,h=1,rot=0,90,0");
+  LatticeOptions lo;
+  lo.voxel = h;
+  lo.anchor = makeLattice(cylinder.bounds(), lo).origin();  // the unmoved shape's lattice, kept in the world
   auto stl = [&](double move, const std::string& name) {
-    LatticeOptions lo;
-    lo.voxel = h;
-    lo.anchor = Vec3{h / 2, h / 2, h / 2};
-    const Solid s = parseSolidSpec("cylinder:r=0.5,h=1,rot=0,90,0").translated({move, 0, 0});
+    const Solid s = cylinder.translated({move, 0, 0});
     const std::string path = dir + "/" + name + ".stl";
     writeStl(path, extractSurface(rasterise(s, lo)));
     return path;
