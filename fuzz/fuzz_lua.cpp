@@ -1,6 +1,9 @@
 // libFuzzer entry point for the Lua loader and the bindings: any bytes, run as a script in the sandbox
 // (no io/os: the fuzzer must not write files or run commands) with an instruction limit, must either run
 // or fail with lm::Error (a script's own error message may hold newlines, so lines are not checked).
+// A script may ask for any amount of honest work (lm.voxelise at res = 2229 takes over 30 s under the
+// sanitizers), which is not a finding: the time and grid-memory limits stop it well inside libFuzzer's
+// -timeout and -rss_limit_mb, so what times out there is a hang the limits do not reach.
 // A binary chunk must never run. A crash, a sanitizer report or another exception is a finding.
 #include <cstdint>
 #include <string>
@@ -13,6 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   lm::lua::RunOptions opt;
   opt.sandbox = true;
   opt.instructionLimit = 200000;
+  opt.timeLimit = 5;
+  opt.memoryLimit = 128.0 * (1 << 20);
   try {
     lm::lua::runString(code, "fuzz.lua", {}, opt);
     if (code.rfind("\x1bLua", 0) == 0) __builtin_trap();  // a binary chunk ran

@@ -25,12 +25,20 @@ struct RunOptions {
   // instructions (time spent inside lm operations is not counted). With the debug library a script can
   // remove the limit; the sandbox has none. The fuzzer uses it.
   long long instructionLimit = 0;
+  // When > 0, the script fails with "time limit reached" once it has run this many seconds. Checked
+  // between Lua instructions and at the progress points of lm.voxelise and lm.morph (each block of leaves,
+  // each frame); any other lm operation runs to its end first. Wall-clock time: a script near the limit
+  // may finish on one run and fail on another.
+  double timeLimit = 0;
+  // When > 0, bytes a grid made by lm.voxelise or lm.morph may need (LatticeOptions::memoryLimit): a
+  // larger res or finer voxel is an error before anything is allocated. 0: 80% of physical memory.
+  double memoryLimit = 0;
 };
 
 /// @brief Runs the script at `path`.
 /// @param path     the script
 /// @param args     the script's arguments (arg[1..n] and `...`)
-/// @param options  sandbox and instruction limit
+/// @param options  sandbox, instruction, time and memory limits
 /// @return the script's first return value converted to JSON (tables with keys 1..n become arrays, other
 /// tables objects, userdata their description; nil -> null)
 /// @throw lm::Error(source = "path:line", problem = message) for an uncaught Lua error (or a syntax

@@ -20,6 +20,9 @@ struct LatticeOptions {
   // sample (origin = anchor + h k), so a shape moved by a fraction of a voxel is sampled anew; the
   // repeatability study of the drag case (docs/FLOW.md, "Repeatability") needs that.
   std::optional<Vec3> anchor{};
+  // Bytes the grid may need at most; 0: 80% of physical memory. A front end that runs work it did not
+  // write (the Lua sandbox's RunOptions::memoryLimit, the fuzzer) sets a lower ceiling.
+  double memoryLimit = 0;
 };
 
 /// @brief An empty grid (all Outside tiles) whose lattice covers `box` as the options say.
@@ -27,8 +30,8 @@ struct LatticeOptions {
 /// @param opt  voxel size or resolution, and bandwidth
 /// @throw lm::Error (naming "voxel", "band" or "resolution") when the voxel size is negative or not
 /// finite, the bandwidth is below 1 or not finite, the voxel is finer than 1e-6 of the box's largest
-/// coordinate, or the grid would need more than 80% of physical memory; and as SdfGrid::voxelSizeFor()
-/// and SdfGrid::covering() do
+/// coordinate, or the grid would need more than opt.memoryLimit (or 80% of physical memory); and as
+/// SdfGrid::voxelSizeFor() and SdfGrid::covering() do
 SdfGrid makeLattice(const BBox& box, const LatticeOptions& opt);
 
 /// @brief Mesh to SDF on the lattice of `lattice` (its values are replaced).

@@ -84,13 +84,14 @@ void adviseHugePages(void* p, size_t bytes);
 /// @brief Gives the pages of a leaf array's unused capacity (beyond its size) back to the system, without
 /// moving its leaves: for an array that was sized for the most leaves it could hold and then squeezed.
 void releaseUnusedCapacity(LeafArray& leaves);
-/// @brief Checks that an allocation of `bytes` would fit in 80% of physical memory (no check when the
-/// physical memory is unknown).
+/// @brief Checks that an allocation of `bytes` would fit in `limit` (when it is > 0) and in 80% of
+/// physical memory (no check of that when the physical memory is unknown).
 /// @param bytes   the planned allocation
 /// @param source  what to name in the error
 /// @param what    what needs the memory, for the message
-/// @throw lm::Error(source, ...) when `bytes` is more than 80% of physical memory
-void requireMemory(double bytes, const std::string& source, const std::string& what);
+/// @param limit   bytes allowed; 0: no limit but the machine's
+/// @throw lm::Error(source, ...) when `bytes` is more than either
+void requireMemory(double bytes, const std::string& source, const std::string& what, double limit = 0);
 
 /// @brief A sparse, blocked, narrow-band signed distance field (see the top of this file).
 class SdfGrid {

@@ -68,10 +68,19 @@ size_t physicalMemoryBytes() {
   return pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
 }
 
-void requireMemory(double bytes, const std::string& source, const std::string& what) {
+void requireMemory(double bytes, const std::string& source, const std::string& what, double limit) {
+  char msg[256];
+  if (limit > 0) {
+    if (bytes > limit) {
+      std::snprintf(msg, sizeof msg,
+                    "%s needs about %.3g MiB, more than the %.3g MiB this run allows; use a coarser "
+                    "resolution or voxel size",
+                    what.c_str(), bytes / (1 << 20), limit / (1 << 20));
+      throw Error(source, msg);
+    }
+  }
   const double have = double(physicalMemoryBytes());
   if (have > 0 && bytes > 0.8 * have) {
-    char msg[256];
     std::snprintf(
         msg, sizeof msg,
         "%s needs about %.1f GiB, more than the %.1f GiB this machine has; use a coarser resolution or voxel size",

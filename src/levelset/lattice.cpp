@@ -41,7 +41,7 @@ SdfGrid makeLattice(const BBox& box, const LatticeOptions& opt) {
   const double area = 2 * (s.x * s.y + s.y * s.z + s.z * s.x);
   const double leafBytes = area * (2 * opt.bandwidth + kBlockDim) * sizeof(float);
   const double tableBytes = s.x * s.y * s.z / kBlockVoxels * sizeof(int32_t);
-  requireMemory(leafBytes + tableBytes, param, "a grid of voxel size " + std::to_string(h));
+  requireMemory(leafBytes + tableBytes, param, "a grid of voxel size " + std::to_string(h), opt.memoryLimit);
   return SdfGrid::covering(box, h, opt.bandwidth, opt.anchor);
 }
 

@@ -137,7 +137,7 @@ int voxelizeAs(lua_State* L, const char* op) {
   Args a{L, op};
   const Solid s = a.solid(1);
   const api::Options o = a.options(2, op);
-  pushUd(L, rasterise(s, api::latticeOptions(o, op)));
+  pushUd(L, rasterise(s, withMemoryLimit(L, api::latticeOptions(o, op)), timeLimitCheck(L)));
   return 1;
 }
 int l_voxelize(lua_State* L) { return voxelizeAs(L, "voxelize"); }
@@ -272,8 +272,9 @@ int l_mesh_tostring(lua_State* L) {
 int l_morph(lua_State* L) {
   Args a{L, "morph"};
   const Solid x = a.solid(1), y = a.solid(2);
-  const api::MorphRequest req = api::morphRequest(a.options(3, "morph"));
-  const api::MorphRun run = api::runMorph(x, y, req);
+  api::MorphRequest req = api::morphRequest(a.options(3, "morph"));
+  req.options.lattice = withMemoryLimit(L, req.options.lattice);
+  const api::MorphRun run = api::runMorph(x, y, req, timeLimitCheck(L));
   const MorphResult& r = run.result;
   lua_createtable(L, int(r.frames.size()), 5);
   for (size_t i = 0; i < r.frames.size(); ++i) {

@@ -201,7 +201,11 @@ constexpr int kHookEvery = 1000;  // instructions between checks of the limit
 
 void countInstructions(lua_State* L, lua_Debug*) {
   StateInfo& s = stateInfo(L);
-  if ((s.used += kHookEvery) > s.limit) luaL_error(L, "instruction limit reached (%lld)", s.limit);
+  if (s.limit > 0 && (s.used += kHookEvery) > s.limit) luaL_error(L, "instruction limit reached (%lld)", s.limit);
+  if (s.timeLimit > 0) {
+    const std::string msg = timeLimitReached(s);
+    if (!msg.empty()) luaL_error(L, "%s", msg.c_str());  // (the string is copied before the longjmp)
+  }
 }
 
 // A Lua state and what it carries, closed together.
@@ -213,8 +217,11 @@ struct State {
     if (!L) throw Error("lua", "cannot create a Lua state (out of memory)");
     info.main = L;
     info.limit = opt.instructionLimit;
+    info.timeLimit = opt.timeLimit;
+    info.memoryLimit = opt.memoryLimit;
+    info.start = std::chrono::steady_clock::now();
     *static_cast<StateInfo**>(lua_getextraspace(L)) = &info;
-    if (opt.instructionLimit > 0) lua_sethook(L, countInstructions, LUA_MASKCOUNT, kHookEvery);
+    if (opt.instructionLimit > 0 || opt.timeLimit > 0) lua_sethook(L, countInstructions, LUA_MASKCOUNT, kHookEvery);
     lua_pushcfunction(L, openAll);
     lua_pushboolean(L, opt.sandbox);
     if (lua_pcall(L, 1, 0, 0) != LUA_OK) {

@@ -26,6 +26,31 @@ std::string typeName(lua_State* L, int i) {
   return luaL_typename(L, i);
 }
 
+std::string timeLimitReached(const StateInfo& s) {
+  if (!(s.timeLimit > 0)) return {};
+  const std::chrono::duration<double> ran = std::chrono::steady_clock::now() - s.start;
+  if (ran.count() <= s.timeLimit) return {};
+  char msg[64];
+  std::snprintf(msg, sizeof msg, "time limit reached (%g s)", s.timeLimit);
+  return msg;
+}
+
+ProgressFn timeLimitCheck(lua_State* L) {
+  const StateInfo* s = &stateInfo(L);  // lives as long as the state, so as long as any call in it
+  if (!(s->timeLimit > 0)) return {};
+  // Called from the operation's own thread between its parallel loops (rasterise, morph): throwing
+  // there unwinds through plain C++ frames to guarded<>, which makes it the script's Lua error.
+  return [s](std::string_view, double) {
+    const std::string msg = timeLimitReached(*s);
+    if (!msg.empty()) throw std::runtime_error(msg);
+  };
+}
+
+LatticeOptions withMemoryLimit(lua_State* L, LatticeOptions lattice) {
+  lattice.memoryLimit = stateInfo(L).memoryLimit;
+  return lattice;
+}
+
 int raiseError(lua_State* L, const char* msg) {
   luaL_where(L, 1);
   lua_pushstring(L, msg);

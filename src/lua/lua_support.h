@@ -16,6 +16,7 @@
 //     and any later use of the object is an argument error ("Solid expected, got a finalised Solid").
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <lua.hpp>
 #include <memory>
@@ -201,8 +202,17 @@ void setString(lua_State* L, const char* name, const std::string& s);
 struct StateInfo {
   lua_State* main = nullptr;
   long long limit = 0, used = 0;  // instruction limit (0: none) and instructions counted
+  double timeLimit = 0;           // seconds (0: none), from `start`
+  std::chrono::steady_clock::time_point start{};
+  double memoryLimit = 0;  // bytes per grid (0: the machine's)
 };
 inline StateInfo& stateInfo(lua_State* L) { return **static_cast<StateInfo**>(lua_getextraspace(L)); }
+// The message of a script past its time limit, or "" while it is within it (or has none).
+std::string timeLimitReached(const StateInfo& s);
+// A progress callback for the lm operations that throws lm::Error once the script's time is up (empty
+// when it has no time limit), and the lattice options with the script's memory limit.
+ProgressFn timeLimitCheck(lua_State* L);
+LatticeOptions withMemoryLimit(lua_State* L, LatticeOptions lattice);
 
 // Registers the types' metatables and pushes the module table (without the operations a sandboxed
 // script may not use: lm.command runs shell commands).

@@ -4,6 +4,7 @@
 // child process (levelmorph run), so a crash is this test's failure, not the end of the test program.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -204,6 +205,72 @@ TEST(LuaSandbox, CxxApiTakesTheOption) {
   EXPECT_EQ(r["io"], false);
   EXPECT_EQ(r["lm"], "sphere:r=1");
   EXPECT_EQ(lm::lua::runString("return io ~= nil"), json(true));
+}
+
+// ---------- limits on the work a script asks for ----------
+
+// An endless loop stops near the limit (tolerance: 2 s past a 1 s limit, for a loaded machine).
+TEST(LuaLimits, TheTimeLimitStopsAnEndlessLoop) {
+  lm::lua::RunOptions opt;
+  opt.sandbox = true;
+  opt.timeLimit = 1;
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    lm::lua::runString("while true do end", "loop", {}, opt);
+    ADD_FAILURE() << "ran to its end";
+  } catch (const lm::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("time limit reached (1 s)"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 3.0);
+}
+
+// The fuzzer's case: lm.voxelise at res = 2229 took over 30 s under the sanitizers, inside one lm call
+// where no Lua instruction runs. These scripts run fewer instructions than the hook's interval (1000),
+// so a limit already spent can only be seen by the operations' own progress points.
+TEST(LuaLimits, TheTimeLimitStopsLmOperationsAtTheirProgressPoints) {
+  lm::lua::RunOptions opt;
+  opt.timeLimit = 1e-9;
+  for (const char* code : {"return lm.voxelise(lm.sphere(1), {res = 32})",
+                           "return lm.morph(lm.sphere(1), lm.cube(1), {res = 16, frames = 3})"}) {
+    SCOPED_TRACE(code);
+    try {
+      lm::lua::runString(code, "op", {}, opt);
+      ADD_FAILURE() << "ran to its end";
+    } catch (const lm::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("time limit reached (1e-09 s)"), std::string::npos) << e.what();
+    }
+  }
+  opt.timeLimit = 60;  // within the limit nothing changes
+  EXPECT_GT(lm::lua::runString("return lm.voxelise(lm.sphere(1), {res = 16}):leaf_count()", "ok", {}, opt), 0);
+}
+
+TEST(LuaLimits, TheMemoryLimitRefusesALargeGridBeforeAllocating) {
+  lm::lua::RunOptions opt;
+  opt.memoryLimit = 16.0 * (1 << 20);
+  try {
+    lm::lua::runString("return lm.voxelise(lm.sphere(1), {res = 2000})", "big", {}, opt);
+    ADD_FAILURE() << "a grid of about 1 GiB was made under a 16 MiB limit";
+  } catch (const lm::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("res =: "), std::string::npos) << m;  // names the option, as every lattice error does
+    EXPECT_NE(m.find("more than the 16 MiB this run allows"), std::string::npos) << m;
+  }
+  try {
+    lm::lua::runString("return lm.morph(lm.sphere(1), lm.cube(1), {voxel = 0.001})", "big", {}, opt);
+    ADD_FAILURE() << "the morph's lattice escaped the limit";
+  } catch (const lm::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("this run allows"), std::string::npos) << e.what();
+  }
+  EXPECT_GT(lm::lua::runString("return lm.voxelise(lm.sphere(1), {res = 64}):leaf_count()", "ok", {}, opt), 0);
+}
+
+TEST(LuaLimits, TheCliTakesThem) {
+  const Outcome o = runScript("loop", "while true do end", "--time-limit 0.5");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_NE(o.output.find("time limit reached (0.5 s)"), std::string::npos) << o.output;
+  const Outcome m = runScript("big", "return lm.voxelise(lm.sphere(1), {res = 2000})", "--memory-limit 16");
+  EXPECT_EQ(m.code, 1) << m.output;
+  EXPECT_NE(m.output.find("this run allows"), std::string::npos) << m.output;
 }
 
 // ---------- deep trees (item 4) from Lua ----------
