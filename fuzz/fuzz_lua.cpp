@@ -17,7 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   opt.sandbox = true;
   opt.instructionLimit = 200000;
   opt.timeLimit = 5;
-  opt.memoryLimit = 128.0 * (1 << 20);
+  opt.memoryLimit = 64.0 * (1 << 20);
   try {
     lm::lua::runString(code, "fuzz.lua", {}, opt);
     if (code.rfind("\x1bLua", 0) == 0) __builtin_trap();  // a binary chunk ran
