@@ -190,15 +190,10 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--refine-rounds", x->opt.refineRounds, "times a path may be refined (1)")->check(CLI::Range(1, 10));
   cmd->add_flag("--retry-failed", x->opt.retryFailed, "evaluate failed shapes again when resuming");
   // The defaults' figures come from the evaluators' measured repeatabilities, so the help cannot fall behind.
-  char tieHelp[512];
-  std::snprintf(tieHelp, sizeof tieHelp,
-                "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, and "
-                "the run says so (default: objective 1's measured repeatability: for drag's cd %g on the default "
-                "mesh, %g on the coarse, %g on the fine, %g with --simple; %g for film cooling's eta, %g for its "
-                "mdot, 0 for geometric)",
-                OpenFoamDragEvaluator::kDragRepeatability, OpenFoamDragEvaluator::kDragRepeatabilityCoarse,
-                OpenFoamDragEvaluator::kDragRepeatabilityFine, OpenFoamDragEvaluator::kDragRepeatabilitySimple,
-                FilmCoolingEvaluator::kEtaRepeatability, FilmCoolingEvaluator::kMassFlowRepeatability);
+  const std::string tieHelp =
+      "objective-1 differences below this fraction are ties: a path takes the first of its tied frames, and the run "
+      "says so (default: objective 1's measured repeatability: " +
+      measuredRepeatabilities() + ")";
   cmd->add_option("--tie-tolerance", x->opt.tieTolerance, tieHelp)->check(CLI::Range(0.0, 0.999));
 
   cmd->add_option("--executor", x->executor, "local (threads, default) or slurm (one sbatch per evaluation)")

@@ -153,8 +153,8 @@ struct OptimizeOptions {
   bool retryFailed = false;  // on resume, evaluate failed shapes again
   // Objective-1 differences below this fraction of the value are ties: a path's selection takes the first
   // of its tied frames, and the run log and report list each tie. Negative: the evaluator's measured
-  // repeatability of objective 1 (Evaluator::repeatability(name): for drag's cd 5.7 % on the default mesh and
-  // 20.7 % on the coarse, 7.1 % for film cooling's eta, 0.5 % for its mdot, 0 for exact objectives). Recorded in the
+  // repeatability of objective 1 (Evaluator::repeatability(name); lm::measuredRepeatabilities() in
+  // evaluator_spec.h lists the OpenFOAM evaluators' figures). Recorded in the
   // store (meta "tie_tolerance"); a run made before ties resumes without them.
   double tieTolerance = -1;
 };

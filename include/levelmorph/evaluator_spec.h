@@ -79,4 +79,9 @@ void checkEvaluatorKind(const EvaluatorSpec& spec);
 ///        "iterations", "np", "background_cells", ...); "openfoam" when OpenFOAM is not installed.
 std::unique_ptr<Evaluator> makeEvaluator(const EvaluatorSpec& spec);
 
+/// @brief The evaluators' measured repeatabilities (Evaluator::repeatability, the GA's default tie
+/// tolerance) as one phrase for help texts and references, from the constants themselves: "for drag's cd
+/// 5.7 % on the default mesh, ...; 0 for exact objectives".
+std::string measuredRepeatabilities();
+
 }  // namespace lm

@@ -50,10 +50,12 @@ struct OpenFoamOptions {
   double layerExpansion = 1.2;
   double finalLayerThickness = 0.5;  // relative to the local cell size
   // Layers judged by the relaxed mesh quality from their first iteration (snapping keeps the strict one):
-  // on the default mesh layer coverage went from 63-89 % to at least 98 % and the demo's best shape's Cd
-  // spread under sub-cell moves from 3.4 % to 1.5 % (docs/FLOW.md, "Repeatability"). The coarse preset
-  // keeps the strict check: with full layers there it read the demo's first cylinder-to-cone frame at
-  // Cd 0.570 against the default mesh's 0.466 (strict, 80 % coverage: 0.470).
+  // on the default mesh layer coverage went from 63-89 % to at least 98 % (docs/FLOW.md, "Repeatability").
+  // On the coarse mesh the strict check kept 74-96 % of the demo's shape's layers, depending on where it
+  // lay, and Cd followed the coverage: a 20.7 % spread over sub-cell moves, against 6.2 % relaxed, and a
+  // ranking of the demo's twelve best shapes unrelated to the default mesh's (Spearman -0.15; relaxed 0.50).
+  // Relaxed reads streamlined shapes higher there (about 28 % above the default mesh, strict 12 %): a bias
+  // every shape shares, where the strict check's was a different one for each.
   bool relaxedLayerQuality = true;
   int featureAngle = 150;              // surfaceFeatureExtract included angle (edges of a cube are snapped)
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
@@ -276,8 +278,8 @@ class OpenFoamDragEvaluator : public Evaluator {
   double repeatability(const std::string& objective) const override {
     return objective == "cd" ? dragRepeatability(opt_) : 0;
   }
-  // By the mesh: surface level 2 (coarse; 20.7 % with the strict layer check, which gives the demo's shape
-  // 74-96 % of its layers depending on its position; 7.2 % with the relaxed one), 3 (default; 5.7 %, the axial
+  // By the mesh: surface level 2 (coarse; 7.2 %, the sphere; 20.7 % with the strict layer check, which gives
+  // the demo's shape 74-96 % of its layers depending on its position), 3 (default; 5.7 %, the axial
   // cylinder with its flat front through the surface cells' centres, the demo's shape 5.7 %), 4 and finer
   // (fine; 6.5 %). SIMPLE on the default mesh: 6.2 % (three offsets, 2026-12-18: not measured since).
   static double dragRepeatability(const OpenFoamOptions& o);

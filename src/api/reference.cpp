@@ -7,6 +7,7 @@
 
 #include "levelmorph/api.h"
 #include "levelmorph/error.h"
+#include "levelmorph/evaluator_spec.h"
 
 namespace lm::api {
 
@@ -131,6 +132,11 @@ const FieldDoc kOptimizeFields[] = {
 struct OptionDoc {
   std::string_view op, name, type, summary;
 };
+// From the evaluators' constants, so the reference cannot fall behind them (it once said 4 % for film
+// cooling's eta where the constant was 7.1 %). Defined before kOptions, so built before it.
+const std::string kTieSummary =
+    "objective differences below this fraction are ties (default: objective 1's measured repeatability: " +
+    measuredRepeatabilities() + ")";
 const OptionDoc kOptions[] = {
   {"voxelize", "res", "integer", "voxels across the bounding box (default 100)"},
   {"voxelize", "voxel", "number", "voxel size, world units (overrides res)"},
@@ -195,7 +201,7 @@ const OptionDoc kOptions[] = {
   {"optimize", "max_generations", "integer", "generations per phase (default 10)"},
   {"optimize", "explore", "integer", "exploration rounds after convergence (default 5)"},
   {"optimize", "seed", "integer", "run seed (default 1)"},
-  {"optimize", "tie_tolerance", "number", "objective differences below this fraction are ties (default: objective 1's measured repeatability: for drag's cd 5.7 % on the default mesh, 20.7 % on the coarse, 6.5 % on the fine (6.2 % with SIMPLE), 7.1 % for film cooling's eta, 0.5 % for its mdot, 0 otherwise)"},
+  {"optimize", "tie_tolerance", "number", kTieSummary},
   {"optimize", "workers", "integer", "evaluations at once (default 1; script objectives run one at a time)"},
   {"optimize", "mutate", "number", "probability of moving a path's target before morphing (default 0)"},
   {"optimize", "region", "Solid | string", "morph only inside this solid (e.g. lm.film_cooling_region())"},

@@ -320,9 +320,9 @@ std::string OpenFoamDragEvaluator::name() const {
                 opt_.wakeLevel, opt_.layers, opt_.domain.upstream, opt_.domain.downstream, opt_.domain.lateral,
                 opt_.iterations);
   std::string n = std::string("openfoam:drag:re=") + re + (opt_.laminar ? ":laminar" : ":kOmegaSST") + rest;
-  // The relaxed layer check changed the default mesh's layers (docs/FLOW.md, "Repeatability"): named, so a
-  // store of strict-check results is not resumed with it. The strict check (the coarse preset's) keeps the
-  // names it always had.
+  // The relaxed layer check changed the meshes' layers (docs/FLOW.md, "Repeatability"): named, so a store of
+  // strict-check results (every mesh's before 2026-12-18, the coarse preset's before 2026-12-25) is not
+  // resumed with it. The strict check keeps the names it always had.
   if (opt_.relaxedLayerQuality) n += ":layer_check=relaxed";
   // The window Cd is averaged over, and the criterion that decides where it is read, change the number: named
   // when not the defaults only, so default runs keep the names (and the stores keyed on them) they had.
@@ -359,7 +359,6 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
     opt.surfaceLevel = 2;
     opt.wakeLevel = 1;
     opt.layers = 2;
-    opt.relaxedLayerQuality = false;  // measured (OpenFoamOptions::relaxedLayerQuality)
   } else if (name == "fine") {
     opt.surfaceLevel = 4;
     opt.wakeLevel = 3;

@@ -149,10 +149,10 @@ TEST_F(EvalSpecCli, EvaluatorErrorsNameTheFlags) {
   EXPECT_EQ(out.rfind("levelmorph: --objective: ", 0), 0u) << out;
 }
 
-// `--mesh PRESET` gives the preset's every field, then the mesh flags given over it: the coarse preset's
-// strict layer check (a field without a flag) reached optimize only once the CLI stopped copying the
-// preset field by field. The run's evaluator_spec.json is what its evaluations and Slurm jobs use; the
-// 1 s timeout fails the solves, which this test does not need.
+// `--mesh PRESET` gives the preset's every field, then the mesh flags given over it. (The coarse preset's
+// strict layer check, a field without a flag, reached optimize only once the CLI stopped copying the
+// preset field by field; since 2026-12-25 every preset has the relaxed one.) The run's evaluator_spec.json is what its
+// evaluations and Slurm jobs use; the 1 s timeout fails the solves, which this test does not need.
 TEST_F(EvalSpecCli, MeshPresetThenTheGivenMeshFlags) {
   const std::string a = dir + "/a.stl", c = dir + "/c.stl";
   writeStl(a, test::boxMesh({0, 0, 0}, {1, 1, 1}));
@@ -169,7 +169,7 @@ TEST_F(EvalSpecCli, MeshPresetThenTheGivenMeshFlags) {
   EXPECT_EQ(o.layers, 3);        // the flag
   EXPECT_EQ(o.surfaceLevel, 2);  // the preset's
   EXPECT_EQ(o.wakeLevel, 1);
-  EXPECT_FALSE(o.relaxedLayerQuality);  // the preset's, no flag
+  EXPECT_TRUE(o.relaxedLayerQuality);  // the preset's, no flag
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ TEST(PlanCase, BadInputsAreErrors) {
 }
 
 // The evaluator's name is a run store's identity: the mesh, with its layer check when relaxed (that changed
-// the default mesh's layers; the strict check keeps the names of before); the averaging window and the
+// the meshes' layers; the strict check keeps the names of before); the averaging window and the
 // criterion (they define the number) when not the defaults; not the floors, stopping and warm starts (they
 // move a converged result only within the tolerance), so a run resumes with other floors.
 TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
@@ -82,8 +82,11 @@ TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
   OpenFoamOptions coarse;
   applyMeshPreset(coarse, "coarse");
   EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
+            "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400:layer_check=relaxed:simplec");
+  coarse.relaxedLayerQuality = false;  // the demo's stores before 2026-12-25
+  EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
             "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400:simplec");
-  coarse.simplec = false;  // the demo's stores before SIMPLEC
+  coarse.simplec = false;  // and before SIMPLEC
   EXPECT_EQ(OpenFoamDragEvaluator(coarse).name(),
             "openfoam:drag:re=10000:kOmegaSST:mesh=2/2/1/2:domain=3.5/7.5/2.5:it=400");
   OpenFoamOptions o;
@@ -128,11 +131,11 @@ TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
   const std::string snappy = test::slurp(dir + "/system/snappyHexMeshDict");
   EXPECT_NE(snappy.find("level (2 2)"), std::string::npos);
   EXPECT_NE(snappy.find("nSurfaceLayers 2;"), std::string::npos);
-  // The coarse preset keeps the strict layer check (OpenFoamOptions::relaxedLayerQuality: measured), and
-  // the default preset restores the relaxed one.
-  EXPECT_FALSE(o.relaxedLayerQuality);
-  EXPECT_EQ(snappy.find("nRelaxedIter"), std::string::npos);
-  EXPECT_EQ(snappy.find("-1e30"), std::string::npos);
+  // Every preset takes the relaxed layer check since 2026-12-25 (OpenFoamOptions::relaxedLayerQuality:
+  // measured); a preset sets it over a hand-set strict one, as it sets every mesh field.
+  EXPECT_TRUE(o.relaxedLayerQuality);
+  EXPECT_NE(snappy.find("nRelaxedIter 0;"), std::string::npos);
+  o.relaxedLayerQuality = false;
   applyMeshPreset(o, "default");
   EXPECT_TRUE(o.relaxedLayerQuality);
 }
@@ -141,22 +144,23 @@ TEST(MeshPreset, CoarseAndDefaultSetOnlyTheMesh) {
 // (docs/FLOW.md, "Repeatability"): each preset gets its own, and a hand-set level the nearest preset's.
 TEST(MeshPreset, RepeatabilityIsTheMeshsOwn) {
   OpenFoamOptions o;
-  const double coarse = OpenFoamDragEvaluator::kDragRepeatabilityCoarse;
+  const double coarse = OpenFoamDragEvaluator::kDragRepeatabilityCoarseRelaxed;
   const double byDefault = OpenFoamDragEvaluator::kDragRepeatability;
   const double fine = OpenFoamDragEvaluator::kDragRepeatabilityFine;
   const auto tol = [](const OpenFoamOptions& x) { return OpenFoamDragEvaluator(x).repeatability("cd"); };
   EXPECT_EQ(tol(o), byDefault);
   applyMeshPreset(o, "coarse");
   EXPECT_EQ(tol(o), coarse);
-  o.relaxedLayerQuality = true;
-  EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilityCoarseRelaxed);
+  o.relaxedLayerQuality = false;  // the strict check's layers came and went with a sub-cell move
+  EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilityCoarse);
+  EXPECT_GT(OpenFoamDragEvaluator::kDragRepeatabilityCoarse, coarse);
   applyMeshPreset(o, "fine");
   EXPECT_EQ(tol(o), fine);
   applyMeshPreset(o, "default");
   o.simplec = false;
   EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilitySimple);
   EXPECT_EQ(OpenFoamDragEvaluator(o).repeatability("cl"), 0);
-  // The coarse mesh's layers come and go with a sub-cell move: its spread is the largest.
+  // The coarsest mesh spreads most.
   EXPECT_GT(coarse, fine);
   EXPECT_GT(coarse, byDefault);
 }
