@@ -202,9 +202,11 @@ constexpr int kHookEvery = 1000;  // instructions between checks of the limit
 void countInstructions(lua_State* L, lua_Debug*) {
   StateInfo& s = stateInfo(L);
   if (s.limit > 0 && (s.used += kHookEvery) > s.limit) luaL_error(L, "instruction limit reached (%lld)", s.limit);
-  if (s.timeLimit > 0) {
-    const std::string msg = timeLimitReached(s);
-    if (!msg.empty()) luaL_error(L, "%s", msg.c_str());  // (the string is copied before the longjmp)
+  if (pastTimeLimit(s)) {
+    // luaL_error longjmps out of this frame: nothing here may own memory (a std::string would leak).
+    char msg[64];
+    timeLimitMessage(s, msg, sizeof msg);
+    luaL_error(L, "%s", msg);
   }
 }
 

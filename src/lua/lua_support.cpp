@@ -26,13 +26,13 @@ std::string typeName(lua_State* L, int i) {
   return luaL_typename(L, i);
 }
 
-std::string timeLimitReached(const StateInfo& s) {
-  if (!(s.timeLimit > 0)) return {};
-  const std::chrono::duration<double> ran = std::chrono::steady_clock::now() - s.start;
-  if (ran.count() <= s.timeLimit) return {};
-  char msg[64];
-  std::snprintf(msg, sizeof msg, "time limit reached (%g s)", s.timeLimit);
-  return msg;
+void timeLimitMessage(const StateInfo& s, char* out, size_t size) {
+  std::snprintf(out, size, "time limit reached (%g s)", s.timeLimit);
+}
+
+bool pastTimeLimit(const StateInfo& s) {
+  return s.timeLimit > 0 &&
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - s.start).count() > s.timeLimit;
 }
 
 ProgressFn timeLimitCheck(lua_State* L) {
@@ -41,8 +41,10 @@ ProgressFn timeLimitCheck(lua_State* L) {
   // Called from the operation's own thread between its parallel loops (rasterise, morph): throwing
   // there unwinds through plain C++ frames to guarded<>, which makes it the script's Lua error.
   return [s](std::string_view, double) {
-    const std::string msg = timeLimitReached(*s);
-    if (!msg.empty()) throw std::runtime_error(msg);
+    if (!pastTimeLimit(*s)) return;
+    char msg[64];
+    timeLimitMessage(*s, msg, sizeof msg);
+    throw std::runtime_error(msg);
   };
 }
 

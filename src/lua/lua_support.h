@@ -207,8 +207,10 @@ struct StateInfo {
   double memoryLimit = 0;  // bytes per grid (0: the machine's)
 };
 inline StateInfo& stateInfo(lua_State* L) { return **static_cast<StateInfo**>(lua_getextraspace(L)); }
-// The message of a script past its time limit, or "" while it is within it (or has none).
-std::string timeLimitReached(const StateInfo& s);
+// Whether the script has a time limit and has run past it; the message then, into a caller's buffer (the
+// instruction hook raises it with luaL_error, whose longjmp must leave no heap memory behind).
+bool pastTimeLimit(const StateInfo& s);
+void timeLimitMessage(const StateInfo& s, char* out, size_t size);
 // A progress callback for the lm operations that throws lm::Error once the script's time is up (empty
 // when it has no time limit), and the lattice options with the script's memory limit.
 ProgressFn timeLimitCheck(lua_State* L);
