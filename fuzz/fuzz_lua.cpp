@@ -3,7 +3,9 @@
 // or fail with lm::Error (a script's own error message may hold newlines, so lines are not checked).
 // A script may ask for any amount of honest work (lm.voxelise at res = 2229 takes over 30 s under the
 // sanitizers), which is not a finding: the time and grid-memory limits stop it well inside libFuzzer's
-// -timeout and -rss_limit_mb, so what times out there is a hang the limits do not reach.
+// -timeout and -rss_limit_mb, so what times out there is a hang the limits do not reach. The grid limit
+// is the bound between two checks of the time limit: a grid's rasterisation and a morph's solve have
+// none inside them.
 // A binary chunk must never run. A crash, a sanitizer report or another exception is a finding.
 #include <cstdint>
 #include <string>
@@ -17,7 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   opt.sandbox = true;
   opt.instructionLimit = 200000;
   opt.timeLimit = 5;
-  opt.memoryLimit = 64.0 * (1 << 20);
+  opt.memoryLimit = 16.0 * (1 << 20);
   try {
     lm::lua::runString(code, "fuzz.lua", {}, opt);
     if (code.rfind("\x1bLua", 0) == 0) __builtin_trap();  // a binary chunk ran

@@ -26,9 +26,9 @@ struct RunOptions {
   // remove the limit; the sandbox has none. The fuzzer uses it.
   long long instructionLimit = 0;
   // When > 0, the script fails with "time limit reached" once it has run this many seconds. Checked
-  // between Lua instructions and at the progress points of lm.voxelise and lm.morph (each block of leaves,
-  // each frame); any other lm operation runs to its end first. Wall-clock time: a script near the limit
-  // may finish on one run and fail on another.
+  // between Lua instructions, at the progress points of lm.voxelise and lm.morph (each block of leaves,
+  // each frame) and while the result is converted; any other lm operation runs to its end first.
+  // Wall-clock time: a script near the limit may finish on one run and fail on another.
   double timeLimit = 0;
   // When > 0, bytes a grid made by lm.voxelise or lm.morph may need (LatticeOptions::memoryLimit): a
   // larger res or finer voxel is an error before anything is allocated. 0: 80% of physical memory.
