@@ -46,6 +46,7 @@ CLI::Validator numberIn(double lo, double hi, bool aboveLo) {
 }
 
 CLI::Validator positiveNumber() { return numberIn(0, std::numeric_limits<double>::max(), true); }
+CLI::Validator nonNegativeNumber() { return numberIn(0, std::numeric_limits<double>::max()); }
 
 void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt) {
   auto* res = cmd.add_option("--res", opt.resolution, "voxels across the bounding box (default 100, the paper's 1/100)")
@@ -242,17 +243,17 @@ void addFilmCoolingOptions(CLI::App& cmd, FilmCoolingArgs& a) {
   cmd.add_option("--blowing-ratio", a.blowingRatio,
                  "film-cooling: run at this blowing ratio: the plenum's total pressure is estimated, then corrected "
                  "after the solve until the measured M is within 3%")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd.add_option("--plenum-pressure", a.fc.conditions.plenumTotalPressure,
                  "film-cooling: plenum total pressure, Pa (default 13.44e5, table 2)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd.add_option("--diameter", a.fc.geometry.diameter, "film-cooling: hole diameter D, m (default 1e-3)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd.add_option("--inclination", a.fc.geometry.inclinationDeg, "film-cooling: hole axis to the plate, degrees (35)")
       ->check(CLI::Range(10.0, 90.0));
   cmd.add_option("--hole-length", a.fc.geometry.lengthOverD, "film-cooling: hole length L/D along its axis (3.5)")
-      ->check(CLI::PositiveNumber);
-  cmd.add_option("--pitch", a.fc.geometry.pitchOverD, "film-cooling: hole pitch P/D (3)")->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
+  cmd.add_option("--pitch", a.fc.geometry.pitchOverD, "film-cooling: hole pitch P/D (3)")->check(positiveNumber());
 }
 
 FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingArgs& a, const OpenFoamOptions& of,

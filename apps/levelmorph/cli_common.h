@@ -27,6 +27,7 @@ SdfGrid loadGrid(const std::string& input, const LatticeOptions& lattice, const 
 // NaN and infinities and say what is wanted in a few words. numberIn is [lo, hi], or (lo, hi] when aboveLo.
 CLI::Validator numberIn(double lo, double hi, bool aboveLo = false);
 CLI::Validator positiveNumber();
+CLI::Validator nonNegativeNumber();
 
 // --res / --voxel / --band on a subcommand.
 void addLatticeOptions(CLI::App& cmd, LatticeOptions& opt);

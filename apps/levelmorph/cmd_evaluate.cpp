@@ -70,8 +70,7 @@ void addEvaluate(CLI::App& app) {
   cmd->add_option("-o,--output", x->output,
                   "work folder (the OpenFOAM case; for a morph folder, one sub-folder per frame). Default: "
                   "SHAPE.eval/ or MORPH/eval/");
-  cmd->add_option("--re", x->of.re, "Reynolds number on the reference length (default 1e4)")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--re", x->of.re, "Reynolds number on the reference length (default 1e4)")->check(positiveNumber());
   cmd->add_flag("--laminar", x->of.laminar, "laminar simpleFoam (low Re) instead of k-omega SST");
   cmd->add_option("--np", x->of.np, "MPI ranks for simpleFoam (default 1: serial)")->check(CLI::Range(1, 4096));
   cmd->add_option("--iterations", x->of.iterations,
@@ -81,9 +80,9 @@ void addEvaluate(CLI::App& app) {
   cmd->add_option("--average", x->of.averageWindow, "Cd is averaged over the last N iterations (default 100)")
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--ref-area", x->of.refArea, "reference area (default: the frontal area of the shape)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd->add_option("--ref-length", x->of.refLength, "reference length for Re (default: larger of the y, z extents)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   addFlowMeshOptions(*cmd, x->of, x->meshPreset);
   addFilmCoolingOptions(*cmd, x->film);
   cmd->add_flag("--size-domain", x->sizeDomain,
@@ -101,7 +100,7 @@ void addEvaluate(CLI::App& app) {
   cmd->add_option("--command", x->command,
                   "command solver: shell command run in the work folder with the STL as $1 and LM_SHAPE; prints "
                   "name=value lines or writes results.json");
-  cmd->add_option("--timeout", x->timeout, "seconds per evaluation (default 3600)")->check(CLI::PositiveNumber);
+  cmd->add_option("--timeout", x->timeout, "seconds per evaluation (default 3600)")->check(positiveNumber());
   cmd->add_flag("-q,--quiet", x->quiet, "only the result lines");
 
   cmd->callback([x, cmd] {

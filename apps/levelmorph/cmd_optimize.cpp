@@ -151,8 +151,8 @@ void addOptimize(CLI::App& app) {
       ->check(CLI::Range(8, 4096));
   cmd->add_option("--command", x->solver.command.command,
                   "command solver: run with the STL as $1 (and LM_SHAPE); prints name=value or writes results.json");
-  cmd->add_option("--timeout", x->solver.timeoutSeconds, "seconds per evaluation")->check(CLI::PositiveNumber);
-  cmd->add_option("--re", x->solver.openfoam.re, "openfoam: Reynolds number (default 1e4)")->check(CLI::PositiveNumber);
+  cmd->add_option("--timeout", x->solver.timeoutSeconds, "seconds per evaluation")->check(positiveNumber());
+  cmd->add_option("--re", x->solver.openfoam.re, "openfoam: Reynolds number (default 1e4)")->check(positiveNumber());
   cmd->add_flag("--laminar", x->solver.openfoam.laminar, "openfoam: laminar instead of k-omega SST");
   cmd->add_option("--iterations", x->solver.openfoam.iterations, "openfoam: simpleFoam iterations (default 400)")
       ->check(CLI::Range(1, 1000000));
@@ -167,12 +167,12 @@ void addOptimize(CLI::App& app) {
       ->check(CLI::Range(3, 10000));
   cmd->add_option("--tolerance", x->opt.morph.tolerance,
                   "a morph converges when the front is this many voxels from the target (0.5)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd->add_option("--engine", x->engine, "morph engine: arrival (default) or pde")
       ->check(CLI::IsMember({"arrival", "pde"}));
   cmd->add_option("--threshold", x->opt.cvThreshold,
                   "converged when std/|mean| of objective 1 over a generation is below this (default 0.02)")
-      ->check(CLI::PositiveNumber);
+      ->check(positiveNumber());
   cmd->add_option("--max-generations", x->opt.maxGenerations, "generation limit per phase (default 10)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--explore", x->opt.exploreRounds, "exploration rounds after convergence (default 5, the paper)")
@@ -181,12 +181,12 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--mutate", x->opt.mutation.rate, "probability of moving a path's target before morphing (0: off)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--mutate-translate", x->opt.mutation.translate, "mutation shift, fraction of the shape size (0.1)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonNegativeNumber());
   cmd->add_option("--mutate-rotate", x->opt.mutation.rotateDeg, "mutation rotation, degrees per axis (15)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonNegativeNumber());
   cmd->add_option("--refine", x->opt.refineDelta,
                   "adaptive increments: insert frames between neighbours whose objective differs by more (0: off)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonNegativeNumber());
   cmd->add_option("--refine-rounds", x->opt.refineRounds, "times a path may be refined (1)")->check(CLI::Range(1, 10));
   cmd->add_flag("--retry-failed", x->opt.retryFailed, "evaluate failed shapes again when resuming");
   // The defaults' figures come from the evaluators' measured repeatabilities, so the help cannot fall behind.
@@ -205,7 +205,7 @@ void addOptimize(CLI::App& app) {
   cmd->add_option("--slurm-time", x->slurmTime, "slurm: time limit per job (01:00:00)");
   cmd->add_option("--slurm-mem", x->slurmMem, "slurm: memory per job (e.g. 4G)");
   cmd->add_option("--slurm-cpus", x->slurmCpus, "slurm: cpus per job (1)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--slurm-poll", x->slurmPoll, "slurm: seconds between squeue polls (5)")->check(CLI::PositiveNumber);
+  cmd->add_option("--slurm-poll", x->slurmPoll, "slurm: seconds between squeue polls (5)")->check(positiveNumber());
   cmd->add_option("--slurm-extra", x->slurmExtra, "slurm: extra lines for the job script (e.g. '#SBATCH --qos=x')");
   cmd->add_option("--export-csv", x->exportCsv, "write the store as CSV (one line per shape) after the run");
   cmd->add_flag("--no-report", x->noReport, "do not write RUN/report.html at the end");

@@ -21,11 +21,11 @@ void addRun(CLI::App& app) {
   cmd->add_option("--time-limit", x->timeLimit,
                   "stop the script after this many seconds (checked between Lua instructions and between the "
                   "steps of lm.voxelise and lm.morph); 0: none")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonNegativeNumber());
   cmd->add_option("--memory-limit", x->memoryLimit,
                   "MiB a grid made by lm.voxelise or lm.morph may need (a larger res is an error before anything "
                   "is allocated); 0: 80% of this machine's memory")
-      ->check(CLI::NonNegativeNumber);
+      ->check(nonNegativeNumber());
   cmd->add_option("script", x->script, "Lua 5.4 script")->required();
   cmd->add_option("args", x->args, "arguments for the script: arg[1], arg[2], ... (after --, options too)");
   cmd->prefix_command();  // everything after the script belongs to the script, dashes included
