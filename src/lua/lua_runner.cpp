@@ -248,13 +248,9 @@ Error scriptError(const std::string& msg, const std::string& fallback) {
 }
 
 // The script's result converted after it returned: a large one (a 3 000-frame morph's records) took 5 s
-// in the fuzzer's build, so the time limit holds here too. (Thrown between Lua API calls, on no Lua frame.)
+// in the fuzzer's build, so the time limit holds for each table here too. (Thrown between Lua API calls,
+// on no Lua frame.)
 nlohmann::json toJson(lua_State* L, int i, int depth) {
-  if (pastTimeLimit(stateInfo(L))) {
-    char msg[64];
-    timeLimitMessage(stateInfo(L), msg, sizeof msg);
-    throw Error("lua", msg);
-  }
   i = lua_absindex(L, i);
   switch (lua_type(L, i)) {
     case LUA_TNIL:
@@ -272,6 +268,11 @@ nlohmann::json toJson(lua_State* L, int i, int depth) {
       return std::string(s, n);
     }
     case LUA_TTABLE: {
+      if (pastTimeLimit(stateInfo(L))) {
+        char msg[64];
+        timeLimitMessage(stateInfo(L), msg, sizeof msg);
+        throw Error("lua", msg);
+      }
       if (depth > 32) return "table";
       const lua_Unsigned n = lua_rawlen(L, i);
       size_t keys = 0;

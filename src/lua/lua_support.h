@@ -211,8 +211,9 @@ inline StateInfo& stateInfo(lua_State* L) { return **static_cast<StateInfo**>(lu
 // instruction hook raises it with luaL_error, whose longjmp must leave no heap memory behind).
 bool pastTimeLimit(const StateInfo& s);
 void timeLimitMessage(const StateInfo& s, char* out, size_t size);
-// A progress callback for the lm operations that throws lm::Error once the script's time is up (empty
-// when it has no time limit), and the lattice options with the script's memory limit.
+// A progress callback for the lm operations that throws (std::runtime_error, the message alone) once the
+// script's time is up (empty when it has no time limit), and the lattice options with the script's memory
+// limit.
 ProgressFn timeLimitCheck(lua_State* L);
 LatticeOptions withMemoryLimit(lua_State* L, LatticeOptions lattice);
 

@@ -225,21 +225,21 @@ TEST(LuaLimits, TheTimeLimitStopsAnEndlessLoop) {
 }
 
 // The fuzzer's case: lm.voxelise at res = 2229 took over 30 s under the sanitizers, inside one lm call
-// where no Lua instruction runs. These scripts run fewer instructions than the hook's interval (1000),
-// so a limit already spent can only be seen by the operations' own progress points.
+// where no Lua instruction runs. These scripts run fewer instructions than the hook's interval (1000)
+// and return a string (the result's conversion checks only tables), so a limit already spent can only
+// be seen by the operations' own progress points.
 TEST(LuaLimits, TheTimeLimitStopsLmOperationsAtTheirProgressPoints) {
   lm::lua::RunOptions opt;
   opt.timeLimit = 1e-9;
-  for (const char* code : {"return lm.voxelise(lm.sphere(1), {res = 32})",
-                           "return lm.morph(lm.sphere(1), lm.cube(1), {res = 16, frames = 3})"}) {
-    SCOPED_TRACE(code);
-    try {
-      lm::lua::runString(code, "op", {}, opt);
-      ADD_FAILURE() << "ran to its end";
-    } catch (const lm::Error& e) {
-      EXPECT_NE(std::string(e.what()).find("time limit reached (1e-09 s)"), std::string::npos) << e.what();
-    }
+  for (const char* call :
+       {"lm.voxelise, lm.sphere(1), {res = 32}", "lm.morph, lm.sphere(1), lm.cube(1), {res = 16, frames = 3}"}) {
+    SCOPED_TRACE(call);
+    const std::string code = std::string("local ok, err = pcall(") + call + ")\nreturn ok and 'ran' or err";
+    const std::string r = lm::lua::runString(code, "op", {}, opt).get<std::string>();
+    EXPECT_NE(r.find("time limit reached (1e-09 s)"), std::string::npos) << r;
   }
+  // A large result is cut off too (each table is checked as it is converted).
+  EXPECT_THROW(lm::lua::runString("return {{}}", "big", {}, opt), lm::Error);
   opt.timeLimit = 60;  // within the limit nothing changes
   EXPECT_GT(lm::lua::runString("return lm.voxelise(lm.sphere(1), {res = 16}):leaf_count()", "ok", {}, opt), 0);
 }
