@@ -1,6 +1,7 @@
 // libFuzzer entry point for the Lua loader and the bindings: any bytes, run as a script in the sandbox
-// (no io/os: the fuzzer must not write files or run commands) with an instruction limit, must either run
-// or fail with lm::Error (a script's own error message may hold newlines, so lines are not checked).
+// (no io/os or lm.command; the lm operations still write the files a script names, so scripts/fuzz runs
+// it in a scratch folder) with an instruction limit, must either run or fail with lm::Error (a script's
+// own error message may hold newlines, so lines are not checked).
 // A script may ask for any amount of honest work (lm.voxelise at res = 2229 takes over 30 s under the
 // sanitizers), which is not a finding: the time and grid-memory limits stop it well inside libFuzzer's
 // -timeout and -rss_limit_mb, so what times out there is a hang the limits do not reach. The grid limit
