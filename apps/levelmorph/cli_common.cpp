@@ -154,6 +154,10 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
                  "openfoam: the floor of a warm start (fields mapped from a nearby solution; drag default 100, "
                  "film-cooling 200)")
       ->check(CLI::Range(0, 1000000));
+  cmd.add_option("--placements", of.placements,
+                 "openfoam drag: Cd is the mean over this many placements of the flow mesh, 1/N of a surface cell "
+                 "apart (default 1; docs/FLOW.md, \"Averaging over placements\")")
+      ->check(CLI::Range(1, 64));
   cmd.add_flag_function(
       "--fixed-iterations", [&of](int64_t) { of.stopWhenConverged = false; },
       "openfoam drag: run every solve to --iterations (doubled once when unsettled) instead of stopping once Cd "
@@ -180,6 +184,7 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"average_window", "--average"},
           {"min_iterations", "--min-iterations"},
           {"warm_min_iterations", "--warm-min-iterations"},
+          {"placements", "--placements"},
           {"np", "--np"},
           {"ref_area", "--ref-area"},
           {"ref_length", "--ref-length"},
@@ -268,6 +273,7 @@ FilmCoolingOptions filmCoolingFromFlags(const CLI::App& cmd, const FilmCoolingAr
   if (cmd.count("--cold-start")) fc.warmStart = false;
   if (cmd.count("--simple")) fc.simplec = false;
   if (cmd.count("--fixed-iterations")) throw Error("--fixed-iterations", "belongs to the drag case");
+  if (cmd.count("--placements")) throw Error("--placements", "belongs to the drag case");
   if (cmd.count("--np")) fc.np = of.np;
   if (a.blowingRatio > 0) {
     if (cmd.count("--plenum-pressure")) throw Error("--blowing-ratio", "give it or --plenum-pressure, not both");

@@ -59,6 +59,14 @@ struct OpenFoamOptions {
   bool relaxedLayerQuality = true;
   int featureAngle = 150;              // surfaceFeatureExtract included angle (edges of a cube are snapped)
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
+  // Cd is the mean over this many placements of the flow mesh, placement j moved j/placements of a surface
+  // cell upstream and towards -y and -z (the body stays where it is; runPlacedDragCase). On the default mesh
+  // the flow mesh's sub-cell position alone spreads Cd by 6 % (docs/FLOW.md, "The flow mesh alone moved"):
+  // the mean over placements is what a shape's Cd is, not where its features fall among the cells.
+  int placements = 1;
+  // The flow mesh (every background cell face, the kept point) moved by this vector, the body fixed: one
+  // placement. Not a spec field: runPlacedDragCase sets it per placement.
+  Vec3 meshOffset{0, 0, 0};
 
   // Solver.
   int iterations = 400;              // simpleFoam iterations: the ceiling
@@ -260,6 +268,16 @@ ProcessResult runProcess(const std::vector<std::string>& argv, const std::string
 // startedFrom names it. A mapping that fails is not a failure: the run starts cold and the note says why.
 Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
                        const std::string& startFrom = {});
+
+// runDragCase over opt.placements placements of the flow mesh (1: runDragCase itself). Placement j's mesh is
+// moved j/placements of a surface cell upstream and towards -y and -z; placement 0 is the case in workDir
+// (the one a warm start maps from), placement j > 0 is workDir/placements/<j>, started from placement j - 1's
+// fields. objectives: {"cd"}, the placements' mean. diagnostics: runDragCase's, combined (iterations and
+// seconds summed, layer_coverage and converged the least, wall_disturbance the most, warm_start placement
+// 0's, the rest the mean), plus placements, cd_placement_<j> and cd_placement_spread ((max - min) / mean).
+// A failed placement fails the evaluation, its reason prefixed "placement j of K: ".
+Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
+                             const std::string& startFrom = {});
 
 class OpenFoamDragEvaluator : public Evaluator {
  public:

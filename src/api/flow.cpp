@@ -33,6 +33,7 @@ auto asOption(std::string_view op, F&& f) -> decltype(f()) {
                                             {"average_window", "average"},
                                             {"min_iterations", "min_iterations"},
                                             {"warm_min_iterations", "warm_min_iterations"},
+                                            {"placements", "placements"},
                                             {"np", "np"},
                                             {"mesh", "mesh"},
                                             {"timeout_seconds", "timeout"},
@@ -73,8 +74,8 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       fc.warmMinIterations = int(integer(opts, op, "warm_min_iterations", fc.warmMinIterations, 0, 1000000));
       fc.warmStart = boolean(opts, op, "warm_start", fc.warmStart);
       fc.simplec = boolean(opts, op, "simplec", fc.simplec);
-      if (find(opts, "stop_when_converged"))
-        throw Error("openfoam", "option 'stop_when_converged' belongs to the drag case");
+      for (const char* drag : {"stop_when_converged", "placements"})
+        if (find(opts, drag)) throw Error("openfoam", std::string("option '") + drag + "' belongs to the drag case");
       fc.np = int(integer(opts, op, "np", fc.np, 1, 4096));
       fc.conditions.plenumTotalPressure = number(opts, op, "plenum_pressure", fc.conditions.plenumTotalPressure);
       if (find(opts, "blowing_ratio")) {
@@ -96,6 +97,7 @@ std::shared_ptr<Evaluator> openfoamObjective(const std::string& flowCase, const 
       of.warmMinIterations = int(integer(opts, op, "warm_min_iterations", of.warmMinIterations, 0, 1000000));
       of.warmStart = boolean(opts, op, "warm_start", of.warmStart);
       of.simplec = boolean(opts, op, "simplec", of.simplec);
+      of.placements = int(integer(opts, op, "placements", of.placements, 1, 64));
       of.np = int(integer(opts, op, "np", of.np, 1, 4096));
     }
     return makeEvaluator(spec);

@@ -43,6 +43,7 @@ void openFoamFields(V& v, O& o) {
   v("relaxed_layer_quality", o.relaxedLayerQuality);
   v("feature_angle", o.featureAngle);
   v("location_in_mesh", o.locationInMesh);
+  v("placements", o.placements);
   v("iterations", o.iterations);
   v("double_if_not_converged", o.doubleIfNotConverged);
   v("stop_when_converged", o.stopWhenConverged);

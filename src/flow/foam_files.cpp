@@ -152,7 +152,9 @@ std::string allrunScript(const std::string& title, const std::string& historyGlo
 namespace {
 // What a run writes besides the time folders, processor* and the logs: removed by Allclean and before a
 // rerun in place alike.
-constexpr const char* kRunOutputFolders[] = {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing"};
+// placements/: the drag case's other placements of the flow mesh (runPlacedDragCase), cases of their own.
+constexpr const char* kRunOutputFolders[] = {"constant/polyMesh", "constant/extendedFeatureEdgeMesh", "postProcessing",
+                                             "placements"};
 }  // namespace
 
 std::string allcleanScript(const std::string& extra) {

@@ -71,6 +71,7 @@ void checkOpenFoamOptions(const OpenFoamOptions& opt) {
   if (!(opt.cdDrift > 0) || !(opt.cdDrift <= 1)) throw Error("cd_drift", "must be in (0, 1]");
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
   if (opt.warmMinIterations < 0) throw Error("warm_min_iterations", "must not be negative");
+  if (opt.placements < 1 || opt.placements > 64) throw Error("placements", "must be between 1 and 64");
   if (opt.surfaceLevel < 0) throw Error("surface_level", "must not be negative");
   if (opt.wakeLevel < 0) throw Error("wake_level", "must not be negative");
   if (opt.layers < 0) throw Error("layers", "must not be negative");
@@ -98,7 +99,10 @@ CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
   const double L = p.bodySize, h = L / opt.backgroundCells;
   p.backgroundCell = h;
   const DomainOptions& d = opt.domain;
-  Vec3 lo{p.body.lo.x - d.upstream * L, p.body.lo.y - d.lateral * L, p.body.lo.z - d.lateral * L};
+  const Vec3 m = opt.meshOffset;
+  // The mesh offset moves the inlet (and with it, whole cells from it, every cell face in x) and the side
+  // walls; the outlet stays at least `downstream` behind the body (the last cell grows the box).
+  Vec3 lo{p.body.lo.x - d.upstream * L + m.x, p.body.lo.y - d.lateral * L, p.body.lo.z - d.lateral * L};
   Vec3 hi{p.body.hi.x + d.downstream * L, p.body.hi.y + d.lateral * L, p.body.hi.z + d.lateral * L};
   // Whole cubic cells: grow the box symmetrically in y and z, at the outlet in x.
   for (int a = 0; a < 3; ++a) {
@@ -108,8 +112,8 @@ CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
     if (a == 0) {
       hi[a] += extra;
     } else {
-      lo[a] -= extra / 2;
-      hi[a] += extra / 2;
+      lo[a] += m[a] - extra / 2;
+      hi[a] += m[a] + extra / 2;
     }
   }
   p.domain = BBox(lo, hi);
@@ -119,7 +123,9 @@ CasePlan planCase(const TriMesh& body, const OpenFoamOptions& opt) {
     p.locationInMesh = *opt.locationInMesh;
   } else {
     const Vec3 c = p.body.center();
-    p.locationInMesh = {lo.x + 0.5 * (p.body.lo.x - lo.x) + 0.1234 * h, c.y + 0.2718 * h, c.z + 0.3141 * h};
+    // Moved with the mesh, so it keeps its place among the cells.
+    const double gap = p.body.lo.x - (lo.x - m.x);
+    p.locationInMesh = {lo.x + 0.5 * gap + 0.1234 * h, c.y + m.y + 0.2718 * h, c.z + m.z + 0.3141 * h};
   }
   const double half = 0.5 * opt.wakeWidth * std::max(s.y, s.z);
   const Vec3 c = p.body.center();
@@ -384,6 +390,7 @@ void writeCase(const std::string& dir, const TriMesh& body, const OpenFoamOption
   j["np"] = opt.np;
   j["blockage"] = p.blockage;
   j["location_in_mesh"] = {p.locationInMesh.x, p.locationInMesh.y, p.locationInMesh.z};
+  j["mesh_offset"] = {opt.meshOffset.x, opt.meshOffset.y, opt.meshOffset.z};
   writeText(d / "levelmorph_case.json", j.dump(2) + "\n");
 }
 

@@ -329,6 +329,7 @@ std::string OpenFoamDragEvaluator::name() const {
   // SIMPLEC moves the Cd of the frames SIMPLE leaves unconverged: named, so stores of SIMPLE runs (the
   // names before 2026-12-24) are not resumed with it.
   if (opt_.simplec) n += ":simplec";
+  if (opt_.placements > 1) n += ":placements=" + std::to_string(opt_.placements);
   const OpenFoamOptions d;
   if (opt_.averageWindow != d.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.cdTolerance != d.cdTolerance) {
@@ -371,12 +372,12 @@ void applyMeshPreset(OpenFoamOptions& opt, const std::string& name) {
 }
 
 Evaluation OpenFoamDragEvaluator::evaluate(const std::string& stlPath, const std::string& workDir, uint64_t) {
-  return runDragCase(stlPath, workDir, opt_);
+  return runPlacedDragCase(stlPath, workDir, opt_);
 }
 
 Evaluation OpenFoamDragEvaluator::evaluateFrom(const std::string& stlPath, const std::string& workDir, uint64_t,
                                                const StartHint& start) {
-  return runDragCase(stlPath, workDir, opt_, start.caseDir);
+  return runPlacedDragCase(stlPath, workDir, opt_, start.caseDir);
 }
 
 DomainSizing sizeDomain(const std::vector<std::string>& stlPaths, const std::string& workDir, OpenFoamOptions opt,

@@ -147,6 +147,11 @@ TEST_F(EvalSpecCli, EvaluatorErrorsNameTheFlags) {
   EXPECT_EQ(test::runCli("optimize --solver geometric --objective weight --eval-one " + box + " " + dir + "/w 1", &out),
             1);
   EXPECT_EQ(out.rfind("levelmorph: --objective: ", 0), 0u) << out;
+  // Averaging over placements of the flow mesh is the drag case's; out of range is refused by the flag.
+  EXPECT_EQ(test::runCli("evaluate " + box + " --solver openfoam --case film-cooling --placements 2", &out), 1);
+  EXPECT_EQ(out.rfind("levelmorph: --placements: belongs to the drag case", 0), 0u) << out;
+  EXPECT_NE(test::runCli("evaluate " + box + " --solver openfoam --placements 0", &out), 0);
+  EXPECT_NE(out.find("--placements"), std::string::npos) << out;
 }
 
 // `--mesh PRESET` gives the preset's every field, then the mesh flags given over it. (The coarse preset's

@@ -92,6 +92,7 @@ EvaluatorSpec everyFieldSet() {
   o.minIterations = 500;
   o.warmMinIterations = 220;
   o.warmStart = false;
+  o.placements = 3;
   o.averageWindow = 150;
   o.cdTolerance = 0.01;
   o.cdDrift = 0.5;
@@ -165,6 +166,7 @@ TEST(EvaluatorSpecJson, RoundTripsEveryField) {
   EXPECT_EQ(r.openfoam.minIterations, 500);
   EXPECT_EQ(r.openfoam.warmMinIterations, 220);
   EXPECT_FALSE(r.openfoam.warmStart);
+  EXPECT_EQ(r.openfoam.placements, 3);
   EXPECT_EQ(r.filmCooling.warmMinIterations, 150);
   EXPECT_FALSE(r.filmCooling.warmStart);
   EXPECT_FALSE(r.filmCooling.simplec);
@@ -299,6 +301,8 @@ TEST(MakeEvaluator, ErrorsNameTheField) {
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.timeoutSeconds = 0; }), "timeout_seconds");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.minIterations = -1; }), "min_iterations");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.warmMinIterations = -1; }), "warm_min_iterations");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.placements = 0; }), "placements");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.placements = 65; }), "placements");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdTolerance = 0; }), "cd_tolerance");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdDrift = 0; }), "cd_drift");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdDrift = 1.5; }), "cd_drift");

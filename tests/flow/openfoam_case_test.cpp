@@ -61,6 +61,30 @@ TEST(PlanCase, DomainFromBodyMultiples) {
   EXPECT_DOUBLE_EQ(q.nu, 3e-4);
 }
 
+// One placement of the flow mesh (runPlacedDragCase): every cell face and the kept point move by the
+// offset, the body does not, and the gaps to the walls stay whole cells from the inlet (x) and centred
+// cells moved (y, z). Exact up to rounding: the offsets are sums of a few doubles.
+TEST(PlanCase, MeshOffsetMovesTheCellsNotTheBody) {
+  const TriMesh b = test::boxMesh({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  OpenFoamOptions o;
+  const CasePlan p = planCase(b, o);
+  o.meshOffset = {-0.03, 0.02, -0.01};
+  const CasePlan q = planCase(b, o);
+  EXPECT_NEAR(q.domain.lo.x, p.domain.lo.x - 0.03, 1e-12);
+  EXPECT_NEAR(q.domain.lo.y, p.domain.lo.y + 0.02, 1e-12);
+  EXPECT_NEAR(q.domain.hi.y, p.domain.hi.y + 0.02, 1e-12);
+  EXPECT_NEAR(q.domain.lo.z, p.domain.lo.z - 0.01, 1e-12);
+  EXPECT_NEAR(q.domain.hi.z, p.domain.hi.z - 0.01, 1e-12);
+  EXPECT_EQ(q.cells[1], p.cells[1]);
+  EXPECT_EQ(q.cells[2], p.cells[2]);
+  // x: the outlet stays at least `downstream` behind the body; the cells are still whole.
+  EXPECT_GE(q.domain.hi.x, 0.5 + 7.5 - 1e-12);
+  EXPECT_NEAR((q.domain.hi.x - q.domain.lo.x) / q.backgroundCell, q.cells[0], 1e-9);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(q.locationInMesh[a] - p.locationInMesh[a], o.meshOffset[a], 1e-12) << a;
+  EXPECT_EQ(q.body.lo.x, p.body.lo.x);
+  EXPECT_DOUBLE_EQ(q.frontalArea, p.frontalArea);
+}
+
 TEST(PlanCase, BadInputsAreErrors) {
   OpenFoamOptions o;
   EXPECT_THROW(planCase(TriMesh{}, o), Error);
@@ -99,6 +123,8 @@ TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":avg=50");
   o.cdTolerance = 0.01;
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":avg=50:tol=0.01");
+  o.placements = 4;  // the mean over four placements of the flow mesh is another number
+  EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":placements=4:avg=50:tol=0.01");
   EXPECT_EQ(OpenFoamOptions().warmMinIterations, 100);  // the floor study (docs/FLOW.md): the window
 }
 

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "flow_test_util.h"
+#include "levelmorph/evaluation_json.h"
 #include "levelmorph/frame_evaluation.h"
+#include "levelmorph/mesh_io.h"
 #include "levelmorph/morph_run.h"
 #include "levelmorph/openfoam.h"
 #include "morph_folder.h"
@@ -182,6 +185,67 @@ TEST(OpenFoamSmoke, MorphFolderFramesStartFromThePreviousFrame) {
   EXPECT_EQ(w.diagnostics.at("converged"), 1);
   EXPECT_LT(w.diagnostics.at("iterations"), c.diagnostics.at("iterations"));
   EXPECT_NEAR(w.objectives.at("cd"), c.objectives.at("cd"), spec.openfoam.cdTolerance * c.objectives.at("cd"));
+}
+
+// Averaging over placements of the flow mesh on the tiny laminar case: Cd is the mean of the placements',
+// placement 1's mesh is moved half a surface cell, it starts from placement 0's fields, and it reads the Cd
+// its own cold run reads, within the convergence tolerance (cdTolerance, 2 % of Cd: a converged result is
+// defined only to within the spread its window allows). A rerun in the same folder with one placement
+// leaves no stale placement behind.
+TEST(OpenFoamSmoke, PlacementsAverageMovedMeshesEachStartedFromTheLast) {
+  requireFoam();
+  const std::string dir = test::tempDir("of_placements");
+  const std::string stl = test::levelmorphStl("sphere:r=0.5", 32, dir + "/s.stl");
+  OpenFoamOptions o = tiny();
+  o.iterations = 1000;
+  o.minIterations = 40;
+  o.warmMinIterations = 20;
+  o.placements = 2;
+  fs::create_directories(dir + "/case");
+  OpenFoamDragEvaluator ev(o);
+  EXPECT_EQ(ev.name().substr(ev.name().size() - 20), ":placements=2:avg=20");
+  const Evaluation e = ev.evaluate(stl, dir + "/case", 0);
+  ASSERT_TRUE(e.ok()) << e.reason;
+  const double c0 = e.diagnostics.at("cd_placement_0"), c1 = e.diagnostics.at("cd_placement_1");
+  EXPECT_NEAR(e.objectives.at("cd"), (c0 + c1) / 2, 1e-12);
+  EXPECT_NEAR(e.diagnostics.at("cd_placement_spread"), std::fabs(c0 - c1) / ((c0 + c1) / 2), 1e-12);
+  EXPECT_EQ(e.diagnostics.at("placements"), 2);
+  EXPECT_EQ(e.diagnostics.at("warm_start"), 0);  // placement 0 had no hint
+  const std::string p1 = dir + "/case/placements/1";
+  ASSERT_TRUE(fs::exists(p1 + "/log.mapFields"));
+  const Evaluation e1 = evaluationFromJson(test::slurp(p1 + "/evaluation.json"), p1);
+  ASSERT_TRUE(e1.ok()) << e1.reason;
+  EXPECT_EQ(e1.objectives.at("cd"), c1);
+  EXPECT_EQ(e1.diagnostics.at("warm_start"), 1);
+  EXPECT_EQ(e1.startedFrom.rfind(fs::absolute(dir + "/case").string() + "/", 0), 0u) << e1.startedFrom;
+  const Evaluation e0 = evaluationFromJson(test::slurp(dir + "/case/evaluation.json"), dir);
+  EXPECT_EQ(e0.objectives.at("cd"), e.objectives.at("cd"));  // the case folder holds the combined result
+  // The iterations are the cost: both placements' (placement 0 cold, so at least its floor).
+  EXPECT_GE(e.diagnostics.at("iterations"), o.minIterations + e1.diagnostics.at("iterations"));
+  // Half a surface cell (L / (2 * 2^2)) towards -x, -y, -z.
+  const double L = readMesh(stl).bounds().maxExtent(), half = L / 2 / 4 / 2;
+  const std::string plan = test::slurp(p1 + "/levelmorph_case.json");
+  const auto offset = nlohmann::json::parse(plan)["mesh_offset"];
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(offset[a].get<double>(), -half, 1e-12) << a;
+
+  // Placement 1 on its own, cold: the same Cd within the tolerance.
+  OpenFoamOptions cold = o;
+  cold.placements = 1;
+  cold.meshOffset = {-half, -half, -half};
+  fs::create_directories(dir + "/cold1");
+  const Evaluation c = runDragCase(stl, dir + "/cold1", cold);
+  ASSERT_TRUE(c.ok()) << c.reason;
+  EXPECT_EQ(c.diagnostics.at("warm_start"), 0);
+  EXPECT_LE(e1.diagnostics.at("iterations"), c.diagnostics.at("iterations"));
+  EXPECT_NEAR(c1, c.objectives.at("cd"), o.cdTolerance * c.objectives.at("cd"));
+
+  // One placement in the same folder: the other placements' cases are gone, not left beside a new result.
+  OpenFoamOptions single = o;
+  single.placements = 1;
+  const Evaluation one = OpenFoamDragEvaluator(single).evaluate(stl, dir + "/case", 0);
+  ASSERT_TRUE(one.ok()) << one.reason;
+  EXPECT_FALSE(fs::exists(dir + "/case/placements"));
+  EXPECT_EQ(one.diagnostics.count("placements"), 0u);
 }
 
 TEST(OpenFoamSmoke, WrongRegionIsAFailedEvaluation) {

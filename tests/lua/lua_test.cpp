@@ -494,6 +494,13 @@ TEST(LuaDrag, StopAndWarmOptionsAndStartFrom) {
     EXPECT_EQ(simple["name"].get<std::string>().find(":simplec"), std::string::npos) << simple["name"];
   }
   EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {simplec = 1})").what()).find("simplec"), std::string::npos);
+  // Averaging over placements of the flow mesh: named (it changes the number), drag only, checked.
+  const json placed = lm::lua::runString("return {name = lm.openfoam('drag', {placements = 4}):name()}");
+  EXPECT_EQ(placed["name"].get<std::string>().substr(placed["name"].get<std::string>().size() - 13), ":placements=4");
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {placements = 2})").what()).find("drag case"),
+            std::string::npos);
+  EXPECT_NE(std::string(scriptFails("lm.openfoam('drag', {placements = 0})").what()).find("placements"),
+            std::string::npos);
   EXPECT_NE(std::string(scriptFails("lm.openfoam('film-cooling', {warm_min_iterations = -1})").what())
                 .find("warm_min_iterations"),
             std::string::npos);
