@@ -13,7 +13,8 @@ starts from the body's bounds (planCase), so both would move with it. So the mov
     background cell face in x) is where it was, and the shape sits f surface cells further along x.
   - planCase puts the body's front on a cell face (whole background cells from the inlet); --shift D moves
     the flow mesh D surface cells further upstream for every offset alike, to tell the flow mesh's position
-    from the STL's (docs/FLOW.md, "Sharp front faces").
+    from the STL's (docs/FLOW.md, "Sharp front faces"). --follow lets the flow mesh follow each moved STL
+    instead (planCase's placement, a design run's): then only the STL's own sampling changes.
 Prints one row per shape and offset and each shape's spread (max - min) / mean of Cd. Written for
 docs/FLOW.md ("Repeatability"); results land in OUT/<shape>_<f>/ (the STL, the case, evaluation.json).
 
@@ -161,6 +162,10 @@ def main():
     ap.add_argument("--shift", type=float, default=0.0,
                     help="move the flow mesh this fraction of the surface cell upstream of where planCase puts it "
                          "(the front of the body's box on a cell face), for every offset alike")
+    ap.add_argument("--follow", action="store_true",
+                    help="let the flow mesh follow each moved STL (planCase's own placement, as a design run has "
+                         "it): only the STL's sampling changes against the mesh (docs/FLOW.md, \"Averaging over "
+                         "placements\")")
     ap.add_argument("extra", nargs="*", help="more evaluate options after --, e.g. -- --layers 4")
     args = ap.parse_args()
     if not os.access(LM, os.X_OK):
@@ -184,6 +189,8 @@ def main():
             if inlet is None:  # the first offset's inlet; the later ones keep it (and the cell faces in x)
                 inlet = lo[0] - UPSTREAM * size
             upstream = (lo[0] - inlet + args.shift * cell) / size
+            if args.follow:
+                upstream = UPSTREAM + args.shift * cell / size
             case = os.path.join(out, "case")
             argv = [LM, "evaluate", stl, "--solver", "openfoam", "--case", "drag", "--re", "1e4",
                     "--upstream", f"{upstream:.9g}", "-o", case] + args.extra

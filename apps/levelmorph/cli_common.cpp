@@ -156,7 +156,7 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
       ->check(CLI::Range(0, 1000000));
   cmd.add_option("--placements", of.placements,
                  "openfoam drag: Cd is the mean over this many placements of the flow mesh, 1/N of a surface cell "
-                 "apart (default 1; docs/FLOW.md, \"Averaging over placements\")")
+                 "apart, none half a cell from the plain case (default 1; docs/FLOW.md, \"Averaging over placements\")")
       ->check(CLI::Range(1, 64));
   cmd.add_flag_function(
       "--fixed-iterations", [&of](int64_t) { of.stopWhenConverged = false; },

@@ -59,8 +59,8 @@ struct OpenFoamOptions {
   bool relaxedLayerQuality = true;
   int featureAngle = 150;              // surfaceFeatureExtract included angle (edges of a cube are snapped)
   std::optional<Vec3> locationInMesh;  // override the point snappyHexMesh keeps (tests: a wrong region)
-  // Cd is the mean over this many placements of the flow mesh, placement j moved j/placements of a surface
-  // cell upstream and towards -y and -z (the body stays where it is; runPlacedDragCase). On the default mesh
+  // Cd is the mean over this many placements of the flow mesh, placement j moved placementPhase(j, K) of a
+  // surface cell upstream and towards -y and -z (the body stays where it is; runPlacedDragCase). On the default mesh
   // the flow mesh's sub-cell position alone spreads Cd by 6 % (docs/FLOW.md, "The flow mesh alone moved"):
   // the mean over placements is what a shape's Cd is, not where its features fall among the cells.
   int placements = 1;
@@ -270,12 +270,15 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
                        const std::string& startFrom = {});
 
 // runDragCase over opt.placements placements of the flow mesh (1: runDragCase itself). Placement j's mesh is
-// moved j/placements of a surface cell upstream and towards -y and -z; placement 0 is the case in workDir
-// (the one a warm start maps from), placement j > 0 is workDir/placements/<j>, started from placement j - 1's
-// fields. objectives: {"cd"}, the placements' mean. diagnostics: runDragCase's, combined (iterations and
+// moved placementPhase(j, K) of a surface cell upstream and towards -y and -z; placement 0 is the case in
+// workDir (the one a warm start maps from), placement j > 0 is workDir/placements/<j>, started from placement
+// j - 1's fields. objectives: {"cd"}, the placements' mean. diagnostics: runDragCase's, combined (iterations and
 // seconds summed, layer_coverage and converged the least, wall_disturbance the most, warm_start placement
 // 0's, the rest the mean), plus placements, cd_placement_<j> and cd_placement_spread ((max - min) / mean).
 // A failed placement fails the evaluation, its reason prefixed "placement j of K: ".
+// The fraction of a surface cell placement j of K is moved by: j/K for odd K, (j + 1/2)/K for even K, so no
+// placement puts a front on the cell faces' midpoints (planCase puts it on a face).
+double placementPhase(int j, int placements);
 Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
                              const std::string& startFrom = {});
 

@@ -171,7 +171,7 @@ const OptionDoc kOptions[] = {
   {"openfoam", "min_iterations", "integer", "the floor before a run may stop on convergence (drag 300 from uniform fields; film-cooling 300)"},
   {"openfoam", "warm_min_iterations", "integer", "the floor of a warm start (drag default 100, film-cooling 200)"},
   {"openfoam", "warm_start", "boolean", "start from a nearby shape's solution when given one (default true; false: always cold)"},
-  {"openfoam", "placements", "integer", "drag: Cd is the mean over this many placements of the flow mesh, 1/N of a surface cell apart (default 1)"},
+  {"openfoam", "placements", "integer", "drag: Cd is the mean over this many placements of the flow mesh, 1/N of a surface cell apart, none half a cell from the plain case (default 1)"},
   {"openfoam", "np", "integer", "MPI ranks per evaluation (default 1)"},
   {"openfoam", "simplec", "boolean", "SIMPLEC (default true) or SIMPLE with under-relaxation (false: the cases before 2026-12-24)"},
   {"openfoam", "mesh", "string", "mesh preset: drag \"coarse\", \"default\" or \"fine\"; film-cooling \"tiny\", \"coarse\" (default), \"medium\" or \"fine\""},

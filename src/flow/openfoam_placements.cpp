@@ -52,6 +52,12 @@ fs::path placementDir(const std::string& workDir, int j) {
 
 }  // namespace
 
+// planCase puts the body's front on a cell face. Half a cell from there a flat face normal to the flow passes
+// through the cells' centres, where snappyHexMesh's castellation is ambiguous: the axial cylinder reads 3-5 %
+// low there and normal on either side (docs/FLOW.md, "Averaging over placements"). So no placement lies
+// there: j/K for odd K (placement 0 is the plain case), (j + 1/2)/K for even K.
+double placementPhase(int j, int placements) { return (j + (placements % 2 == 0 ? 0.5 : 0.0)) / placements; }
+
 Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
                              const std::string& startFrom) {
   checkOpenFoamOptions(opt);
@@ -64,7 +70,7 @@ Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& work
   ev.workDir = workDir;
   for (int j = 0; j < K; ++j) {
     OpenFoamOptions o = opt;
-    const double d = -cell * j / K;  // upstream and towards -y, -z: the body stays, the cells move
+    const double d = -cell * placementPhase(j, K);  // upstream and towards -y, -z: the body stays, the cells move
     o.meshOffset = {opt.meshOffset.x + d, opt.meshOffset.y + d, opt.meshOffset.z + d};
     o.timeoutSeconds =
         opt.timeoutSeconds - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -85,6 +85,28 @@ TEST(PlanCase, MeshOffsetMovesTheCellsNotTheBody) {
   EXPECT_DOUBLE_EQ(q.frontalArea, p.frontalArea);
 }
 
+// No placement puts a front that planCase put on a cell face through the cells' centres (half a cell on),
+// where the axial cylinder reads 3-5 % low; odd K keeps the plain case as placement 0. Exact: small
+// fractions of doubles.
+TEST(PlacementPhase, EvenlySpacedAndNeverHalfACell) {
+  EXPECT_EQ(placementPhase(0, 1), 0);
+  EXPECT_EQ(placementPhase(0, 3), 0);
+  EXPECT_DOUBLE_EQ(placementPhase(1, 3), 1.0 / 3);
+  EXPECT_DOUBLE_EQ(placementPhase(2, 3), 2.0 / 3);
+  EXPECT_EQ(placementPhase(0, 2), 0.25);
+  EXPECT_EQ(placementPhase(1, 2), 0.75);
+  EXPECT_EQ(placementPhase(3, 4), 0.875);
+  for (int k = 1; k <= 64; ++k)
+    for (int j = 0; j < k; ++j) {
+      EXPECT_NE(placementPhase(j, k), 0.5) << j << "/" << k;
+      EXPECT_GE(placementPhase(j, k), 0);
+      EXPECT_LT(placementPhase(j, k), 1);
+      if (j > 0) {
+        EXPECT_NEAR(placementPhase(j, k) - placementPhase(j - 1, k), 1.0 / k, 1e-15);
+      }
+    }
+}
+
 TEST(PlanCase, BadInputsAreErrors) {
   OpenFoamOptions o;
   EXPECT_THROW(planCase(TriMesh{}, o), Error);

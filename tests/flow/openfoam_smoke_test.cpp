@@ -188,10 +188,10 @@ TEST(OpenFoamSmoke, MorphFolderFramesStartFromThePreviousFrame) {
 }
 
 // Averaging over placements of the flow mesh on the tiny laminar case: Cd is the mean of the placements',
-// placement 1's mesh is moved half a surface cell, it starts from placement 0's fields, and it reads the Cd
-// its own cold run reads, within the convergence tolerance (cdTolerance, 2 % of Cd: a converged result is
-// defined only to within the spread its window allows). A rerun in the same folder with one placement
-// leaves no stale placement behind.
+// their meshes are moved a quarter and three quarters of a surface cell (placementPhase for K = 2),
+// placement 1 starts from placement 0's fields, and it reads the Cd its own cold run reads, within the
+// convergence tolerance (cdTolerance, 2 % of Cd: a converged result is defined only to within the spread
+// its window allows). A rerun in the same folder with one placement leaves no stale placement behind.
 TEST(OpenFoamSmoke, PlacementsAverageMovedMeshesEachStartedFromTheLast) {
   requireFoam();
   const std::string dir = test::tempDir("of_placements");
@@ -222,16 +222,17 @@ TEST(OpenFoamSmoke, PlacementsAverageMovedMeshesEachStartedFromTheLast) {
   EXPECT_EQ(e0.objectives.at("cd"), e.objectives.at("cd"));  // the case folder holds the combined result
   // The iterations are the cost: both placements' (placement 0 cold, so at least its floor).
   EXPECT_GE(e.diagnostics.at("iterations"), o.minIterations + e1.diagnostics.at("iterations"));
-  // Half a surface cell (L / (2 * 2^2)) towards -x, -y, -z.
-  const double L = readMesh(stl).bounds().maxExtent(), half = L / 2 / 4 / 2;
-  const std::string plan = test::slurp(p1 + "/levelmorph_case.json");
-  const auto offset = nlohmann::json::parse(plan)["mesh_offset"];
-  for (int a = 0; a < 3; ++a) EXPECT_NEAR(offset[a].get<double>(), -half, 1e-12) << a;
+  // A quarter and three quarters of a surface cell (L / (2 * 2^2)) towards -x, -y, -z.
+  const double cell = readMesh(stl).bounds().maxExtent() / 2 / 4;
+  for (const auto& [folder, d] : {std::pair{dir + "/case", 0.25 * cell}, std::pair{p1, 0.75 * cell}}) {
+    const auto offset = nlohmann::json::parse(test::slurp(folder + "/levelmorph_case.json"))["mesh_offset"];
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(offset[a].get<double>(), -d, 1e-12) << folder << " " << a;
+  }
 
   // Placement 1 on its own, cold: the same Cd within the tolerance.
   OpenFoamOptions cold = o;
   cold.placements = 1;
-  cold.meshOffset = {-half, -half, -half};
+  cold.meshOffset = {-0.75 * cell, -0.75 * cell, -0.75 * cell};
   fs::create_directories(dir + "/cold1");
   const Evaluation c = runDragCase(stl, dir + "/cold1", cold);
   ASSERT_TRUE(c.ok()) << c.reason;
