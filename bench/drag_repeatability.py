@@ -166,6 +166,9 @@ def main():
                     help="let the flow mesh follow each moved STL (planCase's own placement, as a design run has "
                          "it): only the STL's sampling changes against the mesh (docs/FLOW.md, \"Averaging over "
                          "placements\")")
+    ap.add_argument("--voxel-scale", type=float, default=1.0,
+                    help="rasterise each shape on a lattice this many times the workflow's voxel (0.5: twice as "
+                         "fine), to see the STL's own share of the spread")
     ap.add_argument("extra", nargs="*", help="more evaluate options after --, e.g. -- --layers 4")
     args = ap.parse_args()
     if not os.access(LM, os.X_OK):
@@ -177,6 +180,7 @@ def main():
         if name not in SHAPES:
             sys.exit(f"--shapes: unknown shape '{name}' (known: {', '.join(SHAPES)})")
         spec, h = SHAPES[name]
+        h *= args.voxel_scale
         if spec is None:
             spec = best_of_run(args.demo_run)
         inlet = None

@@ -302,10 +302,14 @@ class OpenFoamDragEvaluator : public Evaluator {
   // By the mesh: surface level 2 (coarse; 7.2 %, the sphere; 20.7 % with the strict layer check, which gives
   // the demo's shape 74-96 % of its layers depending on its position), 3 (default; 5.7 %, the axial
   // cylinder with its flat front through the surface cells' centres, the demo's shape 5.7 %), 4 and finer
-  // (fine; 6.5 %). SIMPLE on the default mesh: 6.2 % (three offsets, 2026-12-18: not measured since).
+  // (fine; 6.5 %). SIMPLE on the default mesh: 6.2 % (three offsets, 2026-12-18: not measured since). The
+  // default mesh with Cd averaged over three placements of the flow mesh: 3.5 % (the cylinder; the demo's
+  // shape 3.0 %, the cube 1.7 %, the sphere 0.7 %). Other placement counts are not measured: they keep the
+  // one placement's figure.
   static double dragRepeatability(const OpenFoamOptions& o);
   static constexpr double kDragRepeatabilityCoarse = 0.207, kDragRepeatabilityCoarseRelaxed = 0.072,
-                          kDragRepeatability = 0.057, kDragRepeatabilityFine = 0.065, kDragRepeatabilitySimple = 0.062;
+                          kDragRepeatability = 0.057, kDragRepeatabilityFine = 0.065, kDragRepeatabilitySimple = 0.062,
+                          kDragRepeatabilityPlaced3 = 0.035;
   const OpenFoamOptions& options() const { return opt_; }
 
  private:

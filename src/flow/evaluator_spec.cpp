@@ -137,11 +137,12 @@ std::string measuredRepeatabilities() {
   using D = OpenFoamDragEvaluator;
   char s[400];
   std::snprintf(s, sizeof s,
-                "for drag's cd %.1f %% on the default mesh, %.1f %% on the coarse (%.1f %% with the strict layer "
-                "check), %.1f %% on the fine, %.1f %% with SIMPLE; %.1f %% for film cooling's eta, %.1f %% for its "
-                "mdot; 0 for exact objectives",
-                100 * D::kDragRepeatability, 100 * D::kDragRepeatabilityCoarseRelaxed,
-                100 * D::kDragRepeatabilityCoarse, 100 * D::kDragRepeatabilityFine, 100 * D::kDragRepeatabilitySimple,
+                "for drag's cd %.1f %% on the default mesh (%.1f %% over 3 placements), %.1f %% on the coarse "
+                "(%.1f %% with the strict layer check), %.1f %% on the fine, %.1f %% with SIMPLE; %.1f %% for film "
+                "cooling's eta, %.1f %% for its mdot; 0 for exact objectives",
+                100 * D::kDragRepeatability, 100 * D::kDragRepeatabilityPlaced3,
+                100 * D::kDragRepeatabilityCoarseRelaxed, 100 * D::kDragRepeatabilityCoarse,
+                100 * D::kDragRepeatabilityFine, 100 * D::kDragRepeatabilitySimple,
                 100 * FilmCoolingEvaluator::kEtaRepeatability, 100 * FilmCoolingEvaluator::kMassFlowRepeatability);
   return s;
 }

@@ -343,7 +343,8 @@ std::string OpenFoamDragEvaluator::name() const {
 double OpenFoamDragEvaluator::dragRepeatability(const OpenFoamOptions& o) {
   if (o.surfaceLevel <= 2) return o.relaxedLayerQuality ? kDragRepeatabilityCoarseRelaxed : kDragRepeatabilityCoarse;
   if (o.surfaceLevel >= 4) return kDragRepeatabilityFine;
-  return o.simplec ? kDragRepeatability : kDragRepeatabilitySimple;
+  if (!o.simplec) return kDragRepeatabilitySimple;
+  return o.placements == 3 ? kDragRepeatabilityPlaced3 : kDragRepeatability;
 }
 
 std::vector<std::string> meshPresetNames() { return {"default", "coarse", "fine"}; }

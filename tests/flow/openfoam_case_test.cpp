@@ -208,6 +208,17 @@ TEST(MeshPreset, RepeatabilityIsTheMeshsOwn) {
   o.simplec = false;
   EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilitySimple);
   EXPECT_EQ(OpenFoamDragEvaluator(o).repeatability("cl"), 0);
+  // Three placements of the flow mesh, measured on the default mesh with SIMPLEC only; any other count, mesh
+  // or coupling keeps the one placement's figure.
+  o.simplec = true;
+  o.placements = 3;
+  EXPECT_EQ(tol(o), OpenFoamDragEvaluator::kDragRepeatabilityPlaced3);
+  EXPECT_LT(OpenFoamDragEvaluator::kDragRepeatabilityPlaced3, byDefault);
+  o.placements = 4;
+  EXPECT_EQ(tol(o), byDefault);
+  o.placements = 3;
+  applyMeshPreset(o, "coarse");
+  EXPECT_EQ(tol(o), coarse);
   // The coarsest mesh spreads most.
   EXPECT_GT(coarse, fine);
   EXPECT_GT(coarse, byDefault);
