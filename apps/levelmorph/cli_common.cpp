@@ -139,6 +139,10 @@ void addFlowMeshOptions(CLI::App& cmd, OpenFoamOptions& of, std::string& preset)
   cmd.add_option("--wake-level", of.wakeLevel, "openfoam: refinement level in the wake box (default 2)")
       ->check(CLI::Range(0, 10));
   cmd.add_option("--layers", of.layers, "openfoam: boundary layers on the body (default 3)")->check(CLI::Range(0, 50));
+  cmd.add_option("--feature-angle", of.featureAngle,
+                 "openfoam drag: surfaceFeatureExtract's included angle, degrees: edges whose faces meet at less "
+                 "than this are snapped as features (default 150)")
+      ->check(CLI::Range(0, 180));
   cmd.add_option("--upstream", of.domain.upstream, "openfoam: inlet distance in body sizes (default 3.5)")
       ->check(positiveNumber());
   cmd.add_option("--downstream", of.domain.downstream, "openfoam: outlet distance in body sizes (default 7.5)")
@@ -193,6 +197,7 @@ FlagNames evaluatorFlags(const std::string& resolutionFlag) {
           {"surface_level", "--surface-level"},
           {"wake_level", "--wake-level"},
           {"layers", "--layers"},
+          {"feature_angle", "--feature-angle"},
           {"domain.upstream", "--upstream"},
           {"domain.downstream", "--downstream"},
           {"domain.lateral", "--lateral"},

@@ -72,6 +72,7 @@ void checkOpenFoamOptions(const OpenFoamOptions& opt) {
   if (opt.minIterations < 0) throw Error("min_iterations", "must not be negative");
   if (opt.warmMinIterations < 0) throw Error("warm_min_iterations", "must not be negative");
   if (opt.placements < 1 || opt.placements > 64) throw Error("placements", "must be between 1 and 64");
+  if (opt.featureAngle < 0 || opt.featureAngle > 180) throw Error("feature_angle", "must be between 0 and 180 degrees");
   if (opt.surfaceLevel < 0) throw Error("surface_level", "must not be negative");
   if (opt.wakeLevel < 0) throw Error("wake_level", "must not be negative");
   if (opt.layers < 0) throw Error("layers", "must not be negative");

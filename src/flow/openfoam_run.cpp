@@ -331,6 +331,7 @@ std::string OpenFoamDragEvaluator::name() const {
   if (opt_.simplec) n += ":simplec";
   if (opt_.placements > 1) n += ":placements=" + std::to_string(opt_.placements);
   const OpenFoamOptions d;
+  if (opt_.featureAngle != d.featureAngle) n += ":feature_angle=" + std::to_string(opt_.featureAngle);
   if (opt_.averageWindow != d.averageWindow) n += ":avg=" + std::to_string(opt_.averageWindow);
   if (opt_.cdTolerance != d.cdTolerance) {
     char tol[32];

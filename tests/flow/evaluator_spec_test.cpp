@@ -302,6 +302,7 @@ TEST(MakeEvaluator, ErrorsNameTheField) {
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.minIterations = -1; }), "min_iterations");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.warmMinIterations = -1; }), "warm_min_iterations");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.placements = 0; }), "placements");
+  EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.featureAngle = 181; }), "feature_angle");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.placements = 65; }), "placements");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdTolerance = 0; }), "cd_tolerance");
   EXPECT_EQ(foam([](EvaluatorSpec& f) { f.openfoam.cdDrift = 0; }), "cd_drift");

@@ -147,6 +147,8 @@ TEST(DragEvaluatorName, NamesOnlyNonDefaultSettingsThatDefineTheNumber) {
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":avg=50:tol=0.01");
   o.placements = 4;  // the mean over four placements of the flow mesh is another number
   EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":placements=4:avg=50:tol=0.01");
+  o.featureAngle = 120;  // another set of snapped edges: another mesh
+  EXPECT_EQ(OpenFoamDragEvaluator(o).name(), base + ":placements=4:feature_angle=120:avg=50:tol=0.01");
   EXPECT_EQ(OpenFoamOptions().warmMinIterations, 100);  // the floor study (docs/FLOW.md): the window
 }
 
