@@ -53,9 +53,9 @@ fs::path placementDir(const std::string& workDir, int j) {
 }  // namespace
 
 // planCase puts the body's front on a cell face. Half a cell from there a flat face normal to the flow passes
-// through the cells' centres, where snappyHexMesh's castellation is ambiguous: the axial cylinder reads 3-5 %
-// low there and normal on either side (docs/FLOW.md, "Averaging over placements"). So no placement lies
-// there: j/K for odd K (placement 0 is the plain case), (j + 1/2)/K for even K.
+// through the cells' centres, and the axial cylinder rasterised at the workflows' 0.01 voxels reads 3-5 %
+// low there and normal on either side (docs/FLOW.md, "Averaging over placements"; at 0.005 voxels it does
+// not). So no placement lies there: j/K for odd K (placement 0 is the plain case), (j + 1/2)/K for even K.
 double placementPhase(int j, int placements) { return (j + (placements % 2 == 0 ? 0.5 : 0.0)) / placements; }
 
 Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
