@@ -2,10 +2,12 @@
 //
 // On the default mesh the flow mesh's sub-cell position alone spreads a shape's Cd by about 6 % (docs/FLOW.md,
 // "The flow mesh alone moved"): where a front or a shoulder falls among the castellated and snapped cells.
-// Two shapes closer than that are not told apart. The mean over K placements j/K of a surface cell apart
-// samples that position, so the mean moves far less with it than one reading (docs/FLOW.md, "Averaging over
-// placements"). Each placement is an ordinary case of its own; placement j > 0 starts from placement j - 1's
-// fields (the same shape: the warm floor), so K placements cost about one cold run plus K - 1 warm ones.
+// Two shapes closer than that are not told apart. The mean over K placements 1/K of a surface cell apart
+// samples that position: with the STL fixed, four placements spread 1.5-2.0 % where one spread 5.6-6.0 %;
+// with the shape moved and rasterised again (whose own sampling averaging cannot remove), three spread at
+// most 3.5 % where one spread 5.7 % (docs/FLOW.md, "Averaging over placements"). Each placement is an
+// ordinary case of its own; placement j > 0 starts from placement j - 1's fields (the same shape: the warm
+// floor), so K placements cost about one cold run plus K - 1 warm ones (three: 1.7-2.0x the iterations).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
