@@ -277,7 +277,7 @@ Evaluation runDragCase(const std::string& stlPath, const std::string& workDir, c
 // 0's, the rest the mean), plus placements, cd_placement_<j> and cd_placement_spread ((max - min) / mean).
 // A failed placement fails the evaluation, its reason prefixed "placement j of K: ".
 // The fraction of a surface cell placement j of K is moved by: j/K for odd K, (j + 1/2)/K for even K, so no
-// placement puts a front on the cell faces' midpoints (planCase puts it on a face).
+// placement puts a front that planCase put on a cell face half a cell on, through the cells' centres.
 double placementPhase(int j, int placements);
 Evaluation runPlacedDragCase(const std::string& stlPath, const std::string& workDir, const OpenFoamOptions& opt,
                              const std::string& startFrom = {});
